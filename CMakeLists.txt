@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.25)
+project(Tendril VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Finite-element modeling and control of soft continuum robots")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+option(TENDRIL_WERROR "Treat warnings as errors" OFF)
+set(TENDRIL_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+option(TENDRIL_BUILD_TESTS "Build the tests" ${TENDRIL_TOP_LEVEL})
+option(TENDRIL_BUILD_BENCHMARKS "Build the benchmarks" ${TENDRIL_TOP_LEVEL})
+
+include(TendrilDependencies)   # every find_package in one place
+
+# Vector instructions: one setting for every target (Eigen's fixed-size types must agree on
+# alignment across translation units). AVX2+FMA (x86-64-v3) when the build machine runs it.
+option(TENDRIL_X86_64_V3 "Compile for x86-64-v3 (AVX2, FMA) when the build machine supports it" ON)
+if(TENDRIL_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS -march=x86-64-v3)
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1; }"
+                        TENDRIL_HOST_HAS_X86_64_V3)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(TENDRIL_HOST_HAS_X86_64_V3)
+    add_compile_options(-march=x86-64-v3)
+  endif()
+endif()
+
+add_library(tendril_warnings INTERFACE)
+target_compile_options(tendril_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter
+                       $<$<BOOL:${TENDRIL_WERROR}>:-Werror>)
+
+add_subdirectory(kernels)
+add_subdirectory(solvers)
+add_subdirectory(engine)
+
+if(TENDRIL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TENDRIL_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# ---- install and CMake package export (find_package(Tendril)) ----
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS tendril_kernels tendril_solvers tendril_mesh_io tendril_engine tendril_warnings
+        EXPORT TendrilTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendril)
+install(TARGETS tendril_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(dir kernels solvers engine)
+  install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendril/${dir}
+          FILES_MATCHING PATTERN "*.hpp")
+endforeach()
+install(EXPORT TendrilTargets NAMESPACE Tendril:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Tendril)
+configure_package_config_file(cmake/TendrilConfig.cmake.in
+        ${CMAKE_CURRENT_BINARY_DIR}/TendrilConfig.cmake
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Tendril)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/TendrilConfigVersion.cmake
+        COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/TendrilConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/TendrilConfigVersion.cmake
+              cmake/FindCHOLMOD.cmake cmake/FindGmsh.cmake cmake/TendrilDependencies.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Tendril)

@@ -1,0 +1,31 @@
+# Mesh readers and writers: a library of their own (they know nothing of scenes or models).
+file(GLOB TENDRIL_MESH_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mesh_io/*.cpp)
+add_library(tendril_mesh_io STATIC ${TENDRIL_MESH_IO_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/error.cpp)
+add_library(Tendril::mesh_io ALIAS tendril_mesh_io)
+target_include_directories(tendril_mesh_io PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendril>)
+target_link_libraries(tendril_mesh_io PRIVATE tendril_warnings ZLIB::ZLIB Gmsh::Gmsh)
+target_compile_options(tendril_mesh_io PRIVATE $<$<CONFIG:Release>:-O2>)
+
+# The model, the state, constraints, the step pipeline, tasks, scene loading and output.
+file(GLOB_RECURSE TENDRIL_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER TENDRIL_ENGINE_SOURCES EXCLUDE REGEX "/(cli|mesh_io)/")
+list(REMOVE_ITEM TENDRIL_ENGINE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/error.cpp)
+add_library(tendril_engine STATIC ${TENDRIL_ENGINE_SOURCES})
+add_library(Tendril::engine ALIAS tendril_engine)
+target_include_directories(tendril_engine PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendril>)
+target_link_libraries(tendril_engine PUBLIC tendril_mesh_io tendril_solvers tendril_kernels
+                      PRIVATE tendril_warnings yaml-cpp nlohmann_json::nlohmann_json fmt::fmt
+                              spdlog::spdlog Gmsh::Gmsh)
+target_compile_options(tendril_engine PRIVATE $<$<CONFIG:Release>:-O3>)
+
+# The command-line tool.
+file(GLOB TENDRIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(tendril_cli ${TENDRIL_CLI_SOURCES})
+set_target_properties(tendril_cli PROPERTIES OUTPUT_NAME tendril RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_libraries(tendril_cli PRIVATE tendril_engine tendril_warnings fmt::fmt spdlog::spdlog
+                      nlohmann_json::nlohmann_json)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(tendril_cli PRIVATE CLI11::CLI11)
+endif()

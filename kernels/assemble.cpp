@@ -1,0 +1,160 @@
+#include "kernels/assemble.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "kernels/tet_element.hpp"
+
+namespace tendril::kernels {
+
+namespace {
+
+using Mat34 = Eigen::Matrix<double, 3, 4>;
+
+// Below this many elements the loops run serially: a color's parallel_for costs more than it saves.
+constexpr int32_t kSerialBelow = 2048;
+constexpr std::size_t kGrain = 256;
+
+inline Mat34 gather_positions(const int32_t* t, const double* x) {
+  Mat34 p;
+  for (int i = 0; i < 4; ++i) p.col(i) = Eigen::Map<const Vec3>(x + 3 * t[i]);
+  return p;
+}
+
+inline Mat3 load_rotation(const double* rot, int32_t e) {
+  if (!rot) return Mat3::Identity();
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rot + 9 * e);
+}
+
+// Runs body(e) over every element, color by color, in parallel within a color.
+template <class Body>
+void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body& body) {
+  const bool serial = n_tets < kSerialBelow;
+  for (int32_t c = 0; c < colors.n_colors(); ++c) {
+    const int32_t* ids = colors.order.data();
+    const int32_t b = colors.offsets[c], end = colors.offsets[c + 1];
+    if (serial) {
+      for (int32_t k = b; k < end; ++k) body(ids[k]);
+    } else {
+      tbb::parallel_for(tbb::blocked_range<int32_t>(b, end, kGrain), [&](const auto& r) {
+        for (int32_t k = r.begin(); k < r.end(); ++k) body(ids[k]);
+      });
+    }
+  }
+}
+
+template <class Body>
+void for_each_element(int32_t n_tets, const Body& body) {
+  if (n_tets < kSerialBelow) {
+    for (int32_t e = 0; e < n_tets; ++e) body(e);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<int32_t>(0, n_tets, kGrain), [&](const auto& r) {
+      for (int32_t e = r.begin(); e < r.end(); ++e) body(e);
+    });
+  }
+}
+
+void parallel_zero(double* a, int64_t n) {
+  if (n < 65536) {
+    std::fill(a, a + n, 0.0);
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<int64_t>(0, n, 32768),
+                    [&](const auto& r) { std::fill(a + r.begin(), a + r.end(), 0.0); });
+}
+
+}  // namespace
+
+void compute_rotations(const ElementArrays& el, RotationMethod method, const double* x, double* rot) {
+  for_each_element(el.n_tets, [&](int32_t e) {
+    const Mat34 p = gather_positions(el.tets + 4 * e, x);
+    Mat3 r;
+    if (method == RotationMethod::Large) {
+      r = large_rotation(p, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+                                el.rest_frame_t + 9 * e));
+    } else {
+      r = polar_rotation(deformation_gradient(p, tet_gradients(el.inv_dm + 9 * e)));
+    }
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rot + 9 * e) = r;
+  });
+}
+
+void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
+                             const ScatterMap& scatter, const double* x, const double* rot,
+                             int32_t n_nodes, double* force, double* values, int64_t nnz) {
+  parallel_zero(force, int64_t(n_nodes) * 3);
+  if (values) parallel_zero(values, nnz);
+  for_each_colored(colors, el.n_tets, [&](int32_t e) {
+    const int32_t* t = el.tets + 4 * e;
+    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+    const Mat3 r = load_rotation(rot, e);
+    const Mat3 f = deformation_gradient(gather_positions(t, x), g);
+    const double v = el.volume[e], lam = el.lambda[e], mu = el.mu[e];
+    const Mat3 sigma = corotated_stress(r, f, lam, mu);
+    const Mat34 fe = element_forces(r, sigma, v, g);
+    for (int i = 0; i < 4; ++i) {
+      double* fi = force + 3 * t[i];
+      fi[0] += fe(0, i);
+      fi[1] += fe(1, i);
+      fi[2] += fe(2, i);
+    }
+    if (!values) return;
+    alignas(64) double entries[kTetEntries];
+    tangent_entries(r * g, v, lam, mu, entries);
+    const int32_t* s = scatter.slot + int64_t(kTetEntries) * e;
+    for (int k = 0; k < kTetEntries; ++k)
+      if (s[k] >= 0) values[s[k]] += entries[k];
+  });
+}
+
+double elastic_energy(const ElementArrays& el, const double* x, const double* rot) {
+  double energy = 0;
+  for (int32_t e = 0; e < el.n_tets; ++e) {
+    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+    const Mat3 r = load_rotation(rot, e);
+    const Mat3 a = r.transpose() * deformation_gradient(gather_positions(el.tets + 4 * e, x), g);
+    const Mat3 eps = 0.5 * (a + a.transpose()) - Mat3::Identity();
+    const double tr = eps.trace();
+    energy += 0.5 * el.volume[e] * (el.lambda[e] * tr * tr + 2 * el.mu[e] * eps.squaredNorm());
+  }
+  return energy;
+}
+
+void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
+                      int32_t n_nodes, const double* v, double* y) {
+  // K_e v_e: with r_i = R g_i and G = sum_j v_j r_j^T, node i gets V [lambda tr(G) + mu (G + G^T)] r_i.
+  parallel_zero(y, int64_t(n_nodes) * 3);
+  for_each_colored(colors, el.n_tets, [&](int32_t e) {
+    const int32_t* t = el.tets + 4 * e;
+    const Mat34 rg = load_rotation(rot, e) * tet_gradients(el.inv_dm + 9 * e);
+    const Mat3 grad = gather_positions(t, v) * rg.transpose();
+    const Mat3 s = el.lambda[e] * grad.trace() * Mat3::Identity() + el.mu[e] * (grad + grad.transpose());
+    const Mat34 ye = (el.volume[e] * s) * rg;
+    for (int i = 0; i < 4; ++i) {
+      double* yi = y + 3 * t[i];
+      yi[0] += ye(0, i);
+      yi[1] += ye(1, i);
+      yi[2] += ye(2, i);
+    }
+  });
+}
+
+void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, const double* rot,
+                      int32_t n_nodes, double* diag) {
+  parallel_zero(diag, int64_t(n_nodes) * 3);
+  for_each_colored(colors, el.n_tets, [&](int32_t e) {
+    const int32_t* t = el.tets + 4 * e;
+    const Mat34 rg = load_rotation(rot, e) * tet_gradients(el.inv_dm + 9 * e);
+    const double v = el.volume[e], lam = el.lambda[e], mu = el.mu[e];
+    for (int i = 0; i < 4; ++i) {
+      const Vec3 ri = rg.col(i);
+      const double sq = ri.squaredNorm();
+      for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += v * ((lam + mu) * ri(a) * ri(a) + mu * sq);
+    }
+  });
+}
+
+}  // namespace tendril::kernels

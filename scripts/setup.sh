@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs Tendril's build dependencies (Debian 12 packages) when any is missing,
+# then configures and builds a Release tree in build/. Idempotent; run as root.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PKGS=(build-essential cmake ninja-build pkg-config git
+      libeigen3-dev libsuitesparse-dev libmetis-dev libopenblas0-pthread libopenblas-dev
+      libtbb-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+      zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
+      libgmsh-dev gmsh libembree-dev libopenmpi-dev openmpi-bin)
+
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+BUILD_DIR=${BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release ${TENDRIL_CMAKE_ARGS:-}
+cmake --build "$BUILD_DIR" -j "$(nproc)"

@@ -1,0 +1,23 @@
+# One GoogleTest executable per source folder; tests mirror the source tree.
+include(GoogleTest)
+function(tendril_add_test_folder part)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${part} ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+  target_include_directories(test_${part} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${part} PRIVATE ${ARGN} tendril_warnings GTest::gtest_main GTest::gmock)
+  target_compile_definitions(test_${part} PRIVATE TENDRIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(test_${part} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+endfunction()
+
+tendril_add_test_folder(kernels tendril_kernels)
+tendril_add_test_folder(solvers tendril_solvers Eigen3::Eigen)
+tendril_add_test_folder(mesh_io tendril_mesh_io Gmsh::Gmsh ZLIB::ZLIB)
+tendril_add_test_folder(engine tendril_engine yaml-cpp nlohmann_json::nlohmann_json)
+if(TARGET test_engine)
+  add_dependencies(test_engine tendril_cli)
+  target_compile_definitions(test_engine PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
+endif()

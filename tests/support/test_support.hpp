@@ -1,0 +1,17 @@
+#pragma once
+// Shared helpers for the tests: paths into the source tree and temporary folders.
+#include <filesystem>
+#include <string>
+
+namespace tendril::test {
+
+/// Absolute path of a file in the source tree, e.g. source_path("scenes/beam/beam.yaml").
+std::string source_path(const std::string& relative);
+
+/// A fresh empty temporary folder, unique per call.
+std::filesystem::path temp_dir(const std::string& tag);
+
+/// Writes text to a file and returns its path.
+std::string write_text(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace tendril::test
