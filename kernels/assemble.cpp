@@ -18,10 +18,19 @@ using Mat34 = Eigen::Matrix<double, 3, 4>;
 constexpr int32_t kSerialBelow = 2048;
 constexpr std::size_t kGrain = 256;
 
-inline Mat34 gather_positions(const int32_t* t, const double* x) {
+inline Mat34 gather(const int32_t* t, const double* a) {
   Mat34 p;
-  for (int i = 0; i < 4; ++i) p.col(i) = Eigen::Map<const Vec3>(x + 3 * t[i]);
+  for (int i = 0; i < 4; ++i) p.col(i) = Eigen::Map<const Vec3>(a + 3 * t[i]);
   return p;
+}
+
+// sym(R^T F) - I with F = I + H (R = I when rot is null: the linear small strain sym(H)).
+inline Mat3 element_strain(const Mat3& r, bool linear, const Mat3& h) {
+  return linear ? Mat3(0.5 * (h + h.transpose())) : corotated_strain_from_h(r, h);
+}
+
+inline Mat3 stress_from_strain(const Mat3& eps, double lambda, double mu) {
+  return lambda * eps.trace() * Mat3::Identity() + 2 * mu * eps;
 }
 
 inline Mat3 load_rotation(const double* rot, int32_t e) {
@@ -68,22 +77,23 @@ void parallel_zero(double* a, int64_t n) {
 
 }  // namespace
 
-void compute_rotations(const ElementArrays& el, RotationMethod method, const double* x, double* rot) {
+void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot) {
   for_each_element(el.n_tets, [&](int32_t e) {
-    const Mat34 p = gather_positions(el.tets + 4 * e, x);
+    const int32_t* t = el.tets + 4 * e;
+    const Mat34 ue = gather(t, u);
     Mat3 r;
     if (method == RotationMethod::Large) {
-      r = large_rotation(p, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
-                                el.rest_frame_t + 9 * e));
+      r = large_rotation(gather(t, el.rest) + ue, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+                                                      el.rest_frame_t + 9 * e));
     } else {
-      r = polar_rotation(deformation_gradient(p, tet_gradients(el.inv_dm + 9 * e)));
+      r = polar_rotation(Mat3::Identity() + displacement_gradient(ue, tet_gradients(el.inv_dm + 9 * e)));
     }
     Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rot + 9 * e) = r;
   });
 }
 
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
-                             const ScatterMap& scatter, const double* x, const double* rot,
+                             const ScatterMap& scatter, const double* u, const double* rot,
                              int32_t n_nodes, double* force, double* values, int64_t nnz) {
   parallel_zero(force, int64_t(n_nodes) * 3);
   if (values) parallel_zero(values, nnz);
@@ -91,9 +101,9 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
     const int32_t* t = el.tets + 4 * e;
     const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
     const Mat3 r = load_rotation(rot, e);
-    const Mat3 f = deformation_gradient(gather_positions(t, x), g);
+    const Mat3 h = displacement_gradient(gather(t, u), g);
     const double v = el.volume[e], lam = el.lambda[e], mu = el.mu[e];
-    const Mat3 sigma = corotated_stress(r, f, lam, mu);
+    const Mat3 sigma = stress_from_strain(element_strain(r, rot == nullptr, h), lam, mu);
     const Mat34 fe = element_forces(r, sigma, v, g);
     for (int i = 0; i < 4; ++i) {
       double* fi = force + 3 * t[i];
@@ -110,13 +120,11 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
   });
 }
 
-double elastic_energy(const ElementArrays& el, const double* x, const double* rot) {
+double elastic_energy(const ElementArrays& el, const double* u, const double* rot) {
   double energy = 0;
   for (int32_t e = 0; e < el.n_tets; ++e) {
     const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
-    const Mat3 r = load_rotation(rot, e);
-    const Mat3 a = r.transpose() * deformation_gradient(gather_positions(el.tets + 4 * e, x), g);
-    const Mat3 eps = 0.5 * (a + a.transpose()) - Mat3::Identity();
+    const Mat3 eps = element_strain(load_rotation(rot, e), rot == nullptr, displacement_gradient(gather(el.tets + 4 * e, u), g));
     const double tr = eps.trace();
     energy += 0.5 * el.volume[e] * (el.lambda[e] * tr * tr + 2 * el.mu[e] * eps.squaredNorm());
   }
@@ -130,7 +138,7 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
   for_each_colored(colors, el.n_tets, [&](int32_t e) {
     const int32_t* t = el.tets + 4 * e;
     const Mat34 rg = load_rotation(rot, e) * tet_gradients(el.inv_dm + 9 * e);
-    const Mat3 grad = gather_positions(t, v) * rg.transpose();
+    const Mat3 grad = gather(t, v) * rg.transpose();
     const Mat3 s = el.lambda[e] * grad.trace() * Mat3::Identity() + el.mu[e] * (grad + grad.transpose());
     const Mat34 ye = (el.volume[e] * s) * rg;
     for (int i = 0; i < 4; ++i) {

@@ -7,9 +7,9 @@
 
 namespace tendril::kernels {
 
-/// Stage `rotations`: R per element (n_tets x 9, row-major) from positions x (n_nodes x 3).
+/// Stage `rotations`: R per element (n_tets x 9, row-major) from displacements u (n_nodes x 3).
 /// Corotational off (linear formulation) is R = I and needs no call.
-void compute_rotations(const ElementArrays& el, RotationMethod method, const double* x, double* rot);
+void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot);
 
 /// Where the element tangent goes: slot[e * 78 + k] is the index into the matrix values of
 /// entry k of tangent_entries (kernels/tet_element.hpp), or -1 where a fixed DOF is involved.
@@ -17,15 +17,15 @@ struct ScatterMap {
   const int32_t* slot = nullptr;  ///< n_tets x 78
 };
 
-/// Stage `internal_forces`: force = F(x) (n_nodes x 3, all nodes, overwritten) and, when
+/// Stage `internal_forces`: force = F(X + u) (n_nodes x 3, all nodes, overwritten) and, when
 /// values is not null, the tangent values (nnz, overwritten). rot may be null (R = I).
 /// Parallel over the elements of each color; the result is independent of the thread count.
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
-                             const ScatterMap& scatter, const double* x, const double* rot,
+                             const ScatterMap& scatter, const double* u, const double* rot,
                              int32_t n_nodes, double* force, double* values, int64_t nnz);
 
-/// Elastic energy sum_e V_e/2 sigma:eps at x (deterministic order).
-double elastic_energy(const ElementArrays& el, const double* x, const double* rot);
+/// Elastic energy sum_e V_e/2 sigma:eps at displacement u (deterministic order).
+double elastic_energy(const ElementArrays& el, const double* u, const double* rot);
 
 /// Matrix-free tangent product y = K v over the full DOF vector (n_nodes x 3): the same
 /// element blocks as the assembled tangent, never stored. Entries of v at fixed DOFs must be

@@ -12,6 +12,7 @@ namespace tendril::kernels {
 struct ElementArrays {
   int32_t n_tets = 0;
   const int32_t* tets = nullptr;          ///< n_tets x 4 node indices
+  const double* rest = nullptr;           ///< n_nodes x 3 rest positions X
   const double* inv_dm = nullptr;         ///< n_tets x 9, Dm^-1 row-major (rows g_1..g_3)
   const double* volume = nullptr;         ///< n_tets, rest volume (> 0)
   const double* lambda = nullptr;         ///< n_tets, first Lame parameter

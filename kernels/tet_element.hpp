@@ -53,6 +53,18 @@ inline Mat3 deformation_gradient(const Eigen::Matrix<double, 3, 4>& x,
   return x * g.transpose();
 }
 
+/// Displacement gradient H = sum_i u_i g_i^T, so F = I + H. Working from displacements (not
+/// positions) keeps the strain's full relative precision however far the body is from the origin.
+inline Mat3 displacement_gradient(const Eigen::Matrix<double, 3, 4>& u, const Eigen::Matrix<double, 3, 4>& g) {
+  return u * g.transpose();
+}
+
+/// Corotated strain sym(R^T (I + H)) - I, with R^T - I formed first to limit cancellation.
+inline Mat3 corotated_strain_from_h(const Mat3& r, const Mat3& h) {
+  const Mat3 a = (r.transpose() - Mat3::Identity()) + r.transpose() * h;
+  return 0.5 * (a + a.transpose());
+}
+
 /// Small-strain stress in the element's rotated frame: eps = sym(R^T F) - I.
 inline Mat3 corotated_stress(const Mat3& r, const Mat3& f, double lambda, double mu) {
   Mat3 a = r.transpose() * f;

@@ -1,0 +1,101 @@
+// tendril: the command-line tool.
+//   tendril run SCENE --out DIR         run a scene's task and write its results
+//   tendril mesh box ... --out FILE     write a structured tetrahedral box mesh
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "engine/error.hpp"
+#include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/mesh_io/write_vtu.hpp"
+#include "engine/output/write_msh.hpp"
+#include "engine/run.hpp"
+#include "solvers/cholesky.hpp"
+
+namespace {
+
+enum ExitCode { kOk = 0, kBadInput = 1, kUsage = 2, kSolveFailed = 3, kInternal = 4 };
+
+int run_command(const std::string& scene, const std::string& out) {
+  const tendril::RunOutcome r = tendril::run_scene(scene, out);
+  if (!r.converged) {
+    spdlog::error("{}: {}", scene, r.status);
+    return kSolveFailed;
+  }
+  std::printf("%s: %s in %d iterations, relative residual %.3g; results in %s\n", scene.c_str(), r.status.c_str(),
+              r.iterations, r.residual, out.c_str());
+  return kOk;
+}
+
+int mesh_box_command(const std::vector<double>& size, const std::vector<int>& cells, const std::vector<double>& origin,
+                     const std::string& out) {
+  const tendril::TetMesh m = tendril::box_mesh({size[0], size[1], size[2]}, {cells[0], cells[1], cells[2]},
+                                               {origin[0], origin[1], origin[2]});
+  const std::string ext = std::filesystem::path(out).extension().string();
+  if (ext == ".msh")
+    tendril::write_msh22(out, m);
+  else if (ext == ".vtu")
+    tendril::write_vtu(out, m.nodes, m.tets, {});
+  else
+    throw tendril::InputError(out + ": the output must end in .vtu or .msh");
+  std::printf("%s: %zu nodes, %zu tetrahedra\n", out.c_str(), m.n_nodes(), m.n_tets());
+  return kOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tendril: finite-element modeling and control of soft continuum robots"};
+  app.require_subcommand(1);
+  int threads = 0;
+  bool verbose = false;
+  app.add_option("-j,--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_flag("-v,--verbose", verbose, "print progress details");
+
+  CLI::App* run = app.add_subcommand("run", "Run a scene's task (static equilibrium) and write its results");
+  run->fallthrough();
+  std::string scene, out_dir;
+  run->add_option("scene", scene, "scene file (YAML, see docs/scene-format.md)")->required();
+  run->add_option("-o,--out", out_dir, "output folder: result.json, displacements.csv, deformed.vtu")->required();
+
+  CLI::App* mesh = app.add_subcommand("mesh", "Generate meshes");
+  mesh->require_subcommand(1);
+  CLI::App* box = mesh->add_subcommand("box", "A structured tetrahedral box (6 tetrahedra per cell)");
+  std::vector<double> size{1, 1, 1}, origin{0, 0, 0};
+  std::vector<int> cells{4, 4, 4};
+  std::string mesh_out;
+  box->add_option("--size", size, "edge lengths LX LY LZ")->expected(3);
+  box->add_option("--cells", cells, "cells NX NY NZ")->expected(3);
+  box->add_option("--origin", origin, "lower corner X Y Z")->expected(3);
+  box->add_option("-o,--out", mesh_out, "output mesh, .vtu or .msh (Gmsh 2.2 ASCII)")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kOk : kUsage;
+  }
+  spdlog::set_level(verbose ? spdlog::level::info : spdlog::level::warn);
+  spdlog::set_pattern("%^%l%$: %v");
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+  tendril::solvers::set_blas_threads(1);
+
+  try {
+    if (*run) return run_command(scene, out_dir);
+    if (*box) return mesh_box_command(size, cells, origin, mesh_out);
+  } catch (const tendril::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kBadInput;
+  } catch (const tendril::SolveError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kSolveFailed;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "internal error: %s\n", e.what());
+    return kInternal;
+  }
+  return kUsage;
+}

@@ -1,0 +1,274 @@
+#include "engine/model.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <spdlog/spdlog.h>
+
+#include "engine/error.hpp"
+#include "engine/mesh_io/read_mesh.hpp"
+#include "engine/select.hpp"
+#include "engine/state.hpp"
+#include "kernels/tet_element.hpp"
+
+namespace tendril {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void place_mesh(const TransformDef& t, std::vector<double>& nodes) {
+  const Eigen::Matrix3d rot =
+      (Eigen::AngleAxisd(t.rotation_deg[2] * kPi / 180, Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(t.rotation_deg[1] * kPi / 180, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(t.rotation_deg[0] * kPi / 180, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  const Eigen::Vector3d tr(t.translation[0], t.translation[1], t.translation[2]);
+  for (std::size_t n = 0; n < nodes.size() / 3; ++n) {
+    Eigen::Map<Eigen::Vector3d> p(nodes.data() + 3 * n);
+    p = rot * (t.scale * p) + tr;
+  }
+}
+
+void compute_element_data(Model& m) {
+  m.inv_dm.resize(9 * std::size_t(m.n_tets));
+  m.volume.resize(m.n_tets);
+  m.rest_frame_t.resize(9 * std::size_t(m.n_tets));
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    Eigen::Matrix<double, 3, 4> p;
+    for (int k = 0; k < 4; ++k) p.col(k) = Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * m.tets[4 * e + k]]);
+    Eigen::Matrix3d inv;
+    double vol;
+    kernels::tet_rest_data(p.col(0), p.col(1), p.col(2), p.col(3), inv, vol);
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&m.inv_dm[9 * e]) = inv;
+    m.volume[e] = vol;
+    Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&m.rest_frame_t[9 * e]) =
+        kernels::edge_frame(p).transpose();
+  }
+}
+
+void assign_materials(Model& m, const SceneDef& s) {
+  m.young.assign(m.n_tets, s.material.young);
+  m.poisson.assign(m.n_tets, s.material.poisson);
+  const Eigen::Vector2d base = kernels::lame(s.material.young, s.material.poisson);
+  m.lambda.assign(m.n_tets, base[0]);
+  m.mu.assign(m.n_tets, base[1]);
+  for (const MaterialRegionDef& r : s.materials) {
+    const Eigen::Vector2d l = kernels::lame(r.young, r.poisson);
+    for (int32_t e : select_elements(r.select, m.rest, m.tets, m.region)) {
+      if (r.add) {
+        m.lambda[e] += l[0];
+        m.mu[e] += l[1];
+        m.young[e] += r.young;
+      } else {
+        m.lambda[e] = l[0];
+        m.mu[e] = l[1];
+        m.young[e] = r.young;
+        m.poisson[e] = r.poisson;
+      }
+    }
+  }
+}
+
+void build_dofs(Model& m, const SceneDef& s) {
+  std::vector<char> fixed(3 * std::size_t(m.n_nodes), 0);
+  for (const FixedDef& f : s.fixed) {
+    PrescribedGroup g;
+    g.nodes = select_nodes(f.select, m.rest, m.tets, m.region);
+    g.axes = f.axes;
+    g.displacement = f.displacement;
+    g.has_rotation = f.has_rotation;
+    g.center = f.rotation_center;
+    const Eigen::Vector3d axis = Eigen::Vector3d(f.rotation_axis[0], f.rotation_axis[1], f.rotation_axis[2]).normalized();
+    g.axis = {axis[0], axis[1], axis[2]};
+    g.angle_rad = f.rotation_angle_deg * kPi / 180;
+    for (int32_t n : g.nodes)
+      for (int a = 0; a < 3; ++a)
+        if (g.axes[a]) fixed[3 * n + a] = 1;
+    if (g.has_rotation || g.displacement != std::array<double, 3>{}) m.has_nonzero_prescribed = true;
+    m.prescribed.push_back(std::move(g));
+  }
+  if (std::none_of(fixed.begin(), fixed.end(), [](char c) { return c != 0; }))
+    throw InputError(s.path + ": fixed: no node is fixed, so the body is free to move and the static "
+                     "problem is singular (an unfixed body); add a `fixed:` entry");
+  m.free_index.assign(fixed.size(), -1);
+  for (std::size_t d = 0; d < fixed.size(); ++d)
+    if (!fixed[d]) {
+      m.free_index[d] = int32_t(m.free_dofs.size());
+      m.free_dofs.push_back(int32_t(d));
+    }
+  m.n_free = int32_t(m.free_dofs.size());
+  if (m.n_free == 0) throw InputError(s.path + ": fixed: every node is fixed; nothing to solve");
+}
+
+// Upper-triangle CSC pattern over the free DOFs and the element scatter map.
+void build_pattern(Model& m) {
+  std::vector<uint64_t> pairs;
+  pairs.reserve(16 * std::size_t(m.n_tets));
+  for (int32_t e = 0; e < m.n_tets; ++e)
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        pairs.push_back(uint64_t(m.tets[4 * e + i]) << 32 | uint32_t(m.tets[4 * e + j]));
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  std::vector<int64_t> adj_ptr(m.n_nodes + 1, 0);  // pairs are (q, p) sorted by q then p
+  for (uint64_t pq : pairs) ++adj_ptr[(pq >> 32) + 1];
+  for (int32_t n = 0; n < m.n_nodes; ++n) adj_ptr[n + 1] += adj_ptr[n];
+
+  solvers::CscPattern& pat = m.pattern;
+  pat.n = m.n_free;
+  pat.colptr.assign(m.n_free + 1, 0);
+  pat.rowind.clear();
+  for (int32_t c = 0; c < m.n_free; ++c) {
+    const int32_t dof = m.free_dofs[c], q = dof / 3;
+    for (int64_t k = adj_ptr[q]; k < adj_ptr[q + 1]; ++k) {
+      const int32_t p = int32_t(pairs[k] & 0xffffffffu);
+      for (int a = 0; a < 3; ++a) {
+        const int32_t r = m.free_index[3 * p + a];
+        if (r >= 0 && r <= c) pat.rowind.push_back(r);
+      }
+    }
+    pat.colptr[c + 1] = int32_t(pat.rowind.size());
+  }
+  TENDRIL_CHECK(pat.rowind.size() < size_t(INT32_MAX), "tangent pattern exceeds 2^31 entries");
+
+  m.scatter.resize(std::size_t(kernels::kTetEntries) * m.n_tets);
+  auto slot_of = [&](int32_t r, int32_t c) -> int32_t {
+    if (r < 0 || c < 0) return -1;
+    if (r > c) std::swap(r, c);
+    const auto b = pat.rowind.begin() + pat.colptr[c], e = pat.rowind.begin() + pat.colptr[c + 1];
+    const auto it = std::lower_bound(b, e, r);
+    TENDRIL_CHECK(it != e && *it == r, "scatter entry missing from the pattern");
+    return int32_t(it - pat.rowind.begin());
+  };
+  for (int32_t e = 0; e < m.n_tets; ++e)
+    for (int k = 0; k < kernels::kTetEntries; ++k) {
+      const kernels::EntryIndex ix = kernels::tangent_entry_index(k);
+      m.scatter[std::size_t(kernels::kTetEntries) * e + k] =
+          slot_of(m.free_index[3 * m.tets[4 * e + ix.i] + ix.a], m.free_index[3 * m.tets[4 * e + ix.j] + ix.b]);
+    }
+  m.diag_slot.resize(m.n_free);
+  for (int32_t c = 0; c < m.n_free; ++c) m.diag_slot[c] = slot_of(c, c);
+}
+
+void build_loads(Model& m, const SceneDef& s) {
+  m.node_mass.assign(m.n_nodes, 0.0);
+  if (s.material.total_mass) {
+    std::fill(m.node_mass.begin(), m.node_mass.end(), *s.material.total_mass / m.n_nodes);
+  } else if (s.material.mass_density) {
+    for (int32_t e = 0; e < m.n_tets; ++e)
+      for (int k = 0; k < 4; ++k) m.node_mass[m.tets[4 * e + k]] += 0.25 * *s.material.mass_density * m.volume[e];
+  } else if (s.gravity != std::array<double, 3>{}) {
+    spdlog::warn("{}: gravity is set but the material has neither massDensity nor totalMass: no weight", s.path);
+  }
+  m.total_mass = std::accumulate(m.node_mass.begin(), m.node_mass.end(), 0.0);
+  m.f_ext.assign(3 * std::size_t(m.n_nodes), 0.0);
+  for (int32_t n = 0; n < m.n_nodes; ++n)
+    for (int a = 0; a < 3; ++a) m.f_ext[3 * n + a] = m.node_mass[n] * s.gravity[a];
+  for (const LoadDef& l : s.loads) {
+    const std::vector<int32_t> nodes = select_nodes(l.select, m.rest, m.tets, m.region);
+    const double share = l.per_node ? 1.0 : 1.0 / double(nodes.size());
+    for (int32_t n : nodes)
+      for (int a = 0; a < 3; ++a) m.f_ext[3 * n + a] += share * l.force[a];
+  }
+}
+
+solvers::CholeskyOptions cholesky_options(const SolverDef& s) {
+  solvers::CholeskyOptions o;
+  o.kind = s.factor == "supernodal"   ? solvers::FactorKind::Supernodal
+           : s.factor == "simplicial" ? solvers::FactorKind::Simplicial
+                                      : solvers::FactorKind::Auto;
+  o.ordering = s.ordering == "amd"       ? solvers::Ordering::Amd
+               : s.ordering == "metis"   ? solvers::Ordering::Metis
+               : s.ordering == "natural" ? solvers::Ordering::Natural
+                                         : solvers::Ordering::Auto;
+  return o;
+}
+
+}  // namespace
+
+kernels::ElementArrays Model::elements() const {
+  kernels::ElementArrays a;
+  a.n_tets = n_tets;
+  a.tets = tets.data();
+  a.rest = rest.data();
+  a.inv_dm = inv_dm.data();
+  a.volume = volume.data();
+  a.lambda = lambda.data();
+  a.mu = mu.data();
+  a.rest_frame_t = rest_frame_t.data();
+  return a;
+}
+
+bool Model::uses_cholesky() const {
+  return scene.solver.linear == LinearSolverKind::Cholmod ||
+         scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
+}
+
+std::shared_ptr<const Model> build_model(const SceneDef& scene) { return build_model(scene, read_tet_mesh(scene.mesh_path)); }
+
+std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
+  auto m = std::make_shared<Model>();
+  m->scene = scene;
+  place_mesh(scene.transform, mesh.nodes);
+  m->n_reoriented = int32_t(orient_tets(mesh).reoriented);
+  if (m->n_reoriented > 0)
+    spdlog::warn("{}: {} inverted tetrahedra were reoriented", mesh.source, m->n_reoriented);
+  m->n_nodes = int32_t(mesh.n_nodes());
+  m->n_tets = int32_t(mesh.n_tets());
+  m->rest = std::move(mesh.nodes);
+  m->tets = std::move(mesh.tets);
+  m->region = mesh.region.empty() ? std::vector<int32_t>(m->n_tets, 0) : std::move(mesh.region);
+  Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>> p(m->rest.data(), 3, m->n_nodes);
+  m->length_scale = (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).norm();
+
+  compute_element_data(*m);
+  assign_materials(*m, scene);
+  m->coloring = kernels::color_elements(m->n_nodes, m->tets.data(), m->n_tets);
+  build_dofs(*m, scene);
+  build_loads(*m, scene);
+  const bool matrix_free = scene.solver.linear == LinearSolverKind::Pcg &&
+                           scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
+  if (!matrix_free) build_pattern(*m);
+  if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, cholesky_options(scene.solver));
+  return m;
+}
+
+State Model::make_state() const {
+  State s;
+  s.model = this;
+  s.u.assign(rest.size(), 0.0);
+  s.rot.assign(9 * std::size_t(n_tets), 0.0);
+  for (int32_t e = 0; e < n_tets; ++e) s.rot[9 * e] = s.rot[9 * e + 4] = s.rot[9 * e + 8] = 1.0;
+  s.force.assign(3 * std::size_t(n_nodes), 0.0);
+  s.values.assign(pattern.nnz(), 0.0);
+  if (symbolic) s.factor = std::make_unique<solvers::CholeskyFactor>(symbolic);
+  s.residual.assign(n_free, 0.0);
+  s.dx.assign(n_free, 0.0);
+  s.u_base.assign(3 * std::size_t(n_nodes), 0.0);
+  s.full_a.assign(3 * std::size_t(n_nodes), 0.0);
+  s.full_b.assign(3 * std::size_t(n_nodes), 0.0);
+  s.diag.assign(n_free, 0.0);
+  s.pcg.r.assign(n_free, 0.0);
+  s.pcg.z.assign(n_free, 0.0);
+  s.pcg.p.assign(n_free, 0.0);
+  s.pcg.q.assign(n_free, 0.0);
+  s.jacobi = std::make_unique<solvers::JacobiPreconditioner>();
+  return s;
+}
+
+double State::position(int node, int axis) const { return model->rest[3 * node + axis] + u[3 * node + axis]; }
+
+std::vector<double> State::positions() const {
+  std::vector<double> x(u.size());
+  for (std::size_t i = 0; i < u.size(); ++i) x[i] = model->rest[i] + u[i];
+  return x;
+}
+
+void State::check_compatible(const Model& m) const {
+  TENDRIL_CHECK(model == &m && u.size() == m.rest.size() && values.size() == m.pattern.nnz(),
+                "State was not made by this Model");
+}
+
+}  // namespace tendril

@@ -1,0 +1,81 @@
+#pragma once
+// Model: everything about a robot that does not change while it is simulated. Immutable
+// once built, shared read-only by any number of States (engine/state.hpp), across threads.
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/scene/scene_def.hpp"
+#include "kernels/element_arrays.hpp"
+#include "solvers/cholesky.hpp"
+#include "solvers/sparse.hpp"
+
+namespace tendril {
+
+struct State;
+
+/// A group of DOFs whose positions are imposed: target(s) = c + Rot(axis, s angle)(X + s d - c).
+struct PrescribedGroup {
+  std::vector<int32_t> nodes;
+  std::array<bool, 3> axes{true, true, true};
+  std::array<double, 3> displacement{};
+  bool has_rotation = false;
+  std::array<double, 3> center{}, axis{1, 0, 0};
+  double angle_rad = 0;
+};
+
+struct Model {
+  // ---- mesh, in the placed frame ----
+  int32_t n_nodes = 0;
+  int32_t n_tets = 0;
+  std::vector<double> rest;      ///< n_nodes x 3, rest positions X
+  std::vector<int32_t> tets;     ///< n_tets x 4, positively oriented
+  std::vector<int32_t> region;   ///< n_tets, region tags from the mesh file
+  int32_t n_reoriented = 0;      ///< inverted tetrahedra reoriented at load
+
+  // ---- element data (precomputed once) ----
+  std::vector<double> inv_dm;        ///< n_tets x 9, Dm^-1 (rows are shape gradients g_1..g_3)
+  std::vector<double> volume;        ///< n_tets, rest volume
+  std::vector<double> lambda, mu;    ///< n_tets, Lame parameters
+  std::vector<double> young, poisson;///< n_tets, as given (for output)
+  std::vector<double> rest_frame_t;  ///< n_tets x 9, transposed rest edge frame (method large)
+  kernels::ElementColoring coloring; ///< race-free parallel scatter order
+
+  // ---- degrees of freedom ----
+  std::vector<int32_t> free_index;   ///< n_nodes*3: free DOF id, or -1 when fixed/prescribed
+  std::vector<int32_t> free_dofs;    ///< n_free: the DOF (node*3+axis) of each free id
+  int32_t n_free = 0;
+  std::vector<PrescribedGroup> prescribed;
+  bool has_nonzero_prescribed = false;
+
+  // ---- tangent: pattern and scatter map (built once), symbolic factorization ----
+  solvers::CscPattern pattern;       ///< upper triangle over the free DOFs
+  std::vector<int32_t> scatter;      ///< n_tets x 78 slots into the values (-1: fixed DOF)
+  std::vector<int32_t> diag_slot;    ///< n_free, slot of each diagonal entry
+  std::shared_ptr<const solvers::CholeskySymbolic> symbolic;  ///< null unless needed
+
+  // ---- loads ----
+  std::vector<double> node_mass;     ///< n_nodes
+  std::vector<double> f_ext;         ///< n_nodes x 3, external force at load scale 1
+  double total_mass = 0;
+
+  // ---- settings ----
+  SceneDef scene;                    ///< the validated scene it was built from
+  double length_scale = 1;           ///< bounding-box diagonal, for relative tolerances
+
+  kernels::ElementArrays elements() const;
+  /// A fresh State at the rest configuration, sized for this Model.
+  State make_state() const;
+  /// True when the Model uses a Cholesky factorization (direct solve or stale preconditioner).
+  bool uses_cholesky() const;
+};
+
+/// Builds a Model from a validated scene (reads the mesh, places it, precomputes everything).
+std::shared_ptr<const Model> build_model(const SceneDef& scene);
+
+/// Builds a Model from an in-memory mesh (for tests, generators and embedding).
+struct TetMesh;
+std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh);
+
+}  // namespace tendril

@@ -1,0 +1,145 @@
+#include "engine/output/write_results.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "engine/error.hpp"
+#include "engine/mesh_io/write_vtu.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/static_task.hpp"
+#include "kernels/tet_element.hpp"
+#include "solvers/cholesky.hpp"
+
+namespace tendril {
+
+void element_stress_strain(const Model& m, const State& st, std::vector<double>& stress, std::vector<double>& strain) {
+  using namespace kernels;
+  stress.assign(6 * std::size_t(m.n_tets), 0.0);
+  strain.assign(6 * std::size_t(m.n_tets), 0.0);
+  const bool linear = m.scene.formulation == Formulation::Linear;
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    Eigen::Matrix<double, 3, 4> ue;
+    for (int k = 0; k < 4; ++k) ue.col(k) = Eigen::Map<const Vec3>(&st.u[3 * m.tets[4 * e + k]]);
+    const Mat3 h = displacement_gradient(ue, tet_gradients(&m.inv_dm[9 * e]));
+    const Mat3 r = linear ? Mat3::Identity()
+                          : Mat3(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&st.rot[9 * e]));
+    const Mat3 eps_local = linear ? Mat3(0.5 * (h + h.transpose())) : corotated_strain_from_h(r, h);
+    const Mat3 sig_local = m.lambda[e] * eps_local.trace() * Mat3::Identity() + 2 * m.mu[e] * eps_local;
+    const Mat3 sig = r * sig_local * r.transpose();
+    const Mat3 eps = r * eps_local * r.transpose();
+    const int ix[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {1, 2}, {0, 2}};
+    for (int k = 0; k < 6; ++k) {
+      stress[6 * e + k] = sig(ix[k][0], ix[k][1]);
+      strain[6 * e + k] = eps(ix[k][0], ix[k][1]);
+    }
+  }
+}
+
+nlohmann::json static_result_json(const Model& m, const State& st, const StaticResult& r, double total_seconds) {
+  using nlohmann::json;
+  json j;
+  j["task"] = "static";
+  j["mode"] = m.scene.mode == StaticMode::Steps ? "steps" : "converged";
+  j["scene"] = m.scene.path;
+  j["mesh"] = m.scene.mesh_path;
+  j["formulation"] = m.scene.formulation == Formulation::Linear ? "linear" : "corotational";
+  j["method"] = m.scene.method == kernels::RotationMethod::Large ? "large" : "polar";
+  j["linear_solver"] = m.scene.solver.linear == LinearSolverKind::Pcg
+                           ? (m.scene.solver.preconditioner == PcgPreconditionerKind::Jacobi ? "pcg-jacobi" : "pcg-cholesky")
+                           : "cholmod";
+  j["converged"] = r.converged;
+  j["status"] = r.status;
+  j["iterations"] = r.iterations;
+  j["residual"] = {{"relative", r.residual},
+                   {"definition", "||F_ext - F(x) + H^T lambda|| over the free DOFs divided by the largest of "
+                                  "||F_ext||, ||F(x)|| and ||H^T lambda|| (those three over all DOFs, so support "
+                                  "reactions count)"},
+                   {"force_residual", r.norms.residual},
+                   {"f_ext", r.norms.f_ext},
+                   {"f_int", r.norms.f_int},
+                   {"h_lambda", r.norms.h_lambda},
+                   {"tolerance", m.scene.solver.tolerance}};
+  json hist = json::array();
+  for (const NewtonRecord& h : r.history)
+    hist.push_back({{"increment", h.increment}, {"iteration", h.iteration}, {"residual", h.residual},
+                    {"increment_norm", h.increment_norm}, {"step_length", h.step_length},
+                    {"linear_iterations", h.linear_iterations}});
+  j["history"] = hist;
+  j["counts"] = {{"nodes", m.n_nodes}, {"elements", m.n_tets}, {"free_dofs", m.n_free},
+                 {"reoriented_elements", m.n_reoriented}, {"tangent_nonzeros", m.pattern.nnz()},
+                 {"colors", m.coloring.n_colors()}};
+  if (m.symbolic) {
+    const solvers::FactorStats fs = solvers::factor_stats(*m.symbolic);
+    j["factorization"] = {{"kind", fs.kind == solvers::FactorKind::Supernodal ? "supernodal" : "simplicial"},
+                          {"nnz_factor", fs.nnz_factor}, {"flops", fs.flops}};
+  }
+  const step::StageTimes& t = st.times;
+  j["timings_seconds"] = {{"total", total_seconds},
+                          {"rotations", t.rotations}, {"internal_forces", t.internal_forces},
+                          {"factorize", t.factorize}, {"free_motion", t.free_motion}};
+  j["stage_calls"] = {{"rotations", t.n_rotations}, {"internal_forces", t.n_internal_forces},
+                      {"factorize", t.n_factorize}, {"free_motion", t.n_free_motion},
+                      {"pcg_iterations", t.linear_iterations}};
+  double umax = 0;
+  int node = 0;
+  for (int32_t n = 0; n < m.n_nodes; ++n) {
+    const double u = std::hypot(st.displacement(n, 0), st.displacement(n, 1), st.displacement(n, 2));
+    if (u > umax) umax = u, node = n;
+  }
+  j["max_displacement"] = {{"value", umax}, {"node", node}};
+  j["elastic_energy"] = r.energy;
+  j["total_mass"] = m.total_mass;
+  j["units"] = m.scene.units;
+  return j;
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw InputError(path + ": cannot write");
+    out << text;
+    if (!out) throw InputError(path + ": write failed");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+void write_displacements_csv(const std::string& path, const Model& m, const State& st) {
+  std::string s = "node,ux,uy,uz\n";
+  s.reserve(64 * std::size_t(m.n_nodes));
+  char buf[128];
+  for (int32_t n = 0; n < m.n_nodes; ++n) {
+    std::snprintf(buf, sizeof buf, "%d,%.17g,%.17g,%.17g\n", n, st.displacement(n, 0), st.displacement(n, 1),
+                  st.displacement(n, 2));
+    s += buf;
+  }
+  write_file_atomic(path, s);
+}
+
+void write_deformed_vtu(const std::string& path, const Model& m, const State& st) {
+  std::vector<VtuField> fields;
+  VtuField u{"displacement", 3, false, {}};
+  u.values = st.u;
+  fields.push_back(std::move(u));
+  std::vector<double> stress, strain;
+  element_stress_strain(m, st, stress, strain);
+  VtuField vm{"von_mises", 1, true, {}};
+  vm.values.resize(m.n_tets);
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    const double* s = &stress[6 * e];
+    vm.values[e] = std::sqrt(0.5 * ((s[0] - s[1]) * (s[0] - s[1]) + (s[1] - s[2]) * (s[1] - s[2]) +
+                                    (s[2] - s[0]) * (s[2] - s[0])) +
+                             3 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]));
+  }
+  fields.push_back(std::move(vm));
+  fields.push_back({"stress", 6, true, std::move(stress)});
+  fields.push_back({"strain", 6, true, std::move(strain)});
+  fields.push_back({"region", 1, true, std::vector<double>(m.region.begin(), m.region.end())});
+  write_vtu(path, st.positions(), m.tets, fields);
+}
+
+}  // namespace tendril

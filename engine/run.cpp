@@ -1,0 +1,49 @@
+#include "engine/run.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/output/write_results.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/static_task.hpp"
+#include "solvers/cholesky.hpp"
+
+namespace tendril {
+
+RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SceneDef scene = load_scene(scene_path);
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw InputError(out_dir + ": cannot create the output folder: " + ec.message());
+
+  const std::shared_ptr<const Model> model = build_model(scene);
+  const double t_build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  spdlog::info("{}: {} nodes, {} tetrahedra, {} free DOFs (model built in {:.3f} s)", scene_path, model->n_nodes,
+               model->n_tets, model->n_free, t_build);
+  State st = model->make_state();
+  const StaticResult r = solve_static(*model, st);
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  nlohmann::json j = static_result_json(*model, st, r, total);
+  j["timings_seconds"]["model_build"] = t_build;
+  j["blas"] = solvers::blas_description();
+  const std::filesystem::path dir(out_dir);
+  write_displacements_csv((dir / "displacements.csv").string(), *model, st);
+  write_deformed_vtu((dir / "deformed.vtu").string(), *model, st);
+  write_file_atomic((dir / "result.json").string(), j.dump(2) + "\n");
+
+  RunOutcome out;
+  out.converged = r.converged;
+  out.status = r.status;
+  out.iterations = r.iterations;
+  out.residual = r.residual;
+  return out;
+}
+
+}  // namespace tendril

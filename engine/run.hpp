@@ -1,0 +1,19 @@
+#pragma once
+// The whole job of `tendril run`: load a scene, build its Model, run its task, write the results.
+#include <string>
+
+namespace tendril {
+
+struct RunOutcome {
+  bool converged = false;
+  std::string status;
+  int iterations = 0;
+  double residual = 0;
+};
+
+/// Runs the scene's task and writes DIR/result.json, DIR/displacements.csv, DIR/deformed.vtu.
+/// Throws InputError on bad input and SolveError on a singular tangent; a Newton run that does
+/// not converge still writes its results and returns converged = false.
+RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir);
+
+}  // namespace tendril

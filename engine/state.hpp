@@ -1,0 +1,53 @@
+#pragma once
+// State: everything that changes while one robot instance is simulated. One per instance or
+// per worker thread; many States share one Model. Sized once by Model::make_state, so a
+// warmed-up step allocates nothing.
+#include <memory>
+#include <vector>
+
+#include "solvers/cholesky.hpp"
+#include "engine/step/stages.hpp"
+#include "solvers/pcg.hpp"
+
+namespace tendril {
+
+struct Model;
+
+struct State {
+  const Model* model = nullptr;
+
+  std::vector<double> u;          ///< n_nodes x 3, displacement from rest: the primary unknown
+                                  ///< (positions are rest + u; see kernels/tet_element.hpp)
+  std::vector<double> rot;        ///< n_tets x 9, element rotations (row-major)
+  std::vector<double> force;      ///< n_nodes x 3, internal force F(x)
+  std::vector<double> values;     ///< nnz, tangent values over the model's pattern
+  double load_scale = 1;          ///< fraction of loads and prescribed motion applied
+  double residual_reference = 0;  ///< largest ||F(x)|| seen right after applying prescribed motion
+
+  std::unique_ptr<solvers::CholeskyFactor> factor;  ///< numeric factor (null when unused)
+  bool factor_valid = false;
+
+  // scratch, n_free each unless noted
+  std::vector<double> residual;   ///< F_ext - F(x) on the free DOFs
+  std::vector<double> dx;         ///< Newton increment
+  std::vector<double> u_base;     ///< n_nodes x 3, displacement before a line search
+  std::vector<double> full_a, full_b;   ///< n_nodes x 3, matrix-free product buffers
+  std::vector<double> diag;       ///< n_free, Jacobi diagonal
+  solvers::PcgWorkspace pcg;
+  std::unique_ptr<solvers::JacobiPreconditioner> jacobi;
+  std::unique_ptr<solvers::SymCscOperator> csc_operator;  ///< assembled product (stale-factor PCG)
+  int last_pcg_iterations = 0;    ///< drives the refactorization of a stale preconditioner
+
+  step::StageTimes times;         ///< accumulated per-stage timings
+
+  /// Displacement of node n, axis a.
+  double displacement(int node, int axis) const { return u[3 * node + axis]; }
+  /// Current position X + u of node n, axis a.
+  double position(int node, int axis) const;
+  /// All current positions (n_nodes x 3).
+  std::vector<double> positions() const;
+  /// Throws std::logic_error when this State was not made by `m`.
+  void check_compatible(const Model& m) const;
+};
+
+}  // namespace tendril

@@ -1,0 +1,169 @@
+#include "engine/step/stages.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "kernels/assemble.hpp"
+
+namespace tendril::step {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct ScopedTimer {
+  double& total;
+  int64_t& count;
+  Clock::time_point start = Clock::now();
+  ~ScopedTimer() {
+    total += std::chrono::duration<double>(Clock::now() - start).count();
+    ++count;
+  }
+};
+
+double norm(const double* a, std::size_t n) {
+  double s = 0;
+  for (std::size_t i = 0; i < n; ++i) s += a[i] * a[i];
+  return std::sqrt(s);
+}
+
+bool direct(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
+bool stale_factor_pcg(const Model& m) {
+  return !direct(m) && m.scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
+}
+
+// The tangent restricted to the free DOFs, applied matrix-free from the element blocks.
+class ElementTangentOperator final : public solvers::LinearOperator {
+ public:
+  ElementTangentOperator(const Model& m, State& st) : m_(m), st_(st) {}
+  int32_t n() const override { return m_.n_free; }
+  void apply(const double* x, double* y) const override {
+    double* full = st_.full_a.data();
+    std::fill(st_.full_a.begin(), st_.full_a.end(), 0.0);
+    for (int32_t i = 0; i < m_.n_free; ++i) full[m_.free_dofs[i]] = x[i];
+    const double* rot = m_.scene.formulation == Formulation::Linear ? nullptr : st_.rot.data();
+    kernels::tangent_multiply(m_.elements(), m_.coloring, rot, m_.n_nodes, full, st_.full_b.data());
+    for (int32_t i = 0; i < m_.n_free; ++i) y[i] = st_.full_b[m_.free_dofs[i]];
+  }
+
+ private:
+  const Model& m_;
+  State& st_;
+};
+
+// Refactor the stale preconditioner when the last PCG solve needed more than this.
+constexpr int kStaleRefactorIterations = 40;
+
+}  // namespace
+
+double ResidualNorms::relative() const {
+  const double denom = std::max({f_ext, f_int, h_lambda, reference});
+  if (denom == 0) return residual == 0 ? 0 : INFINITY;
+  return residual / denom;
+}
+
+void apply_prescribed(const Model& m, State& st, double s) {
+  st.load_scale = s;
+  for (const PrescribedGroup& g : m.prescribed) {
+    const Eigen::Matrix3d rot =
+        g.has_rotation ? Eigen::AngleAxisd(s * g.angle_rad, Eigen::Vector3d(g.axis[0], g.axis[1], g.axis[2]))
+                             .toRotationMatrix()
+                       : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d c(g.center[0], g.center[1], g.center[2]);
+    const Eigen::Vector3d d(g.displacement[0], g.displacement[1], g.displacement[2]);
+    const Eigen::Matrix3d rot_minus_i = rot - Eigen::Matrix3d::Identity();
+    for (int32_t n : g.nodes) {
+      // u = c + R (X + s d - c) - X, formed as (R - I)(X - c) + s R d for precision
+      const Eigen::Vector3d x0 = Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * n]);
+      const Eigen::Vector3d u = rot_minus_i * (x0 - c) + s * (rot * d);
+      for (int a = 0; a < 3; ++a)
+        if (g.axes[a]) st.u[3 * n + a] = u[a];
+    }
+  }
+}
+
+void rotations(const Model& m, State& st) {
+  if (m.scene.formulation == Formulation::Linear) return;
+  ScopedTimer t{st.times.rotations, st.times.n_rotations};
+  kernels::compute_rotations(m.elements(), m.scene.method, st.u.data(), st.rot.data());
+}
+
+ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
+  ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
+  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  const bool assemble = tangent && !m.pattern.colptr.empty();
+  kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
+                                   rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
+                                   int64_t(st.values.size()));
+  ResidualNorms r;
+  const double s = st.load_scale;
+  for (int32_t i = 0; i < m.n_free; ++i) {
+    const int32_t d = m.free_dofs[i];
+    st.residual[i] = s * m.f_ext[d] - st.force[d];
+  }
+  r.residual = norm(st.residual.data(), st.residual.size());
+  r.f_ext = s * norm(m.f_ext.data(), m.f_ext.size());
+  r.f_int = norm(st.force.data(), st.force.size());
+  r.reference = st.residual_reference;
+  if (!std::isfinite(r.residual) || !std::isfinite(r.f_int))
+    throw SolveError("internal forces are not finite (NaN or inf): the step diverged");
+  return r;
+}
+
+void factorize(const Model& m, State& st) {
+  ScopedTimer t{st.times.factorize, st.times.n_factorize};
+  TENDRIL_CHECK(st.factor, "factorize called on a model without a Cholesky factor");
+  st.factor_valid = st.factor->factorize(solvers::SymCsc{&m.pattern, st.values.data()});
+  if (!st.factor_valid) {
+    const int32_t col = st.factor->failed_column();
+    const int32_t dof = col >= 0 && col < m.n_free ? m.free_dofs[col] : -1;
+    throw SolveError("the tangent stiffness is not positive definite (Cholesky failed at free DOF " +
+                     std::to_string(col) + (dof >= 0 ? ", node " + std::to_string(dof / 3) + " axis " +
+                                                           std::string(1, "xyz"[dof % 3])
+                                                     : std::string()) +
+                     "): the body is not fixed enough to prevent a rigid motion, or elements are inverted");
+  }
+}
+
+int free_motion(const Model& m, State& st) {
+  if (direct(m)) {
+    ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
+    st.factor->solve(st.residual.data(), st.dx.data(), 1);
+    return 0;
+  }
+  if (stale_factor_pcg(m) && (!st.factor_valid || st.last_pcg_iterations > kStaleRefactorIterations))
+    factorize(m, st);
+  ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
+  solvers::PcgOptions opt;
+  opt.rel_tolerance = m.scene.solver.pcg_tolerance;
+  opt.max_iterations = m.scene.solver.pcg_max_iterations;
+  std::fill(st.dx.begin(), st.dx.end(), 0.0);
+  solvers::PcgResult res;
+  if (stale_factor_pcg(m)) {
+    if (!st.csc_operator) st.csc_operator = std::make_unique<solvers::SymCscOperator>(m.pattern);
+    st.csc_operator->set_values(st.values.data());
+    solvers::CholeskyPreconditioner pre(st.factor.get());
+    res = solvers::pcg_solve(*st.csc_operator, pre, st.residual.data(), st.dx.data(), opt, st.pcg);
+  } else {
+    const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+    kernels::tangent_diagonal(m.elements(), m.coloring, rot, m.n_nodes, st.full_a.data());
+    for (int32_t i = 0; i < m.n_free; ++i) st.diag[i] = st.full_a[m.free_dofs[i]];
+    st.jacobi->set_diagonal(st.diag.data(), m.n_free);
+    res = solvers::pcg_solve(ElementTangentOperator(m, st), *st.jacobi, st.residual.data(), st.dx.data(), opt, st.pcg);
+  }
+  st.last_pcg_iterations = res.iterations;
+  st.times.linear_iterations += res.iterations;
+  if (!res.converged)
+    throw SolveError("PCG did not converge (" + std::to_string(res.iterations) + " iterations, relative residual " +
+                     std::to_string(res.rel_residual) +
+                     "): the tangent may be singular (an under-constrained body) or the tolerance too tight");
+  return res.iterations;
+}
+
+}  // namespace tendril::step

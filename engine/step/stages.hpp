@@ -1,0 +1,56 @@
+#pragma once
+// The named stages of one step (ARCHITECTURE.md). Each takes the const Model and the State
+// it updates; none allocates once the State is warmed up. Tasks (engine/tasks/) compose them.
+//   rotations        element rotations from x (polar or large; identity when linear)
+//   internal_forces  F(x), residual F_ext - F(x) on the free DOFs, and the tangent values
+//   factorize        numeric Cholesky of the tangent (the symbolic one lives in the Model)
+//   free_motion      one linear solve dx = K^-1 (F_ext - F(x)) with lambda_a = 0
+// constraints, compliance, qp and correction join when actuators do (engine/constraints/).
+#include <cstdint>
+
+namespace tendril {
+struct Model;
+struct State;
+}
+
+namespace tendril::step {
+
+/// Wall-clock seconds and call counts per stage, accumulated in a State.
+struct StageTimes {
+  double rotations = 0, internal_forces = 0, factorize = 0, free_motion = 0;
+  int64_t n_rotations = 0, n_internal_forces = 0, n_factorize = 0, n_free_motion = 0;
+  int64_t linear_iterations = 0;  ///< PCG iterations summed over free_motion calls
+};
+
+/// Norms of the force balance at the current x (all over the DOFs named).
+struct ResidualNorms {
+  double residual = 0;  ///< ||F_ext - F(x) + H^T lambda|| over the free DOFs
+  double f_ext = 0;     ///< ||F_ext|| over all DOFs
+  double f_int = 0;     ///< ||F(x)|| over all DOFs (support reactions included)
+  double h_lambda = 0;  ///< ||H^T lambda|| (0 until constraints exist)
+  double reference = 0; ///< ||F(x)|| right after prescribed motion was applied (State::residual_reference)
+  /// residual / max(f_ext, f_int, h_lambda, reference), the convergence measure; 0 when all
+  /// vanish. `reference` only matters when a prescribed motion ends stress-free (a rigid
+  /// motion), where the other three vanish together with the residual.
+  double relative() const;
+};
+
+/// Sets the fixed and prescribed DOFs of x to their targets at load scale s.
+void apply_prescribed(const Model& m, State& st, double s);
+
+/// Stage rotations.
+void rotations(const Model& m, State& st);
+
+/// Stage internal_forces: F(x) into st.force, st.residual = s F_ext - F(x) on free DOFs,
+/// and the tangent values when `tangent` (always when a direct or stale-factor solve needs it).
+ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
+
+/// Stage factorize. Throws SolveError naming the likely cause when the tangent is singular
+/// or indefinite (an unfixed or under-constrained body).
+void factorize(const Model& m, State& st);
+
+/// Stage free_motion: st.dx = K^-1 st.residual (CHOLMOD, or PCG with Jacobi or the stale
+/// factor). Returns the number of PCG iterations (0 for a direct solve).
+int free_motion(const Model& m, State& st);
+
+}  // namespace tendril::step

@@ -1,0 +1,149 @@
+#include "engine/tasks/static_task.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "kernels/assemble.hpp"
+
+namespace tendril {
+
+namespace {
+
+double free_norm(const Model& m, const std::vector<double>& v) {
+  double s = 0;
+  for (double a : v) s += a * a;
+  return std::sqrt(s);
+}
+
+double displacement_norm(const Model& m, const State& st) {
+  double s = 0;
+  for (int32_t i = 0; i < m.n_free; ++i) {
+    const double u = st.u[m.free_dofs[i]];
+    s += u * u;
+  }
+  return std::sqrt(s);
+}
+
+// u_free = base + alpha dx.
+void update_displacements(const Model& m, State& st, const std::vector<double>& base, double alpha) {
+  for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = base[m.free_dofs[i]] + alpha * st.dx[i];
+}
+
+step::ResidualNorms evaluate(const Model& m, State& st, bool tangent) {
+  step::rotations(m, st);
+  return step::internal_forces(m, st, tangent);
+}
+
+// Applies the prescribed motion at scale s and records the force it causes as the residual's
+// fallback scale (see ResidualNorms::reference).
+step::ResidualNorms apply_load_scale(const Model& m, State& st, double s) {
+  step::apply_prescribed(m, st, s);
+  step::ResidualNorms norms = evaluate(m, st, true);
+  if (m.has_nonzero_prescribed) st.residual_reference = std::max(st.residual_reference, norms.f_int);
+  norms.reference = st.residual_reference;
+  return norms;
+}
+
+bool needs_factor(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
+
+double finish(const Model& m, State& st, StaticResult& r) {
+  r.norms = evaluate(m, st, false);
+  r.residual = r.norms.relative();
+  r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
+                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+  return r.residual;
+}
+
+void solve_steps(const Model& m, State& st, StaticResult& r) {
+  const int n = std::max(1, m.scene.steps);
+  for (int k = 1; k <= n; ++k) {
+    const step::ResidualNorms norms = apply_load_scale(m, st, double(k) / n);
+    if (needs_factor(m)) step::factorize(m, st);
+    NewtonRecord rec;
+    rec.increment = k;
+    rec.residual = norms.relative();
+    rec.linear_iterations = step::free_motion(m, st);
+    for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i];
+    rec.increment_norm = free_norm(m, st.dx) / std::max(displacement_norm(m, st), 1e-300);
+    r.history.push_back(rec);
+    ++r.iterations;
+  }
+  finish(m, st, r);
+  r.converged = r.residual <= m.scene.solver.tolerance;
+  r.status = r.converged ? "steps completed, equilibrium within tolerance"
+                         : "steps completed (one linearization per step; not iterated to equilibrium)";
+}
+
+void solve_converged(const Model& m, State& st, StaticResult& r) {
+  const SolverDef& sol = m.scene.solver;
+  const int n_inc = std::max(1, sol.load_increments);
+  for (int inc = 1; inc <= n_inc; ++inc) {
+    double last_increment = INFINITY;
+    bool done = false;
+    for (int it = 0; it <= sol.max_iterations; ++it) {
+      const step::ResidualNorms norms = it == 0 ? apply_load_scale(m, st, double(inc) / n_inc) : evaluate(m, st, true);
+      const double rel = norms.relative();
+      if (rel <= sol.tolerance && (it == 0 || last_increment <= sol.increment_tolerance)) {
+        done = true;
+        break;
+      }
+      if (it == sol.max_iterations) break;
+      if (needs_factor(m)) step::factorize(m, st);
+      NewtonRecord rec;
+      rec.increment = inc;
+      rec.iteration = it;
+      rec.residual = rel;
+      rec.linear_iterations = step::free_motion(m, st);
+      // Backtracking line search on the residual norm (the corotational tangent is inexact).
+      std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
+      double alpha = 1, best_alpha = 1, best_rel = INFINITY;
+      for (int ls = 0; ls < 8; ++ls) {
+        update_displacements(m, st, st.u_base, alpha);
+        const double trial = evaluate(m, st, false).relative();
+        if (trial < best_rel) {
+          best_rel = trial;
+          best_alpha = alpha;
+        }
+        if (trial <= (1 - 1e-4 * alpha) * rel || rel <= sol.tolerance) break;
+        alpha *= 0.5;
+      }
+      if (alpha != best_alpha) update_displacements(m, st, st.u_base, best_alpha);
+      rec.step_length = best_alpha;
+      last_increment = best_alpha * free_norm(m, st.dx) /
+                       std::max(displacement_norm(m, st), 1e-12 * m.length_scale);
+      rec.increment_norm = last_increment;
+      r.history.push_back(rec);
+      ++r.iterations;
+    }
+    if (!done) {
+      finish(m, st, r);
+      r.converged = false;
+      r.status = "Newton did not converge in " + std::to_string(sol.max_iterations) + " iterations (load increment " +
+                 std::to_string(inc) + " of " + std::to_string(n_inc) + ", relative residual " +
+                 std::to_string(r.residual) + ")";
+      return;
+    }
+  }
+  finish(m, st, r);
+  r.converged = true;
+  r.status = "converged";
+}
+
+}  // namespace
+
+StaticResult solve_static(const Model& m, State& st) {
+  st.check_compatible(m);
+  st.residual_reference = 0;
+  StaticResult r;
+  if (m.scene.mode == StaticMode::Steps)
+    solve_steps(m, st, r);
+  else
+    solve_converged(m, st, r);
+  return r;
+}
+
+}  // namespace tendril

@@ -1,0 +1,30 @@
+#pragma once
+// Scene definitions built in code for the engine tests (no files needed).
+#include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+
+namespace tendril::test {
+
+/// A cantilever along x, clamped at x = 0: length l, square section h, cells (n, m, m).
+inline SceneDef cantilever_scene(double l, double h, double young, double poisson) {
+  SceneDef s;
+  s.path = "cantilever (test)";
+  s.material.young = young;
+  s.material.poisson = poisson;
+  FixedDef clamp;
+  clamp.select.kind = Selector::Kind::Box;
+  clamp.select.box = {-1e-9 * l, -h, -h, 1e-9 * l, 2 * h, 2 * h};
+  clamp.select.where = "fixed[0]";
+  s.fixed.push_back(clamp);
+  return s;
+}
+
+/// Adds a uniform body load (force per volume q_vol in -z) as gravity on a density of 1.
+inline void add_body_load(SceneDef& s, double force_per_volume) {
+  s.material.mass_density = 1.0;
+  s.gravity = {0, 0, -force_per_volume};
+}
+
+}  // namespace tendril::test

@@ -1,0 +1,141 @@
+// The command-line tool end to end: outputs of `tendril run`, and bad input turned into a
+// clear message naming the file, line or field, with a non-zero exit.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/output/write_msh.hpp"
+#include "support/test_support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliResult {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+CliResult run_cli(const std::string& args) {
+  const fs::path log = tendril::test::temp_dir("cli-log") / "log.txt";
+  const std::string cmd = std::string(TENDRIL_CLI) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+// A folder with a small box mesh and a scene whose `extra` lines are appended.
+fs::path make_scene(const std::string& tag, const std::string& body) {
+  const fs::path dir = tendril::test::temp_dir(tag);
+  tendril::write_msh22((dir / "box.msh").string(), tendril::box_mesh({4, 1, 1}, {8, 2, 2}));
+  tendril::test::write_text(dir / "scene.yaml", body);
+  return dir;
+}
+
+const char* kGood =
+    "mesh: box.msh\n"
+    "material: {youngModulus: 1000, poissonRatio: 0.3, massDensity: 1}\n"
+    "gravity: [0, 0, -1]\n"
+    "fixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\n";
+
+}  // namespace
+
+TEST(Cli, RunWritesResults) {
+  const fs::path dir = make_scene("cli-good", kGood);
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream j(dir / "out" / "result.json");
+  const nlohmann::json result = nlohmann::json::parse(j);
+  EXPECT_TRUE(result["converged"].get<bool>());
+  EXPECT_LT(result["residual"]["relative"].get<double>(), 1e-10);
+  EXPECT_EQ(result["counts"]["nodes"].get<int>(), 9 * 3 * 3);
+  EXPECT_TRUE(result["timings_seconds"].contains("factorize"));
+  std::ifstream csv(dir / "out" / "displacements.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "node,ux,uy,uz");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 81);
+  EXPECT_TRUE(fs::exists(dir / "out" / "deformed.vtu"));
+}
+
+TEST(Cli, HelpExplainsEverySubcommand) {
+  for (const char* args : {"--help", "run --help", "mesh box --help"}) {
+    const CliResult r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 0) << args;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << args << "\n" << r.output;
+  }
+}
+
+TEST(Cli, MeshBoxWritesAReadableMesh) {
+  const fs::path dir = tendril::test::temp_dir("cli-mesh");
+  const CliResult r = run_cli("mesh box --size 2 1 1 --cells 4 2 2 --out " + (dir / "b.msh").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("45 nodes, 96 tetrahedra"), std::string::npos) << r.output;
+}
+
+// Each bad input: exit code 1 (bad input) or 3 (solve failure) and a message naming the cause.
+struct BadCase {
+  const char* name;
+  std::string scene;
+  int exit_code;
+  const char* message;
+};
+
+class CliBadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadInput, ClearErrorAndNonZeroExit) {
+  const BadCase& c = GetParam();
+  const fs::path dir = make_scene(std::string("cli-bad-") + c.name, c.scene);
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
+  EXPECT_NE(r.output.find(c.message), std::string::npos) << "expected '" << c.message << "' in:\n" << r.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenes, CliBadInput,
+    ::testing::Values(
+        BadCase{"unfixed", "mesh: box.msh\nmaterial: {youngModulus: 1000, poissonRatio: 0.3}\n", 1, "unfixed body"},
+        BadCase{"nan_modulus",
+                "mesh: box.msh\nmaterial: {youngModulus: .nan, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n", 1,
+                "scene.yaml:2: material.youngModulus: must be a finite number"},
+        BadCase{"negative_modulus",
+                "mesh: box.msh\nmaterial: {youngModulus: -5, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n", 1,
+                "material.youngModulus: must be positive"},
+        BadCase{"poisson_half",
+                "mesh: box.msh\nmaterial: {youngModulus: 5, poissonRatio: 0.5}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n", 1,
+                "material.poissonRatio: must lie in (-1, 0.5)"},
+        BadCase{"empty_box",
+                "mesh: box.msh\nmaterial: {youngModulus: 5, poissonRatio: 0.3}\nfixed: [{box: [10,10,10,11,11,11]}]\n",
+                1, "scene.yaml:3: fixed[0]: selects no node"},
+        BadCase{"missing_mesh",
+                "mesh: nowhere.msh\nmaterial: {youngModulus: 5, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n",
+                1, "mesh file not found"},
+        BadCase{"unknown_key", std::string(kGood) + "youngModulus: 3\n", 1, "scene.yaml:5: youngModulus: unknown key"},
+        BadCase{"box_min_above_max",
+                "mesh: box.msh\nmaterial: {youngModulus: 5, poissonRatio: 0.3}\nfixed: [{box: [1,-1,-1,0,2,2]}]\n", 1,
+                "min above max"},
+        BadCase{"yaml_syntax", "mesh: box.msh\nmaterial: {youngModulus: 5\n", 1, "YAML syntax error"},
+        BadCase{"newton_fails",
+                "mesh: box.msh\nmaterial: {youngModulus: 1, poissonRatio: 0.3, massDensity: 1}\n"
+                "gravity: [0, 0, -1]\nfixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\nsolver: {maxIterations: 2}\n",
+                3, "Newton did not converge in 2 iterations"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Cli, MeshWithNoTetrahedraIsAnError) {
+  const fs::path dir = make_scene("cli-notets", kGood);
+  tendril::test::write_text(dir / "box.msh",
+                            "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n"
+                            "$Elements\n1\n1 2 2 0 0 1 2 3\n$EndElements\n");
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("box.msh"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no 4-node tetrahedra"), std::string::npos) << r.output;
+}
