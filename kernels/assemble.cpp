@@ -38,18 +38,21 @@ inline Mat3 load_rotation(const double* rot, int32_t e) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rot + 9 * e);
 }
 
-// Runs body(e) over every element, color by color, in parallel within a color.
+// Runs body(e) over every element: color by color, the blocks of a color in parallel, the
+// elements of a block in order.
 template <class Body>
 void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body& body) {
   const bool serial = n_tets < kSerialBelow;
+  auto run_block = [&](int32_t blk) {
+    for (int32_t e = colors.block_begin[blk]; e < colors.block_begin[blk + 1]; ++e) body(e);
+  };
   for (int32_t c = 0; c < colors.n_colors(); ++c) {
-    const int32_t* ids = colors.order.data();
-    const int32_t b = colors.offsets[c], end = colors.offsets[c + 1];
+    const int32_t b = colors.color_offsets[c], end = colors.color_offsets[c + 1];
     if (serial) {
-      for (int32_t k = b; k < end; ++k) body(ids[k]);
+      for (int32_t k = b; k < end; ++k) run_block(colors.blocks[k]);
     } else {
-      tbb::parallel_for(tbb::blocked_range<int32_t>(b, end, kGrain), [&](const auto& r) {
-        for (int32_t k = r.begin(); k < r.end(); ++k) body(ids[k]);
+      tbb::parallel_for(tbb::blocked_range<int32_t>(b, end, 1), [&](const auto& r) {
+        for (int32_t k = r.begin(); k < r.end(); ++k) run_block(colors.blocks[k]);
       });
     }
   }

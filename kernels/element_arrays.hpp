@@ -20,16 +20,20 @@ struct ElementArrays {
   const double* rest_frame_t = nullptr;   ///< n_tets x 9, edge frame of the rest shape, transposed (method large)
 };
 
-/// Elements grouped into colors such that no two elements of a color share a node:
-/// a color's elements can scatter in parallel without races, and every matrix or vector
-/// entry receives its contributions in the same (color) order whatever the thread count.
+/// Elements cut into blocks of consecutive ids, and the blocks colored so that no two blocks
+/// of one color share a node. Blocks of a color scatter in parallel without races; inside a
+/// block the elements run in order, so with spatially sorted elements (the Model sorts them)
+/// the writes stay in cache. Every matrix or vector entry receives its contributions in the
+/// same (color, block, element) order whatever the thread count.
 struct ElementColoring {
-  std::vector<int32_t> offsets;  ///< n_colors + 1, into order
-  std::vector<int32_t> order;    ///< n_tets, element ids grouped by color, ascending within a color
-  int32_t n_colors() const { return offsets.empty() ? 0 : int32_t(offsets.size()) - 1; }
+  std::vector<int32_t> block_begin;    ///< n_blocks + 1: block b is elements [block_begin[b], block_begin[b+1])
+  std::vector<int32_t> color_offsets;  ///< n_colors + 1, into blocks
+  std::vector<int32_t> blocks;         ///< n_blocks, block ids grouped by color, ascending within a color
+  int32_t n_colors() const { return color_offsets.empty() ? 0 : int32_t(color_offsets.size()) - 1; }
+  int32_t n_blocks() const { return int32_t(blocks.size()); }
 };
 
-/// Greedy coloring of the elements in id order (deterministic).
-ElementColoring color_elements(int32_t n_nodes, const int32_t* tets, int32_t n_tets);
+/// Deterministic greedy coloring of blocks of `block_size` consecutive elements.
+ElementColoring color_elements(int32_t n_nodes, const int32_t* tets, int32_t n_tets, int32_t block_size = 128);
 
 }  // namespace tendril::kernels

@@ -99,5 +99,11 @@ std::string blas_description();
 /// Sets the BLAS thread count (1 inside TBB workers to avoid oversubscribing the cores);
 /// a no-op for a BLAS without a known thread-count entry point.
 void set_blas_threads(int n);
+/// Enables or disables OpenMP parallel regions process-wide (omp_set_max_active_levels; a
+/// no-op without an OpenMP runtime). Debian's CHOLMOD opens a 4-thread OpenMP team, fixed at
+/// its compile time, in every supernodal factorization: disabled, small and mid-size
+/// supernodal factorizations run 2-3x faster on 2 cores and TBB workers are not
+/// oversubscribed (bench/bench_cholesky.cpp). Tendril itself uses TBB, not OpenMP.
+void set_cholmod_openmp(bool enabled);
 
 }  // namespace tendril::solvers

@@ -21,7 +21,7 @@ struct SymCsc {
 };
 
 /// Throws std::invalid_argument unless the pattern is a well-formed sorted upper-triangle CSC
-/// (every diagonal entry present is not required).
+/// (diagonal entries may be absent).
 void validate_pattern(const CscPattern& pattern);
 
 /// y = A x for the symmetric matrix stored as its upper triangle (serial reference).

@@ -1,4 +1,4 @@
-// Invariant: no two elements of one color share a node, and every element has one color.
+// Invariant: no two blocks of one color share a node, and every element is in one block.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,19 +19,24 @@ TEST(ColorElements, ColorsShareNoNode) {
     while (s.size() < 4) s.insert(pick(rng));
     tets.insert(tets.end(), s.begin(), s.end());
   }
-  const ElementColoring c = color_elements(n_nodes, tets.data(), n_tets);
-  ASSERT_EQ(int(c.order.size()), n_tets);
-  std::vector<int32_t> sorted = c.order;
-  std::sort(sorted.begin(), sorted.end());
-  for (int e = 0; e < n_tets; ++e) ASSERT_EQ(sorted[e], e);
-  for (int col = 0; col < c.n_colors(); ++col) {
-    std::vector<char> seen(n_nodes, 0);
-    for (int k = c.offsets[col]; k < c.offsets[col + 1]; ++k)
-      for (int i = 0; i < 4; ++i) {
-        const int n = tets[4 * c.order[k] + i];
-        EXPECT_FALSE(seen[n]) << "color " << col << " node " << n;
-        seen[n] = 1;
+  for (int block : {1, 7, 128}) {
+    const ElementColoring c = color_elements(n_nodes, tets.data(), n_tets, block);
+    std::vector<int> seen_block(c.n_blocks(), 0);
+    for (int b : c.blocks) ++seen_block[b];
+    for (int b = 0; b < c.n_blocks(); ++b) ASSERT_EQ(seen_block[b], 1);
+    ASSERT_EQ(c.block_begin.back(), n_tets);
+    for (int col = 0; col < c.n_colors(); ++col) {
+      std::vector<int> owner(n_nodes, -1);
+      for (int k = c.color_offsets[col]; k < c.color_offsets[col + 1]; ++k) {
+        const int b = c.blocks[k];
+        for (int e = c.block_begin[b]; e < c.block_begin[b + 1]; ++e)
+          for (int i = 0; i < 4; ++i) {
+            const int n = tets[4 * e + i];
+            EXPECT_TRUE(owner[n] == -1 || owner[n] == b) << "color " << col << " node " << n;
+            owner[n] = b;
+          }
       }
+    }
+    if (block == 1) EXPECT_GT(c.n_colors(), 64);  // random connectivity needs many colors
   }
-  EXPECT_GT(c.n_colors(), 64);  // random connectivity forces more than one 64-color band
 }
