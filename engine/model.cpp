@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 #include <spdlog/spdlog.h>
 
@@ -29,6 +30,44 @@ void place_mesh(const TransformDef& t, std::vector<double>& nodes) {
     Eigen::Map<Eigen::Vector3d> p(nodes.data() + 3 * n);
     p = rot * (t.scale * p) + tr;
   }
+}
+
+// Sorts the elements along a Morton curve of their centroids (stable, deterministic).
+void sort_elements_spatially(Model& m) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+  for (int32_t n = 0; n < m.n_nodes; ++n) {
+    const Eigen::Vector3d p = Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * n]);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3d scale = ((hi - lo).array().max(1e-300)).inverse().matrix() * double((1 << 21) - 1);
+  auto spread = [](uint64_t v) {  // 21 bits -> every third of 63 bits
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  std::vector<std::pair<uint64_t, int32_t>> key(m.n_tets);
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) c += 0.25 * Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * m.tets[4 * e + k]]);
+    const Eigen::Vector3d q = (c - lo).cwiseProduct(scale);
+    key[e] = {spread(uint64_t(q.x())) | spread(uint64_t(q.y())) << 1 | spread(uint64_t(q.z())) << 2, e};
+  }
+  std::sort(key.begin(), key.end());
+  std::vector<int32_t> tets(m.tets.size()), region(m.n_tets);
+  m.element_file_id.resize(m.n_tets);
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    const int32_t f = key[e].second;
+    m.element_file_id[e] = f;
+    std::copy_n(&m.tets[4 * f], 4, &tets[4 * e]);
+    region[e] = m.region[f];
+  }
+  m.tets = std::move(tets);
+  m.region = std::move(region);
 }
 
 void compute_element_data(Model& m) {
@@ -223,6 +262,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>> p(m->rest.data(), 3, m->n_nodes);
   m->length_scale = (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).norm();
 
+  sort_elements_spatially(*m);
   compute_element_data(*m);
   assign_materials(*m, scene);
   m->coloring = kernels::color_elements(m->n_nodes, m->tets.data(), m->n_tets);
@@ -231,6 +271,10 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   const bool matrix_free = scene.solver.linear == LinearSolverKind::Pcg &&
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
   if (!matrix_free) build_pattern(*m);
+  if (m->uses_cholesky()) {
+    static std::once_flag once;  // CHOLMOD's OpenMP team would fight TBB for the cores
+    std::call_once(once, [] { solvers::set_cholmod_openmp(false); });
+  }
   if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, cholesky_options(scene.solver));
   return m;
 }

@@ -32,6 +32,8 @@ struct Model {
   std::vector<double> rest;      ///< n_nodes x 3, rest positions X
   std::vector<int32_t> tets;     ///< n_tets x 4, positively oriented
   std::vector<int32_t> region;   ///< n_tets, region tags from the mesh file
+  std::vector<int32_t> element_file_id;  ///< n_tets: the element's index in the mesh file. Elements are
+                                         ///< stored in spatial (Morton) order so that assembly stays in cache
   int32_t n_reoriented = 0;      ///< inverted tetrahedra reoriented at load
 
   // ---- element data (precomputed once) ----

@@ -121,6 +121,15 @@ void write_displacements_csv(const std::string& path, const Model& m, const Stat
 }
 
 void write_deformed_vtu(const std::string& path, const Model& m, const State& st) {
+  // cells are written in the mesh file's order, so cell data lines up with the input file
+  auto to_file_order = [&](const std::vector<double>& internal, int comps) {
+    std::vector<double> out(internal.size());
+    for (int32_t e = 0; e < m.n_tets; ++e)
+      std::copy_n(&internal[std::size_t(comps) * e], comps, &out[std::size_t(comps) * m.element_file_id[e]]);
+    return out;
+  };
+  std::vector<int32_t> tets(m.tets.size());
+  for (int32_t e = 0; e < m.n_tets; ++e) std::copy_n(&m.tets[4 * e], 4, &tets[4 * std::size_t(m.element_file_id[e])]);
   std::vector<VtuField> fields;
   VtuField u{"displacement", 3, false, {}};
   u.values = st.u;
@@ -135,11 +144,12 @@ void write_deformed_vtu(const std::string& path, const Model& m, const State& st
                                     (s[2] - s[0]) * (s[2] - s[0])) +
                              3 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5]));
   }
+  vm.values = to_file_order(vm.values, 1);
   fields.push_back(std::move(vm));
-  fields.push_back({"stress", 6, true, std::move(stress)});
-  fields.push_back({"strain", 6, true, std::move(strain)});
-  fields.push_back({"region", 1, true, std::vector<double>(m.region.begin(), m.region.end())});
-  write_vtu(path, st.positions(), m.tets, fields);
+  fields.push_back({"stress", 6, true, to_file_order(stress, 6)});
+  fields.push_back({"strain", 6, true, to_file_order(strain, 6)});
+  fields.push_back({"region", 1, true, to_file_order(std::vector<double>(m.region.begin(), m.region.end()), 1)});
+  write_vtu(path, st.positions(), tets, fields);
 }
 
 }  // namespace tendril
