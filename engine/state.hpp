@@ -37,6 +37,7 @@ struct State {
   std::unique_ptr<solvers::JacobiPreconditioner> jacobi;
   std::unique_ptr<solvers::SymCscOperator> csc_operator;  ///< assembled product (stale-factor PCG)
   int last_pcg_iterations = 0;    ///< drives the refactorization of a stale preconditioner
+  double pcg_absolute_target = 0; ///< inexact Newton: PCG may stop once ||r|| is below this
 
   step::StageTimes times;         ///< accumulated per-stage timings
 

@@ -310,6 +310,9 @@ bool CholeskyFactor::factorize(const SymCsc& a) {
 
 int32_t CholeskyFactor::failed_column() const { return impl_->failed; }
 bool CholeskyFactor::valid() const { return impl_->valid; }
+double CholeskyFactor::rcond() const {
+  return impl_->valid ? cholmod_rcond(impl_->factor, const_cast<cholmod_common*>(&impl_->common.c)) : 0.0;
+}
 
 void CholeskyFactor::solve(const double* b, double* x, int nrhs) const {
   const Impl& m = *impl_;

@@ -71,6 +71,9 @@ class CholeskyFactor {
   int32_t failed_column() const;
   /// True after a successful factorize.
   bool valid() const;
+  /// CHOLMOD's cheap reciprocal condition estimate (min/max of diag(L))^2 of a valid factor:
+  /// near machine epsilon means numerically singular even when the factorization succeeded.
+  double rcond() const;
 
   /// X = A^-1 B for nrhs right-hand sides, column-major n x nrhs (b and x may alias).
   void solve(const double* b, double* x, int nrhs = 1) const;

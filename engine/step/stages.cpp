@@ -120,6 +120,14 @@ void factorize(const Model& m, State& st) {
   ScopedTimer t{st.times.factorize, st.times.n_factorize};
   TENDRIL_CHECK(st.factor, "factorize called on a model without a Cholesky factor");
   st.factor_valid = st.factor->factorize(solvers::SymCsc{&m.pattern, st.values.data()});
+  // Roundoff can let a semi-definite tangent (a body free to slide) factor with tiny pivots.
+  constexpr double kSingularRcond = 1e-15;
+  if (st.factor_valid && !(st.factor->rcond() > kSingularRcond)) {
+    st.factor_valid = false;
+    throw SolveError("the tangent stiffness is numerically singular (reciprocal condition estimate " +
+                     std::to_string(st.factor->rcond()) +
+                     "): the body is not fixed enough to prevent a rigid motion (check `fixed:` and its axes)");
+  }
   if (!st.factor_valid) {
     const int32_t col = st.factor->failed_column();
     const int32_t dof = col >= 0 && col < m.n_free ? m.free_dofs[col] : -1;
@@ -142,6 +150,9 @@ int free_motion(const Model& m, State& st) {
   ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
   solvers::PcgOptions opt;
   opt.rel_tolerance = m.scene.solver.pcg_tolerance;
+  const double b_norm = norm(st.residual.data(), st.residual.size());
+  if (st.pcg_absolute_target > 0 && b_norm > 0)
+    opt.rel_tolerance = std::max(opt.rel_tolerance, std::min(0.5, st.pcg_absolute_target / b_norm));
   opt.max_iterations = m.scene.solver.pcg_max_iterations;
   std::fill(st.dx.begin(), st.dx.end(), 0.0);
   solvers::PcgResult res;

@@ -50,7 +50,9 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
 void factorize(const Model& m, State& st);
 
 /// Stage free_motion: st.dx = K^-1 st.residual (CHOLMOD, or PCG with Jacobi or the stale
-/// factor). Returns the number of PCG iterations (0 for a direct solve).
+/// factor). PCG stops at solver.pcgTolerance relative to the right-hand side, or earlier once
+/// the residual is below st.pcg_absolute_target (inexact Newton: no inner solve is made more
+/// accurate than the outer tolerance needs). Returns the PCG iterations (0 for a direct solve).
 int free_motion(const Model& m, State& st);
 
 }  // namespace tendril::step

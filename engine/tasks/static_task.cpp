@@ -93,6 +93,8 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       }
       if (it == sol.max_iterations) break;
       if (needs_factor(m)) step::factorize(m, st);
+      // the inner solve need not beat a tenth of the Newton tolerance in absolute terms
+      st.pcg_absolute_target = 0.1 * sol.tolerance * std::max({norms.f_ext, norms.f_int, norms.h_lambda, norms.reference});
       NewtonRecord rec;
       rec.increment = inc;
       rec.iteration = it;
@@ -138,6 +140,7 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
 StaticResult solve_static(const Model& m, State& st) {
   st.check_compatible(m);
   st.residual_reference = 0;
+  st.pcg_absolute_target = 0;
   StaticResult r;
   if (m.scene.mode == StaticMode::Steps)
     solve_steps(m, st, r);

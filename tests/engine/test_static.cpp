@@ -243,3 +243,145 @@ TEST(Static, UnderConstrainedBodiesFailClearly) {
     EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
   }
 }
+
+namespace {
+
+// A bar along x on rollers: x held on the x = 0 face, y on the y = 0 face, z on the z = 0
+// face (symmetry planes), so the stress is exactly uniaxial and linear elements reproduce
+// the affine solution.
+SceneDef roller_bar(double young, double poisson) {
+  SceneDef s;
+  s.path = "roller bar (test)";
+  s.material.young = young;
+  s.material.poisson = poisson;
+  for (int a = 0; a < 3; ++a) {
+    FixedDef f;
+    f.select.kind = Selector::Kind::Box;
+    f.select.box = {-1, -1, -1, 10, 10, 10};
+    f.select.box[3 + a] = 1e-9;
+    f.select.where = "roller";
+    f.axes = {a == 0, a == 1, a == 2};
+    s.fixed.push_back(f);
+  }
+  return s;
+}
+
+}  // namespace
+
+// Sum of the support reactions in x over the nodes of the x = 0 face.
+double reaction_x(const Model& m, const State& st) {
+  double r = 0;
+  for (int32_t n = 0; n < m.n_nodes; ++n)
+    if (m.rest[3 * n] < 1e-9) r += st.force[3 * n];
+  return r;
+}
+
+// Reference: uniaxial tension by a prescribed end displacement d on a roller bar: strain
+// d / L everywhere, lateral strain -nu d / L, axial force E A d / L. The affine solution is
+// exact for linear tetrahedra (tolerance 1e-9 relative), linear and corotational.
+TEST(Static, UniaxialBarUnderEndDisplacement) {
+  const double l = 4, w = 1, e = 200, nu = 0.25, d = 0.01;
+  const TetMesh mesh = box_mesh({l, w, w}, {8, 2, 2});
+  for (Formulation f : {Formulation::Linear, Formulation::Corotational}) {
+    SceneDef s = roller_bar(e, nu);
+    s.formulation = f;
+    FixedDef pull;
+    pull.select.kind = Selector::Kind::Box;
+    pull.select.box = {l - 1e-9, -1, -1, l + 1, 2, 2};
+    pull.select.where = "end";
+    pull.axes = {true, false, false};
+    pull.displacement = {d, 0, 0};
+    s.fixed.push_back(pull);
+    auto m = build_model(s, mesh);
+    State st = m->make_state();
+    ASSERT_TRUE(solve_static(*m, st).converged);
+    const double strain = d / l;
+    for (int32_t n = 0; n < m->n_nodes; ++n) {
+      EXPECT_NEAR(st.displacement(n, 0), strain * m->rest[3 * n], 1e-9 * d);
+      EXPECT_NEAR(st.displacement(n, 1), -nu * strain * m->rest[3 * n + 1], 1e-9 * d);
+      EXPECT_NEAR(st.displacement(n, 2), -nu * strain * m->rest[3 * n + 2], 1e-9 * d);
+    }
+    EXPECT_NEAR(reaction_x(*m, st), -e * w * w * strain, 1e-9 * e * strain);
+  }
+}
+
+// Reference: a total force on a box is split equally over its nodes and balanced by the
+// supports: the reactions sum to minus the applied force (1e-9 relative), also for
+// forcePerNode (force times the node count). Reactions are F(x) - F_ext at the held DOFs.
+TEST(Static, BoxLoadsAreBalancedBySupports) {
+  const double l = 4, w = 1;
+  const TetMesh mesh = box_mesh({l, w, w}, {8, 2, 2});
+  for (bool per_node : {false, true}) {
+    SceneDef s = roller_bar(200, 0.25);
+    LoadDef load;
+    load.select.kind = Selector::Kind::Box;
+    load.select.box = {l - 1e-9, -1, -1, l + 1, 2, 2};
+    load.select.where = "end";
+    load.per_node = per_node;
+    load.force = {0.5, 0, 0};
+    s.loads.push_back(load);
+    auto m = build_model(s, mesh);
+    State st = m->make_state();
+    ASSERT_TRUE(solve_static(*m, st).converged);
+    const double total = per_node ? 0.5 * 9 : 0.5;  // 3 x 3 end-face nodes
+    EXPECT_NEAR(reaction_x(*m, st), -total, 1e-9 * total);  // the support pulls back
+  }
+}
+
+// Reference: two materials in series on a roller bar pulled by a prescribed displacement d
+// (nu = 0, interface on an element face): the axial force is d / (L1 / E1 + L2 / E2) per unit
+// area, for the replacing override (`materials`) and the stacked one (`add`: E + (E2 - E)).
+TEST(Static, MaterialRegionsInSeries) {
+  const double l = 4, w = 1, e = 100, e2 = 300, nu = 0.0, d = 0.02;
+  const TetMesh mesh = box_mesh({l, w, w}, {8, 2, 2});
+  for (bool add : {false, true}) {
+    SceneDef s = roller_bar(e, nu);
+    s.formulation = Formulation::Linear;
+    MaterialRegionDef r;
+    r.select.kind = Selector::Kind::Box;
+    r.select.box = {l / 2, -1, -1, l + 1, 2, 2};  // the far half, by element centroid
+    r.select.where = "materials[0]";
+    r.young = add ? e2 - e : e2;
+    r.poisson = nu;
+    r.add = add;
+    s.materials.push_back(r);
+    FixedDef pull;
+    pull.select.kind = Selector::Kind::Box;
+    pull.select.box = {l - 1e-9, -1, -1, l + 1, 2, 2};
+    pull.select.where = "end";
+    pull.axes = {true, false, false};
+    pull.displacement = {d, 0, 0};
+    s.fixed.push_back(pull);
+    auto m = build_model(s, mesh);
+    State st = m->make_state();
+    ASSERT_TRUE(solve_static(*m, st).converged);
+    const double stress = d / (l / 2 / e + l / 2 / e2);
+    EXPECT_NEAR(reaction_x(*m, st), -stress * w * w, 1e-9 * stress);
+    for (int32_t n = 0; n < m->n_nodes; ++n)
+      if (std::abs(m->rest[3 * n] - l / 2) < 1e-9) EXPECT_NEAR(st.displacement(n, 0), stress / e * l / 2, 1e-9 * d);
+  }
+}
+
+// Invariant: the support reactions balance the weight, for both mass models (totalMass
+// spread per node, massDensity lumped per element), to 1e-9 relative.
+TEST(Static, ReactionsBalanceWeight) {
+  const TetMesh mesh = box_mesh({2, 1, 1}, {4, 2, 2});
+  for (bool total : {true, false}) {
+    SceneDef s = test::cantilever_scene(2, 1, 1000, 0.3);
+    if (total)
+      s.material.total_mass = 0.75;
+    else
+      s.material.mass_density = 0.375;  // volume 2: the same mass
+    s.gravity = {0, -2, -9.81};
+    auto m = build_model(s, mesh);
+    EXPECT_NEAR(m->total_mass, 0.75, 1e-12);
+    State st = m->make_state();
+    ASSERT_TRUE(solve_static(*m, st).converged);
+    double reaction[3] = {0, 0, 0};
+    for (int32_t n = 0; n < m->n_nodes; ++n)
+      for (int a = 0; a < 3; ++a)
+        if (m->free_index[3 * n + a] < 0) reaction[a] += st.force[3 * n + a] - m->f_ext[3 * n + a];
+    EXPECT_NEAR(reaction[1], -0.75 * -2, 1e-9 * 7.4);  // the supports carry the weight
+    EXPECT_NEAR(reaction[2], -0.75 * -9.81, 1e-9 * 7.4);
+  }
+}
