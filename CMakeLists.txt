@@ -51,6 +51,9 @@ endif()
 # ---- install and CMake package export (find_package(Tendril)) ----
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+foreach(part kernels solvers mesh_io engine warnings)
+  set_target_properties(tendril_${part} PROPERTIES EXPORT_NAME ${part})
+endforeach()
 install(TARGETS tendril_kernels tendril_solvers tendril_mesh_io tendril_engine tendril_warnings
         EXPORT TendrilTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

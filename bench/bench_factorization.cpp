@@ -88,6 +88,13 @@ void bench_cholmod(benchmark::State& bs, std::string mesh, std::string factor, s
   const std::vector<double> b = bench::gravity_rhs(m);
   std::vector<double> x(m.n_free);
   const solvers::SymCsc a{&m.pattern, st.values.data()};
+  // Untimed warm-up: the first factorize first-touches L (3 GB at 300k DOFs: seconds of page
+  // faults) and CHOLMOD's solve workspaces; a State refactorizes the same factor every step.
+  if (!st.factor->factorize(a)) {
+    bs.SkipWithError("tangent not positive definite");
+    return;
+  }
+  st.factor->solve(b.data(), x.data(), 1);
   double factor_s = 0, solve_s = 0;
   for (auto _ : bs) {
     const auto t0 = Clock::now();
@@ -128,6 +135,8 @@ void bench_eigen(benchmark::State& bs, std::string mesh) {
   ldlt.analyzePattern(k);
   const Eigen::Map<const Eigen::VectorXd> b(bv.data(), m.n_free);
   Eigen::VectorXd x(m.n_free);
+  ldlt.factorize(k);  // untimed warm-up, as for CHOLMOD
+  x = ldlt.solve(b);
   double factor_s = 0, solve_s = 0;
   for (auto _ : bs) {
     const auto t0 = Clock::now();

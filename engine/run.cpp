@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "engine/error.hpp"
+#include "engine/mesh_io/write_vtu.hpp"
 #include "engine/model.hpp"
 #include "engine/output/write_results.hpp"
 #include "engine/scene/scene_def.hpp"
@@ -27,19 +28,34 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   spdlog::info("{}: {} nodes, {} tetrahedra, {} free DOFs (model built in {:.3f} s)", scene_path, model->n_nodes,
                model->n_tets, model->n_free, t_build);
   State st = model->make_state();
-  const StaticResult r = solve_static(*model, st);
+  const std::filesystem::path dir(out_dir);
+  // steps mode: one .vtu per step and a .pvd series rewritten after each, so an interrupted
+  // run keeps every finished step
+  std::vector<std::pair<double, std::string>> series;
+  StepObserver observer;
+  if (scene.mode == StaticMode::Steps) {
+    std::filesystem::create_directories(dir / "steps");
+    observer = [&](int k, int n, const State& s) {
+      char name[64];
+      std::snprintf(name, sizeof name, "steps/step_%04d.vtu", k);
+      write_deformed_vtu((dir / name).string(), *model, s);
+      series.emplace_back(double(k) / n, name);
+      write_pvd((dir / "steps.pvd").string(), series);
+    };
+  }
+  const StaticResult r = solve_static(*model, st, observer);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   nlohmann::json j = static_result_json(*model, st, r, total);
   j["timings_seconds"]["model_build"] = t_build;
   j["blas"] = solvers::blas_description();
-  const std::filesystem::path dir(out_dir);
   write_displacements_csv((dir / "displacements.csv").string(), *model, st);
   write_deformed_vtu((dir / "deformed.vtu").string(), *model, st);
   write_file_atomic((dir / "result.json").string(), j.dump(2) + "\n");
 
   RunOutcome out;
   out.converged = r.converged;
+  out.completed = r.completed;
   out.status = r.status;
   out.iterations = r.iterations;
   out.residual = r.residual;

@@ -6,6 +6,7 @@ namespace tendril {
 
 struct RunOutcome {
   bool converged = false;
+  bool completed = false;  ///< false only when Newton failed in converged mode
   std::string status;
   int iterations = 0;
   double residual = 0;

@@ -22,3 +22,8 @@ if(TARGET test_engine)
   add_dependencies(test_engine tendril_cli)
   target_compile_definitions(test_engine PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
 endif()
+
+# The installed package works for another project (find_package(Tendril)).
+add_test(NAME InstallAndFindPackage
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstallAndFindPackage PROPERTIES TIMEOUT 300)

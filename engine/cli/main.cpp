@@ -22,7 +22,7 @@ enum ExitCode { kOk = 0, kBadInput = 1, kUsage = 2, kSolveFailed = 3, kInternal 
 
 int run_command(const std::string& scene, const std::string& out) {
   const tendril::RunOutcome r = tendril::run_scene(scene, out);
-  if (!r.converged) {
+  if (!r.completed) {
     spdlog::error("{}: {}", scene, r.status);
     return kSolveFailed;
   }

@@ -52,6 +52,7 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                            ? (m.scene.solver.preconditioner == PcgPreconditionerKind::Jacobi ? "pcg-jacobi" : "pcg-cholesky")
                            : "cholmod";
   j["converged"] = r.converged;
+  j["completed"] = r.completed;
   j["status"] = r.status;
   j["iterations"] = r.iterations;
   j["residual"] = {{"relative", r.residual},

@@ -58,7 +58,7 @@ double finish(const Model& m, State& st, StaticResult& r) {
   return r.residual;
 }
 
-void solve_steps(const Model& m, State& st, StaticResult& r) {
+void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver& observer) {
   const int n = std::max(1, m.scene.steps);
   for (int k = 1; k <= n; ++k) {
     const step::ResidualNorms norms = apply_load_scale(m, st, double(k) / n);
@@ -71,9 +71,14 @@ void solve_steps(const Model& m, State& st, StaticResult& r) {
     rec.increment_norm = free_norm(m, st.dx) / std::max(displacement_norm(m, st), 1e-300);
     r.history.push_back(rec);
     ++r.iterations;
+    if (observer) {
+      step::rotations(m, st);  // so the observer sees rotations (stresses) of the new shape
+      observer(k, n, st);
+    }
   }
   finish(m, st, r);
   r.converged = r.residual <= m.scene.solver.tolerance;
+  r.completed = true;
   r.status = r.converged ? "steps completed, equilibrium within tolerance"
                          : "steps completed (one linearization per step; not iterated to equilibrium)";
 }
@@ -131,19 +136,19 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
     }
   }
   finish(m, st, r);
-  r.converged = true;
+  r.converged = r.completed = true;
   r.status = "converged";
 }
 
 }  // namespace
 
-StaticResult solve_static(const Model& m, State& st) {
+StaticResult solve_static(const Model& m, State& st, const StepObserver& observer) {
   st.check_compatible(m);
   st.residual_reference = 0;
   st.pcg_absolute_target = 0;
   StaticResult r;
   if (m.scene.mode == StaticMode::Steps)
-    solve_steps(m, st, r);
+    solve_steps(m, st, r, observer);
   else
     solve_converged(m, st, r);
   return r;

@@ -3,6 +3,7 @@
 // motion. mode converged: Newton with the corotational tangent and a backtracking line search,
 // load ramped over solver.loadIncrements. mode steps: one linearization per step over N steps
 // (thesis 3.3-3.4), the load ramped linearly.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,7 +25,8 @@ struct NewtonRecord {
 };
 
 struct StaticResult {
-  bool converged = false;
+  bool converged = false;           ///< equilibrium within solver.tolerance at the end
+  bool completed = false;           ///< the mode did its job: converged (mode converged) or all steps taken
   std::string status;               ///< "converged", "steps completed", or why not
   int iterations = 0;               ///< total Newton iterations (linear solves)
   double residual = 0;              ///< final relative residual (ResidualNorms::relative)
@@ -33,8 +35,12 @@ struct StaticResult {
   std::vector<NewtonRecord> history;
 };
 
-/// Solves the static problem from the State's current x (rest, or a warm start).
-/// Throws SolveError when Newton fails to converge or the tangent is singular.
-StaticResult solve_static(const Model& m, State& st);
+/// Called between steps (never inside one) in steps mode with the 1-based step number.
+using StepObserver = std::function<void(int step, int n_steps, const State& st)>;
+
+/// Solves the static problem from the State's current displacement (rest, or a warm start).
+/// A Newton run that does not converge returns converged = false with the reason in status;
+/// a singular tangent or a diverging step throws SolveError.
+StaticResult solve_static(const Model& m, State& st, const StepObserver& observer = {});
 
 }  // namespace tendril

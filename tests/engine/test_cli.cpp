@@ -139,3 +139,22 @@ TEST(Cli, MeshWithNoTetrahedraIsAnError) {
   EXPECT_NE(r.output.find("box.msh"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no 4-node tetrahedra"), std::string::npos) << r.output;
 }
+
+// mode: steps writes one .vtu per step and a .pvd series, and exits 0 (the real-time scheme
+// is not iterated to equilibrium, which result.json says).
+TEST(Cli, StepsModeWritesASeries) {
+  const fs::path dir = make_scene("cli-steps", std::string(kGood) + "mode: steps\nsteps: 3\n");
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int k = 1; k <= 3; ++k) EXPECT_TRUE(fs::exists(dir / "out" / "steps" / ("step_000" + std::to_string(k) + ".vtu")));
+  std::ifstream pvd(dir / "out" / "steps.pvd");
+  std::stringstream ss;
+  ss << pvd.rdbuf();
+  int datasets = 0;
+  for (std::size_t p = ss.str().find("<DataSet"); p != std::string::npos; p = ss.str().find("<DataSet", p + 1)) ++datasets;
+  EXPECT_EQ(datasets, 3);
+  std::ifstream j(dir / "out" / "result.json");
+  const nlohmann::json result = nlohmann::json::parse(j);
+  EXPECT_EQ(result["mode"], "steps");
+  EXPECT_EQ(result["iterations"].get<int>(), 3);
+}
