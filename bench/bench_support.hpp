@@ -12,6 +12,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/mesh_gen/box_mesh.hpp"
@@ -88,7 +89,10 @@ inline std::shared_ptr<const Model> cached_model(const std::string& name, const 
                                                  const std::string& ordering) {
   static std::map<std::string, std::shared_ptr<const Model>> models;
   auto& m = models[name + "/" + factor + "/" + ordering];
-  if (!m) m = build_model(robot_scene(robot_case(name), factor, ordering), robot_case(name).mesh);
+  if (!m) {
+    RobotCase c = robot_case(name);
+    m = build_model(robot_scene(c, factor, ordering), std::move(c.mesh));
+  }
   return m;
 }
 

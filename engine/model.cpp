@@ -19,15 +19,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-void place_mesh(const TransformDef& t, std::vector<double>& nodes) {
+void place_points(const TransformDef& t, double* nodes, std::size_t n_points) {
   const Eigen::Matrix3d rot =
       (Eigen::AngleAxisd(t.rotation_deg[2] * kPi / 180, Eigen::Vector3d::UnitZ()) *
        Eigen::AngleAxisd(t.rotation_deg[1] * kPi / 180, Eigen::Vector3d::UnitY()) *
        Eigen::AngleAxisd(t.rotation_deg[0] * kPi / 180, Eigen::Vector3d::UnitX()))
           .toRotationMatrix();
   const Eigen::Vector3d tr(t.translation[0], t.translation[1], t.translation[2]);
-  for (std::size_t n = 0; n < nodes.size() / 3; ++n) {
-    Eigen::Map<Eigen::Vector3d> p(nodes.data() + 3 * n);
+  for (std::size_t n = 0; n < n_points; ++n) {
+    Eigen::Map<Eigen::Vector3d> p(nodes + 3 * n);
     p = rot * (t.scale * p) + tr;
   }
 }
@@ -240,6 +240,12 @@ kernels::ElementArrays Model::elements() const {
   return a;
 }
 
+std::vector<std::array<double, 3>> Model::place(const std::vector<std::array<double, 3>>& points) const {
+  std::vector<std::array<double, 3>> out = points;
+  if (!out.empty()) place_points(scene.transform, out.front().data(), out.size());
+  return out;
+}
+
 bool Model::uses_cholesky() const {
   return scene.solver.linear == LinearSolverKind::Cholmod ||
          scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
@@ -250,7 +256,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene) { return build_m
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   auto m = std::make_shared<Model>();
   m->scene = scene;
-  place_mesh(scene.transform, mesh.nodes);
+  place_points(scene.transform, mesh.nodes.data(), mesh.n_nodes());
   m->n_reoriented = int32_t(orient_tets(mesh).reoriented);
   if (m->n_reoriented > 0)
     spdlog::warn("{}: {} inverted tetrahedra were reoriented", mesh.source, m->n_reoriented);
@@ -271,6 +277,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   const bool matrix_free = scene.solver.linear == LinearSolverKind::Pcg &&
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
   if (!matrix_free) build_pattern(*m);
+  m->constraints = build_constraints(*m, scene);
   if (m->uses_cholesky()) {
     static std::once_flag once;  // CHOLMOD's OpenMP team would fight TBB for the cores
     std::call_once(once, [] { solvers::set_cholmod_openmp(false); });
@@ -299,6 +306,23 @@ State Model::make_state() const {
   s.pcg.p.assign(n_free, 0.0);
   s.pcg.q.assign(n_free, 0.0);
   s.jacobi = std::make_unique<solvers::JacobiPreconditioner>();
+  const std::size_t k = constraints.n_rows(), na = constraints.n_actuators(), nf = n_free;
+  s.lambda.assign(na, 0.0);
+  s.lambda_prev.assign(na, 0.0);
+  s.lambda_base.assign(na, 0.0);
+  s.delta_prev.assign(na, 0.0);
+  s.imposed.assign(na, 0.0);
+  s.delta.assign(k, 0.0);
+  s.measure.assign(k, 0.0);
+  s.delta_free.assign(k, 0.0);
+  s.measure_free.assign(k, 0.0);
+  s.ht.assign(nf * k, 0.0);
+  s.ht_free.assign(nf * k, 0.0);
+  s.y.assign(nf * k, 0.0);
+  s.w.assign(k * k, 0.0);
+  s.correction.assign(nf, 0.0);
+  s.goals.assign(constraints.effectors.size(), {0, 0, 0});
+  if (!constraints.empty()) s.qp_solver = std::make_unique<solvers::QpSolver>();
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/constraints/constraints.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "kernels/element_arrays.hpp"
 #include "solvers/cholesky.hpp"
@@ -62,6 +63,9 @@ struct Model {
   std::vector<double> f_ext;         ///< n_nodes x 3, external force at load scale 1
   double total_mass = 0;
 
+  // ---- constraints: effectors, actuators, sensors with their barycentric maps ----
+  ConstraintSet constraints;
+
   // ---- settings ----
   SceneDef scene;                    ///< the validated scene it was built from
   double length_scale = 1;           ///< bounding-box diagonal, for relative tolerances
@@ -71,6 +75,8 @@ struct Model {
   State make_state() const;
   /// True when the Model uses a Cholesky factorization (direct solve or stale preconditioner).
   bool uses_cholesky() const;
+  /// Applies the scene's load-time transform to points given in the mesh file's frame.
+  std::vector<std::array<double, 3>> place(const std::vector<std::array<double, 3>>& points) const;
 };
 
 /// Builds a Model from a validated scene (reads the mesh, places it, precomputes everything).

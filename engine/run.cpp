@@ -11,6 +11,8 @@
 #include "engine/output/write_results.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
+#include "engine/output/write_constrained.hpp"
+#include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/static_task.hpp"
 #include "solvers/cholesky.hpp"
 
@@ -43,10 +45,30 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
       write_pvd((dir / "steps.pvd").string(), series);
     };
   }
-  const StaticResult r = solve_static(*model, st, observer);
+  const bool constrained = scene.task != TaskKind::Static || !model->constraints.actuators.empty();
+  StaticResult r;
+  ConstrainedResult cr;
+  if (constrained) {
+    cr = solve_constrained(*model, st, observer);
+    r.converged = cr.converged;
+    r.completed = cr.completed;
+    r.status = cr.status;
+    r.iterations = cr.iterations;
+    r.residual = cr.residual;
+    r.norms = cr.norms;
+    r.energy = cr.energy;
+  } else {
+    r = solve_static(*model, st, observer);
+  }
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   nlohmann::json j = static_result_json(*model, st, r, total);
+  if (constrained) {
+    j["task"] = scene.task == TaskKind::Inverse ? "inverse" : "forward";
+    add_constrained_json(j, *model, st, cr);
+    write_trajectory_csv((dir / "trajectory.csv").string(), *model, cr);
+    if (!cr.goals_reached || !cr.qp_feasible) spdlog::warn("{}: {}", scene_path, cr.status);
+  }
   j["timings_seconds"]["model_build"] = t_build;
   j["blas"] = solvers::blas_description();
   write_displacements_csv((dir / "displacements.csv").string(), *model, st);
@@ -59,6 +81,11 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   out.status = r.status;
   out.iterations = r.iterations;
   out.residual = r.residual;
+  if (constrained && !cr.samples.empty()) {
+    const ConstraintSample& s = cr.samples.back();
+    for (std::size_t i = 0; i < s.lambda.size(); ++i)
+      out.actuation.push_back({model->constraints.actuators[i].def.name, s.lambda[i], s.delta[i]});
+  }
   return out;
 }
 

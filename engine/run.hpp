@@ -1,6 +1,7 @@
 #pragma once
 // The whole job of `tendril run`: load a scene, build its Model, run its task, write the results.
 #include <string>
+#include <vector>
 
 namespace tendril {
 
@@ -10,6 +11,11 @@ struct RunOutcome {
   std::string status;
   int iterations = 0;
   double residual = 0;
+  struct Actuation {
+    std::string name;
+    double lambda, delta;
+  };
+  std::vector<Actuation> actuation;  ///< forward/inverse tasks: the final actuation
 };
 
 /// Runs the scene's task and writes DIR/result.json, DIR/displacements.csv, DIR/deformed.vtu.

@@ -8,6 +8,9 @@
 #include "solvers/cholesky.hpp"
 #include "engine/step/stages.hpp"
 #include "solvers/pcg.hpp"
+#include "solvers/qp.hpp"
+
+#include <array>
 
 namespace tendril {
 
@@ -40,6 +43,27 @@ struct State {
   double pcg_absolute_target = 0; ///< inexact Newton: PCG may stop once ||r|| is below this
 
   step::StageTimes times;         ///< accumulated per-stage timings
+
+  // ---- constraint space (sized when the Model has constraints; k = n_rows, na = actuators) ----
+  std::vector<double> lambda;       ///< na, actuator tensions / pressures
+  std::vector<double> lambda_prev;  ///< na, at the previous step (per-step variation limits)
+  std::vector<double> lambda_base;  ///< na, unknown multipliers already applied in the free motion
+  std::vector<double> delta_prev;   ///< na, actuator deltas at the previous step
+  std::vector<double> delta, measure;            ///< k, at the current x
+  std::vector<double> delta_free, measure_free;  ///< k, at x_free
+  std::vector<double> ht;           ///< n_free x k, H^T at the current x (column-major)
+  std::vector<double> ht_free;      ///< n_free x k, H^T at x_free
+  std::vector<double> y;            ///< n_free x k, L^-1 P H_free^T (compliance forward solves)
+  std::vector<double> w;            ///< k x k, W = H K^-1 H^T at x_free (column-major)
+  std::vector<double> correction;   ///< n_free, K^-1 H_u^T lambda_u
+  std::vector<std::array<double, 3>> goals;  ///< n_effectors, current goals
+  std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
+  struct QpBuffers {
+    std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
+    std::vector<int> vars;          ///< actuator index of each QP variable
+  } qp;
+  std::unique_ptr<solvers::QpSolver> qp_solver;
+  bool qp_warm = false;
 
   /// Displacement of node n, axis a.
   double displacement(int node, int axis) const { return u[3 * node + axis]; }

@@ -30,6 +30,13 @@ namespace {
 // its compile time) the break-even moves to a ratio of about 120: see set_cholmod_openmp.
 constexpr double kSupernodalMinFlopsPerEntry = 45;
 
+// Small fronts (robot-sized meshes) get coarser supernodes than CHOLMOD's default relaxed
+// amalgamation (nrelax 4/16/48, zrelax .8/.1/.05): bench_factorization's scratch study on the
+// Diamond (4,710 DOFs) gave 6.55 ms default supernodal, 5.00 ms simplicial, 3.38 ms with
+// nrelax 16/64/192, zrelax .8/.3/.15 (131 supernodes of 36 columns instead of 373 of 12.6);
+// Trunk 2.28 -> 1.18 ms. It hurts large fronts (30k-DOF box: +7%), hence the ratio bound.
+constexpr double kRelaxBelowFlopsPerEntry = 200;
+
 struct Common {
   cholmod_common c;
   Common() {
@@ -187,6 +194,10 @@ CholeskySymbolic::CholeskySymbolic(const CscPattern& pattern, const CholeskyOpti
   common.c.method[0].ordering = CHOLMOD_NATURAL;
   common.c.postorder = 0;  // perm is already postordered; keep L->ordering == CHOLMOD_NATURAL
   common.c.supernodal = lower ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+  if (lower && stats.flops < kRelaxBelowFlopsPerEntry * stats.nnz_factor) {
+    common.c.nrelax[0] = 16, common.c.nrelax[1] = 64, common.c.nrelax[2] = 192;
+    common.c.zrelax[0] = 0.8, common.c.zrelax[1] = 0.3, common.c.zrelax[2] = 0.15;
+  }
   cholmod_sparse a = sparse_view(permuted, nullptr, stype);
   factor = cholmod_analyze(&a, &common.c);
   if (!factor || factor->ordering != CHOLMOD_NATURAL || bool(factor->is_super) != lower)

@@ -28,6 +28,8 @@ int run_command(const std::string& scene, const std::string& out) {
   }
   std::printf("%s: %s in %d iterations, relative residual %.3g; results in %s\n", scene.c_str(), r.status.c_str(),
               r.iterations, r.residual, out.c_str());
+  for (const auto& a : r.actuation)
+    std::printf("  %s: lambda %.9g, delta %.9g\n", a.name.c_str(), a.lambda, a.delta);
   return kOk;
 }
 

@@ -81,7 +81,9 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
   const step::StageTimes& t = st.times;
   j["timings_seconds"] = {{"total", total_seconds},
                           {"rotations", t.rotations}, {"internal_forces", t.internal_forces},
-                          {"factorize", t.factorize}, {"free_motion", t.free_motion}};
+                          {"factorize", t.factorize}, {"free_motion", t.free_motion},
+                          {"constraints", t.constraints}, {"compliance", t.compliance}, {"qp", t.qp},
+                          {"correction", t.correction}};
   j["stage_calls"] = {{"rotations", t.n_rotations}, {"internal_forces", t.n_internal_forces},
                       {"factorize", t.n_factorize}, {"free_motion", t.n_free_motion},
                       {"pcg_iterations", t.linear_iterations}};

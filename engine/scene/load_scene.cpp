@@ -180,6 +180,132 @@ void parse_solver(const Field& f, SolverDef& s) {
   if (f.has("ordering")) s.ordering = f["ordering"].choice({"auto", "amd", "metis", "natural"});
 }
 
+std::vector<std::array<double, 3>> point_list(const Field& f) {
+  if (!f.node.IsSequence() || f.node.size() == 0) f.fail("expected a non-empty list of [x, y, z] points");
+  std::vector<std::array<double, 3>> out;
+  for (std::size_t i = 0; i < f.node.size(); ++i) out.push_back(f.at(i).numbers<3>());
+  return out;
+}
+
+std::string constraint_name(const Field& f, const char* kind, std::size_t i) {
+  return f.has("name") ? f["name"].text() : std::string(kind) + std::to_string(i);
+}
+
+void parse_effectors(const Field& list, SceneDef& s) {
+  if (!list.node.IsSequence()) list.fail("expected a list of effectors");
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Field f = list.at(i);
+    f.only_keys({"name", "point", "effectorGoal", "useDirections", "trajectory", "payload"});
+    EffectorDef e;
+    e.name = constraint_name(f, "effector", i);
+    e.where = f.where() + " (effector '" + e.name + "')";
+    if (!f.has("point")) f.fail("point is required");
+    e.point = f["point"].numbers<3>();
+    e.goal = f.has("effectorGoal") ? f["effectorGoal"].numbers<3>() : e.point;
+    if (f.has("trajectory")) e.trajectory = point_list(f["trajectory"]);
+    if (f.has("useDirections")) {
+      const auto d = f["useDirections"].numbers<3>();
+      for (int a = 0; a < 3; ++a) {
+        if (d[a] != 0 && d[a] != 1) f["useDirections"].fail("entries are 0 or 1");
+        e.use[a] = d[a] != 0;
+      }
+    }
+    if (f.has("payload")) e.payload = f["payload"].numbers<3>();
+    s.effectors.push_back(e);
+  }
+}
+
+void parse_actuators(const Field& list, SceneDef& s) {
+  if (!list.node.IsSequence()) list.fail("expected a list of actuators");
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Field f = list.at(i);
+    if (!f.has("type")) f.fail("type is required (cable or cavity)");
+    ActuatorDef a;
+    a.type = f["type"].choice({"cable", "cavity"}) == "cable" ? ActuatorType::Cable : ActuatorType::Cavity;
+    a.name = constraint_name(f, "actuator", i);
+    a.where = f.where() + " (actuator '" + a.name + "')";
+    auto fail = [&](const Field& g, const std::string& what) { throw InputError(g.where() + " (actuator '" + a.name + "'): " + what); };
+    if (a.type == ActuatorType::Cable) {
+      f.only_keys({"name", "type", "pullPoint", "hasPullPoint", "points", "minForce", "maxForce", "maxPositiveDisp",
+                   "maxNegativeDisp", "maxDispVariation", "valueType", "value", "trajectory"});
+      if (!f.has("points")) f.fail("points (the guides and the attachment) are required");
+      a.points = point_list(f["points"]);
+      if (f.has("hasPullPoint")) a.has_pull_point = f["hasPullPoint"].boolean();
+      if (a.has_pull_point) {
+        if (!f.has("pullPoint")) f.fail("pullPoint is required unless hasPullPoint: false");
+        a.pull_point = f["pullPoint"].numbers<3>();
+      } else if (a.points.size() < 2) {
+        f["points"].fail("a cable without a pull point needs at least two points");
+      }
+      if (f.has("minForce")) a.min_force = f["minForce"].number();
+      if (f.has("maxForce")) a.max_force = f["maxForce"].number();
+      if (f.has("maxPositiveDisp")) a.max_delta = f["maxPositiveDisp"].number();
+      if (f.has("maxNegativeDisp")) {
+        const double v = f["maxNegativeDisp"].number();
+        if (v < 0) fail(f["maxNegativeDisp"], "is a magnitude (delta >= -value) and must not be negative");
+        a.min_delta = -v;
+      }
+      if (f.has("maxDispVariation")) a.max_delta_variation = f["maxDispVariation"].positive();
+      if (f.has("valueType"))
+        a.value_type = f["valueType"].choice({"force", "displacement"}) == "force" ? ValueType::Force : ValueType::Displacement;
+    } else {
+      f.only_keys({"name", "type", "surface", "flipNormal", "minPressure", "maxPressure", "maxVolumeGrowth",
+                   "minVolumeGrowth", "maxPressureVariation", "maxVolumeGrowthVariation", "valueType", "value",
+                   "trajectory"});
+      if (!f.has("surface")) f.fail("surface (a closed triangle surface file) is required");
+      const fs::path surf = f["surface"].text();
+      a.surface_path = (surf.is_absolute() ? surf : fs::path(s.path).parent_path() / surf).lexically_normal().string();
+      if (!fs::exists(a.surface_path)) fail(f["surface"], "surface file not found: " + a.surface_path);
+      if (f.has("flipNormal")) a.flip_normal = f["flipNormal"].boolean(), a.flip_normal_given = true;
+      if (f.has("minPressure")) a.min_force = f["minPressure"].number();
+      if (f.has("maxPressure")) a.max_force = f["maxPressure"].number();
+      if (f.has("minVolumeGrowth")) a.min_delta = f["minVolumeGrowth"].number();
+      if (f.has("maxVolumeGrowth")) a.max_delta = f["maxVolumeGrowth"].number();
+      if (f.has("maxPressureVariation")) a.max_force_variation = f["maxPressureVariation"].positive();
+      if (f.has("maxVolumeGrowthVariation")) a.max_delta_variation = f["maxVolumeGrowthVariation"].positive();
+      if (f.has("valueType"))
+        a.value_type = f["valueType"].choice({"pressure", "volumeGrowth"}) == "pressure" ? ValueType::Force : ValueType::Displacement;
+    }
+    if (a.min_force > a.max_force) fail(f, "the force/pressure minimum is above its maximum");
+    if (a.min_delta > a.max_delta) fail(f, "the displacement/volume-growth minimum is above its maximum");
+    if (f.has("value")) {
+      if (a.value_type == ValueType::Free) f["value"].fail("value needs a valueType");
+      a.value = f["value"].number();
+    }
+    if (f.has("trajectory")) {
+      if (a.value_type == ValueType::Free) f["trajectory"].fail("a trajectory needs a valueType");
+      const Field t = f["trajectory"];
+      if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of values");
+      for (std::size_t k = 0; k < t.node.size(); ++k) a.trajectory.push_back(t.at(k).number());
+    }
+    std::vector<double> values = a.trajectory;
+    if (values.empty()) values.push_back(a.value);
+    for (double v : values) {
+      if (a.value_type == ValueType::Force && (v < a.min_force || v > a.max_force))
+        fail(f, "the imposed force/pressure " + std::to_string(v) + " lies outside [min, max]");
+      if (a.value_type == ValueType::Displacement && (v < a.min_delta || v > a.max_delta))
+        fail(f, "the imposed displacement/volume growth " + std::to_string(v) + " lies outside its limits");
+    }
+    s.actuators.push_back(a);
+  }
+}
+
+void parse_sensors(const Field& list, SceneDef& s) {
+  if (!list.node.IsSequence()) list.fail("expected a list of sensors");
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Field f = list.at(i);
+    f.only_keys({"name", "type", "points"});
+    if (f.has("type")) f["type"].choice({"length"});
+    SensorDef d;
+    d.name = constraint_name(f, "sensor", i);
+    d.where = f.where() + " (sensor '" + d.name + "')";
+    if (!f.has("points")) f.fail("points are required");
+    d.points = point_list(f["points"]);
+    if (d.points.size() < 2) f["points"].fail("a length sensor needs at least two points");
+    s.sensors.push_back(d);
+  }
+}
+
 }  // namespace
 
 SceneDef load_scene(const std::string& path) {
@@ -195,7 +321,9 @@ SceneDef load_scene(const std::string& path) {
   const Field top{&s.path, root, ""};
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
-                 "formulation", "method", "solver", "task", "mode", "steps", "name", "description"});
+                 "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
+                 "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "stepsPerGoal",
+                 "lambdaTolerance", "effectorTolerance"});
 
   if (top.has("units")) s.units = top["units"].text();
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
@@ -275,7 +403,37 @@ SceneDef load_scene(const std::string& path) {
     s.method = top["method"].choice({"polar", "large"}) == "large" ? kernels::RotationMethod::Large
                                                                    : kernels::RotationMethod::Polar;
   if (top.has("solver")) parse_solver(top["solver"], s.solver);
-  if (top.has("task")) top["task"].choice({"static"});
+  if (top.has("task")) {
+    const std::string t = top["task"].choice({"static", "forward", "inverse"});
+    s.task = t == "forward" ? TaskKind::Forward : t == "inverse" ? TaskKind::Inverse : TaskKind::Static;
+  }
+  if (top.has("effectors")) parse_effectors(top["effectors"], s);
+  if (top.has("actuators")) parse_actuators(top["actuators"], s);
+  if (top.has("sensors")) parse_sensors(top["sensors"], s);
+  if (top.has("epsilon")) {
+    s.epsilon = top["epsilon"].number();
+    if (s.epsilon < 0) top["epsilon"].fail("must not be negative");
+  }
+  if (top.has("epsilonScaling")) s.epsilon_trace_scaling = top["epsilonScaling"].choice({"sofa", "trace"}) == "trace";
+  if (top.has("barycentricTolerance")) s.barycentric_tolerance = top["barycentricTolerance"].positive();
+  if (top.has("stepsPerGoal")) {
+    s.steps_per_goal = top["stepsPerGoal"].integer();
+    if (s.steps_per_goal < 1) top["stepsPerGoal"].fail("must be at least 1");
+  }
+  if (top.has("lambdaTolerance")) s.lambda_tolerance = top["lambdaTolerance"].positive();
+  if (top.has("effectorTolerance")) s.effector_tolerance = top["effectorTolerance"].positive();
+  {
+    std::set<std::string> names;
+    auto unique = [&](const std::string& n, const std::string& where) {
+      if (!names.insert(n).second) throw InputError(where + ": the name '" + n + "' is used twice");
+    };
+    for (const auto& e : s.effectors) unique(e.name, e.where);
+    for (const auto& a : s.actuators) unique(a.name, a.where);
+    for (const auto& d : s.sensors) unique(d.name, d.where);
+  }
+  if (s.task == TaskKind::Inverse && s.effectors.empty()) top["task"].fail("an inverse task needs effectors");
+  if (s.task != TaskKind::Static && s.solver.linear != LinearSolverKind::Cholmod)
+    top.fail("forward and inverse tasks need solver.linear: cholmod (the compliance W = H K^-1 H^T uses the factor)");
   if (top.has("mode"))
     s.mode = top["mode"].choice({"converged", "steps"}) == "steps" ? StaticMode::Steps : StaticMode::Converged;
   if (top.has("steps")) {

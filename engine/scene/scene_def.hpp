@@ -3,6 +3,7 @@
 // Built by load_scene (scene/load_scene.cpp) and consumed by build_model (model.cpp).
 // Key names follow SOFA's where SOFA has the parameter; docs/scene-format.md is the reference.
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,7 +71,52 @@ struct TransformDef {
 enum class Formulation { Linear, Corotational };
 enum class LinearSolverKind { Cholmod, Pcg };
 enum class PcgPreconditionerKind { Jacobi, StaleCholesky };
-enum class TaskKind { Static };
+enum class TaskKind { Static, Forward, Inverse };
+
+/// An end-effector point (thesis 3.5): mapped barycentrically into its tetrahedron.
+struct EffectorDef {
+  std::string name;
+  std::array<double, 3> point{};
+  std::array<double, 3> goal{};               ///< effectorGoal
+  std::array<bool, 3> use{true, true, true};  ///< useDirections
+  std::vector<std::array<double, 3>> trajectory;  ///< goals in turn (replaces goal when given)
+  std::array<double, 3> payload{};            ///< a known force on the point (lambda_e = m g)
+  std::string where;
+};
+
+enum class ActuatorType { Cable, Cavity };
+enum class ValueType { Free, Force, Displacement };  ///< cavity: pressure / volumeGrowth
+
+/// A cable through frictionless guides (3.6-3.11) or a pneumatic cavity (3.12). lambda is the
+/// tension or pressure; delta the cable shortening L0 - L or the volume growth V - V0.
+struct ActuatorDef {
+  std::string name;
+  ActuatorType type = ActuatorType::Cable;
+  // cable
+  bool has_pull_point = true;
+  std::array<double, 3> pull_point{};
+  std::vector<std::array<double, 3>> points;
+  // cavity
+  std::string surface_path;
+  bool flip_normal = false;
+  bool flip_normal_given = false;
+  // limits (infinite where absent); min_force defaults to 0 (tension only / no vacuum)
+  double min_force = 0, max_force = INFINITY;      ///< minForce/maxForce, minPressure/maxPressure
+  double min_delta = -INFINITY, max_delta = INFINITY;  ///< -maxNegativeDisp..maxPositiveDisp, min/maxVolumeGrowth
+  double max_delta_variation = INFINITY;           ///< maxDispVariation / maxVolumeGrowthVariation (steps mode)
+  double max_force_variation = INFINITY;           ///< maxPressureVariation (steps mode)
+  ValueType value_type = ValueType::Free;
+  double value = 0;
+  std::vector<double> trajectory;                  ///< values in turn (replaces value when given)
+  std::string where;
+};
+
+/// A string-length sensor through guide points (3.13): no force.
+struct SensorDef {
+  std::string name;
+  std::vector<std::array<double, 3>> points;
+  std::string where;
+};
 enum class StaticMode { Converged, Steps };
 
 struct SolverDef {
@@ -102,6 +148,16 @@ struct SceneDef {
   TaskKind task = TaskKind::Static;
   StaticMode mode = StaticMode::Converged;
   int steps = 1;
+
+  std::vector<EffectorDef> effectors;
+  std::vector<ActuatorDef> actuators;
+  std::vector<SensorDef> sensors;
+  double epsilon = 1e-3;              ///< energy weight of the inverse QP (3.26), SOFA's scaling
+  bool epsilon_trace_scaling = false; ///< the thesis's trace ratio (3.27) instead of SOFA's
+  double barycentric_tolerance = 0.5; ///< points may lie outside down to barycentric -tolerance
+  int steps_per_goal = 1;             ///< steps mode: steps spent on each trajectory entry
+  double lambda_tolerance = 1e-8;     ///< converged mode: relative change of lambda
+  double effector_tolerance = 1e-9;   ///< converged mode: effector motion relative to the body size
 };
 
 /// Parses and validates a scene file; InputError naming "file:line: field" on any problem.

@@ -15,17 +15,11 @@ namespace tendril::step {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using ScopedTimer = ScopedStageTimer;
 
-struct ScopedTimer {
-  double& total;
-  int64_t& count;
-  Clock::time_point start = Clock::now();
-  ~ScopedTimer() {
-    total += std::chrono::duration<double>(Clock::now() - start).count();
-    ++count;
-  }
-};
+int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 double norm(const double* a, std::size_t n) {
   double s = 0;
@@ -61,6 +55,12 @@ class ElementTangentOperator final : public solvers::LinearOperator {
 constexpr int kStaleRefactorIterations = 40;
 
 }  // namespace
+
+ScopedStageTimer::ScopedStageTimer(double& t, int64_t& c) : total(t), count(c), start_ns(now_ns()) {}
+ScopedStageTimer::~ScopedStageTimer() {
+  total += 1e-9 * double(now_ns() - start_ns);
+  ++count;
+}
 
 double ResidualNorms::relative() const {
   const double denom = std::max({f_ext, f_int, h_lambda, reference});

@@ -18,7 +18,9 @@ namespace tendril::step {
 /// Wall-clock seconds and call counts per stage, accumulated in a State.
 struct StageTimes {
   double rotations = 0, internal_forces = 0, factorize = 0, free_motion = 0;
+  double constraints = 0, compliance = 0, qp = 0, correction = 0;
   int64_t n_rotations = 0, n_internal_forces = 0, n_factorize = 0, n_free_motion = 0;
+  int64_t n_constraints = 0, n_compliance = 0, n_qp = 0, n_correction = 0;
   int64_t linear_iterations = 0;  ///< PCG iterations summed over free_motion calls
 };
 
@@ -37,6 +39,15 @@ struct ResidualNorms {
 
 /// Sets the fixed and prescribed DOFs of x to their targets at load scale s.
 void apply_prescribed(const Model& m, State& st, double s);
+
+/// Accumulates the wall time of a scope into a StageTimes entry.
+struct ScopedStageTimer {
+  double& total;
+  int64_t& count;
+  int64_t start_ns;
+  ScopedStageTimer(double& t, int64_t& c);
+  ~ScopedStageTimer();
+};
 
 /// Stage rotations.
 void rotations(const Model& m, State& st);

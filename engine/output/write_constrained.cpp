@@ -1,0 +1,117 @@
+#include "engine/output/write_constrained.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "engine/model.hpp"
+#include "engine/output/write_results.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+
+namespace tendril {
+
+namespace {
+
+nlohmann::json block(const std::vector<double>& w, int k, int r0, int nr, int c0, int nc) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < nr; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < nc; ++j) row.push_back(w[std::size_t(c0 + j) * k + (r0 + i)]);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+const char* value_type_name(const ActuatorDef& d) {
+  const bool cable = d.type == ActuatorType::Cable;
+  switch (d.value_type) {
+    case ValueType::Force: return cable ? "force" : "pressure";
+    case ValueType::Displacement: return cable ? "displacement" : "volumeGrowth";
+    default: return "free";
+  }
+}
+
+}  // namespace
+
+void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, const ConstrainedResult& r) {
+  using nlohmann::json;
+  const ConstraintSet& c = m.constraints;
+  if (r.samples.empty()) return;
+  const ConstraintSample& s = r.samples.back();
+  json acts = json::array();
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    const ActuatorDef& d = c.actuators[i].def;
+    json a = {{"name", d.name}, {"type", d.type == ActuatorType::Cable ? "cable" : "cavity"},
+              {"valueType", value_type_name(d)}, {"lambda", s.lambda[i]}, {"delta", s.delta[i]}};
+    a[d.type == ActuatorType::Cable ? "length" : "volume"] = s.measure[i];
+    acts.push_back(a);
+  }
+  j["actuators"] = acts;
+  json effs = json::array();
+  for (std::size_t e = 0; e < c.effectors.size(); ++e) {
+    double err = 0;
+    for (int k = 0; k < 3; ++k)
+      if (c.effectors[e].def.use[k]) err += std::pow(s.effector[e][k] - s.goals[e][k], 2);
+    effs.push_back({{"name", c.effectors[e].def.name}, {"position", s.effector[e]}, {"goal", s.goals[e]},
+                    {"error", std::sqrt(err)}, {"useDirections", c.effectors[e].def.use}});
+  }
+  j["effectors"] = effs;
+  json sens = json::array();
+  for (std::size_t i = 0; i < c.sensors.size(); ++i) sens.push_back({{"name", c.sensors[i].def.name}, {"length", s.sensor[i]}});
+  j["sensors"] = sens;
+  const int k = c.n_rows(), ne = c.n_effector_rows(), na = c.n_actuators(), ns = int(c.sensors.size());
+  j["W"] = {{"note", "W = H K^-1 H^T at the last step's x_free; rows and columns: 3 per effector (x, y, z), "
+                     "then actuators, then sensors"},
+            {"W_ee", block(r.w, k, 0, ne, 0, ne)},
+            {"W_ea", block(r.w, k, 0, ne, ne, na)},
+            {"W_aa", block(r.w, k, ne, na, ne, na)},
+            {"W_sa", block(r.w, k, ne + na, ns, ne, na)}};
+  if (ne > 0 && na > 0) {
+    const std::vector<double> jac = kinematic_jacobian(m, st);
+    json rows = json::array();
+    for (int i = 0; i < ne; ++i) {
+      json row = json::array();
+      for (int a = 0; a < na; ++a) row.push_back(jac[std::size_t(a) * ne + i]);
+      rows.push_back(row);
+    }
+    j["kinematic_jacobian"] = rows;
+  }
+  j["goals_reached"] = r.goals_reached;
+  j["qp_feasible"] = r.qp_feasible;
+  j["epsilon"] = m.scene.epsilon;
+}
+
+void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r) {
+  const ConstraintSet& c = m.constraints;
+  std::string out = "index";
+  for (const auto& e : c.effectors)
+    for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + ".goal." + ax;
+  for (const auto& e : c.effectors)
+    for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + "." + ax;
+  for (const auto& a : c.actuators)
+    out += "," + a.def.name + ".lambda," + a.def.name + ".delta," + a.def.name +
+           (a.def.type == ActuatorType::Cable ? ".length" : ".volume");
+  for (const auto& s : c.sensors) out += "," + s.def.name + ".length";
+  out += ",iterations,residual,converged,qp_feasible\n";
+  char buf[64];
+  auto num = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.17g", v);
+    out += buf;
+  };
+  for (const ConstraintSample& s : r.samples) {
+    out += std::to_string(s.index);
+    for (const auto& g : s.goals)
+      for (double v : g) num(v);
+    for (const auto& p : s.effector)
+      for (double v : p) num(v);
+    for (std::size_t i = 0; i < s.lambda.size(); ++i) num(s.lambda[i]), num(s.delta[i]), num(s.measure[i]);
+    for (double v : s.sensor) num(v);
+    out += "," + std::to_string(s.iterations);
+    num(s.residual);
+    out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "\n";
+  }
+  write_file_atomic(path, out);
+}
+
+}  // namespace tendril

@@ -1,0 +1,190 @@
+#include "engine/step/constraint_stages.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+#include "engine/constraints/constraints.hpp"
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+
+namespace tendril::step {
+
+namespace {
+
+using MatMap = Eigen::Map<Eigen::MatrixXd>;
+using ConstMatMap = Eigen::Map<const Eigen::MatrixXd>;
+
+double inf_norm(const Eigen::MatrixXd& a) { return a.cwiseAbs().rowwise().sum().maxCoeff(); }
+
+}  // namespace
+
+bool actuator_is_unknown(const Model& m, int i) {
+  const ValueType v = m.constraints.actuators[i].def.value_type;
+  return v == ValueType::Displacement || (v == ValueType::Free && m.scene.task == TaskKind::Inverse);
+}
+
+ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown) {
+  const ConstraintSet& c = m.constraints;
+  evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
+  Eigen::Map<Eigen::VectorXd> r(st.residual.data(), m.n_free);
+  ConstMatMap ht(st.ht.data(), m.n_free, c.n_rows());
+  // scratch until their own stages: dx holds H^T lambda_known, correction H^T lambda_unknown
+  Eigen::Map<Eigen::VectorXd> known(st.dx.data(), m.n_free), unknown(st.correction.data(), m.n_free);
+  known.setZero();
+  unknown.setZero();
+  for (std::size_t e = 0; e < c.effectors.size(); ++e)
+    for (int a = 0; a < 3; ++a) {
+      const double f = c.effectors[e].def.payload[a] * st.load_scale;
+      if (f != 0) known += f * ht.col(3 * e + a);
+    }
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    if (actuator_is_unknown(m, i)) {
+      unknown += st.lambda[i] * ht.col(c.actuator_row(i));
+      st.lambda_base[i] = keep_unknown ? st.lambda[i] : 0.0;
+    } else {
+      st.lambda_base[i] = 0;
+      st.lambda[i] = c.actuators[i].def.value_type == ValueType::Force ? st.imposed[i] : 0.0;
+      known += st.lambda[i] * ht.col(c.actuator_row(i));
+    }
+  }
+  r += known;
+  ConstraintForceNorms n;
+  n.h_lambda = (known + unknown).norm();
+  n.residual_all = (r + unknown).norm();
+  if (keep_unknown) r += unknown;
+  return n;
+}
+
+void constraints(const Model& m, State& st) {
+  ScopedStageTimer t{st.times.constraints, st.times.n_constraints};
+  // x_free = x + dx, evaluated without touching st.u
+  std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
+  for (int32_t i = 0; i < m.n_free; ++i) st.u_base[m.free_dofs[i]] += st.dx[i];
+  evaluate_constraints(m, st.u_base.data(), st.delta_free.data(), st.measure_free.data(), st.ht_free.data());
+}
+
+void compliance(const Model& m, State& st) {
+  ScopedStageTimer t{st.times.compliance, st.times.n_compliance};
+  const int k = m.constraints.n_rows();
+  st.factor->solve_forward(st.ht_free.data(), st.y.data(), k);
+  ConstMatMap y(st.y.data(), m.n_free, k);
+  MatMap(st.w.data(), k, k).noalias() = y.transpose() * y;
+}
+
+QpOutcome qp(const Model& m, State& st, bool steps) {
+  ScopedStageTimer t{st.times.qp, st.times.n_qp};
+  const ConstraintSet& c = m.constraints;
+  const int k = c.n_rows();
+  ConstMatMap w(st.w.data(), k, k);
+  auto& b = st.qp;
+  b.vars.clear();
+  for (int i = 0; i < c.n_actuators(); ++i)
+    if (actuator_is_unknown(m, i)) b.vars.push_back(i);
+  const int n = int(b.vars.size());
+  QpOutcome out;
+  if (n == 0) return out;
+  const bool inverse = m.scene.task == TaskKind::Inverse;
+
+  // inverse: rows keep each free actuator's delta within its limits, and make a
+  // displacement-controlled actuator's delta equal its value. forward: no rows; the
+  // displacement-controlled multipliers minimize 1/2 l^T W_uu l - l^T (value - delta_free) over
+  // their bounds, whose KKT conditions say delta = value where the cable pulls and
+  // delta >= value where it went slack at lambda = minForce.
+  b.q.assign(std::size_t(n) * n, 0.0);
+  b.c.assign(n, 0.0);
+  b.lb.assign(n, 0.0);
+  b.ub.assign(n, 0.0);
+  b.a.assign(std::size_t(n) * n, 0.0);
+  b.a_lo.assign(n, 0.0);
+  b.a_hi.assign(n, 0.0);
+  MatMap q(b.q.data(), n, n), a(b.a.data(), n, n);
+  Eigen::Map<Eigen::VectorXd> cv(b.c.data(), n);
+  for (int p = 0; p < n; ++p) {
+    const ActuatorDef& d = c.actuators[b.vars[p]].def;
+    const int rp = c.actuator_row(b.vars[p]);
+    double lo = d.min_force, hi = d.max_force;
+    if (steps && !st.lambda_prev.empty() && std::isfinite(d.max_force_variation)) {
+      lo = std::max(lo, st.lambda_prev[b.vars[p]] - d.max_force_variation);
+      hi = std::min(hi, st.lambda_prev[b.vars[p]] + d.max_force_variation);
+    }
+    const double base = st.lambda_base[b.vars[p]];
+    b.lb[p] = lo - base;
+    b.ub[p] = hi - base;
+    double dlo = d.min_delta, dhi = d.max_delta;
+    if (steps && std::isfinite(d.max_delta_variation)) {
+      dlo = std::max(dlo, st.delta_prev[b.vars[p]] - d.max_delta_variation);
+      dhi = std::min(dhi, st.delta_prev[b.vars[p]] + d.max_delta_variation);
+    }
+    for (int s = 0; s < n; ++s) a(p, s) = w(rp, c.actuator_row(b.vars[s]));
+    b.a_lo[p] = dlo - st.delta_free[rp];
+    b.a_hi[p] = dhi - st.delta_free[rp];
+  }
+  if (inverse) {
+    for (int p = 0; p < n; ++p)
+      if (c.actuators[b.vars[p]].def.value_type == ValueType::Displacement)
+        b.a_lo[p] = b.a_hi[p] = st.imposed[b.vars[p]] - st.delta_free[c.actuator_row(b.vars[p])];
+    // min 1/2 |W_eu lambda + (delta_e_free - goal)|^2 over the used effector directions
+    for (std::size_t e = 0; e < c.effectors.size(); ++e)
+      for (int ax = 0; ax < 3; ++ax) {
+        if (!c.effectors[e].def.use[ax]) continue;
+        const int re = 3 * int(e) + ax;
+        const double off = st.delta_free[re] - st.goals[e][ax];
+        for (int p = 0; p < n; ++p) {
+          const double wp = w(re, c.actuator_row(b.vars[p]));
+          cv[p] += wp * off;
+          for (int s = 0; s < n; ++s) q(p, s) += wp * w(re, c.actuator_row(b.vars[s]));
+        }
+      }
+    if (m.scene.epsilon > 0) {
+      const auto& waa = a;  // the rows' matrix is W_uu
+      const double scale = m.scene.epsilon_trace_scaling ? q.trace() / std::max(waa.trace(), 1e-300)
+                                                         : inf_norm(q) / std::max(inf_norm(waa), 1e-300);
+      // a scene with no used effector direction has q = 0: fall back on the plain weight
+      const double eps = m.scene.epsilon * (scale > 0 ? scale : 1.0);
+      q += eps * waa;
+      // the energy term is on the total multiplier base + change
+      for (int p = 0; p < n; ++p)
+        for (int s = 0; s < n; ++s) cv[p] += eps * waa(p, s) * st.lambda_base[b.vars[s]];
+    }
+  } else {
+    q = a;
+    for (int p = 0; p < n; ++p) cv[p] = st.delta_free[c.actuator_row(b.vars[p])] - st.imposed[b.vars[p]];
+  }
+  b.x.resize(n);
+  for (int p = 0; p < n; ++p) b.x[p] = st.lambda[b.vars[p]] - st.lambda_base[b.vars[p]];
+  solvers::QpProblem prob;
+  prob.n = n;
+  prob.m = inverse ? n : 0;
+  prob.q = b.q.data();
+  prob.c = b.c.data();
+  prob.lb = b.lb.data();
+  prob.ub = b.ub.data();
+  prob.a = b.a.data();
+  prob.a_lo = b.a_lo.data();
+  prob.a_hi = b.a_hi.data();
+  if (!st.qp_solver) st.qp_solver = std::make_unique<solvers::QpSolver>();
+  const solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), st.qp_warm);
+  st.qp_warm = true;
+  for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = st.lambda_base[b.vars[p]] + b.x[p];
+  out.solved = res.status == solvers::QpStatus::Optimal;
+  out.violation = res.violation;
+  out.iterations = res.iterations;
+  return out;
+}
+
+void correction(const Model& m, State& st) {
+  ScopedStageTimer t{st.times.correction, st.times.n_correction};
+  const ConstraintSet& c = m.constraints;
+  Eigen::Map<Eigen::VectorXd> v(st.correction.data(), m.n_free);
+  v.setZero();
+  ConstMatMap y(st.y.data(), m.n_free, c.n_rows());
+  for (int i = 0; i < c.n_actuators(); ++i)
+    if (actuator_is_unknown(m, i) && st.lambda[i] != st.lambda_base[i])
+      v += (st.lambda[i] - st.lambda_base[i]) * y.col(c.actuator_row(i));
+  st.factor->solve_backward(st.correction.data(), st.correction.data(), 1);
+  for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i] + st.correction[i];
+}
+
+}  // namespace tendril::step

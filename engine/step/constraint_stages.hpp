@@ -1,0 +1,57 @@
+#pragma once
+// The constraint-space stages of one step (ARCHITECTURE.md 5-8, thesis 3.14-3.27):
+//   constraints  delta and H^T of every effector, actuator and sensor row at x_free
+//   compliance   Y = L^-1 P H^T (one batch of forward solves), W = Y^T Y = H K^-1 H^T
+//   qp           the inverse problem (3.22-3.26) or the bounded forward one for the unknown
+//                actuator multipliers
+//   correction   x = x_free + K^-1 H_u^T lambda_u (3.19): one backward solve of Y_u lambda_u
+// H is evaluated at x_free, the linearization point of the step; a converged answer does not
+// depend on it because x_free = x at a fixed point.
+#include <string>
+
+namespace tendril {
+struct Model;
+struct State;
+}
+
+namespace tendril::step {
+
+/// Outcome of stage qp.
+struct QpOutcome {
+  bool solved = true;     ///< false when the QP was infeasible: least-violation answer used
+  double violation = 0;
+  int iterations = 0;
+};
+
+/// Norms of the constrained force balance at the current x.
+struct ConstraintForceNorms {
+  double h_lambda = 0;      ///< ||H^T lambda|| over the free DOFs, all multipliers
+  double residual_all = 0;  ///< ||F_ext - F(x) + H^T lambda|| over the free DOFs, all multipliers
+};
+
+/// Evaluates every row at x (st.delta, st.measure, st.ht) and adds H^T lambda_known
+/// (force-controlled actuators, effector payloads) to st.residual, which then drives the
+/// free motion. With `keep_unknown` the unknown multipliers found so far are applied too
+/// (st.lambda_base = their values; the QP then solves for the change): converged mode does
+/// this so that at its fixed point x_free = x and the answer does not depend on where H is
+/// evaluated. Without it (steps mode, the real-time scheme of the thesis) the free motion has
+/// lambda_a = 0. Call after internal_forces.
+ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown);
+
+/// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
+void constraints(const Model& m, State& st);
+
+/// Stage compliance: st.y and st.w from st.ht_free.
+void compliance(const Model& m, State& st);
+
+/// Stage qp: unknown multipliers into st.lambda. `steps` applies the per-step variation limits.
+QpOutcome qp(const Model& m, State& st, bool steps);
+
+/// Stage correction: u += dx + K^-1 H_u^T lambda_u (the free motion and the constraint response).
+void correction(const Model& m, State& st);
+
+/// True when actuator i's multiplier is found by the QP (free in an inverse task, or
+/// displacement-controlled).
+bool actuator_is_unknown(const Model& m, int i);
+
+}  // namespace tendril::step

@@ -1,0 +1,53 @@
+#pragma once
+// task: forward and task: inverse (thesis 3.14-3.27). Each step linearizes once at x:
+// free motion with the known multipliers, constraint rows at x_free, compliance, QP for the
+// unknown multipliers, correction. mode converged repeats the step for each goal until the
+// multipliers, the effector positions and the force residual settle; mode steps takes one
+// step per entry of the trajectory (stepsPerGoal each), the real-time scheme.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "engine/step/stages.hpp"
+#include "engine/tasks/static_task.hpp"
+
+namespace tendril {
+
+struct Model;
+struct State;
+
+/// What one goal (converged) or one step (steps) ended with.
+struct ConstraintSample {
+  int index = 0;                               ///< goal or step, 0-based
+  std::vector<std::array<double, 3>> goals;    ///< per effector
+  std::vector<std::array<double, 3>> effector; ///< per effector, position
+  std::vector<double> lambda, delta, measure;  ///< per actuator (measure: length or volume)
+  std::vector<double> sensor;                  ///< per sensor, length
+  int iterations = 0;
+  double residual = 0;  ///< relative force residual after the last update
+  bool converged = false;
+  bool qp_feasible = true;
+};
+
+struct ConstrainedResult {
+  bool converged = false;   ///< every goal converged (converged mode) or the last step's residual is within tolerance
+  bool completed = false;   ///< the run finished (false only when Newton-like iterations failed)
+  bool goals_reached = true;///< every effector within 1e-6 of the body size of its (used) goal
+  bool qp_feasible = true;  ///< no QP turned infeasible
+  std::string status;
+  int iterations = 0;
+  double residual = 0;
+  step::ResidualNorms norms;
+  double energy = 0;
+  std::vector<ConstraintSample> samples;
+  std::vector<double> w;    ///< k x k compliance at the last step (column-major)
+};
+
+/// Runs the scene's forward or inverse task from the State's current displacement.
+ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer = {});
+
+/// Kinematic Jacobian W_ea W_aa^-1 (3.21) from the last compliance: n_effector_rows x n_actuators,
+/// column-major (least squares when W_aa is singular).
+std::vector<double> kinematic_jacobian(const Model& m, const State& st);
+
+}  // namespace tendril

@@ -1,0 +1,234 @@
+// Constraint rows against finite differences, exact volumes, and the compliance W against a
+// dense second method.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <random>
+
+#include "engine/constraints/constraints.hpp"
+#include "engine/error.hpp"
+#include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/step/constraint_stages.hpp"
+#include "engine/step/stages.hpp"
+#include "kernels/constraint_geometry.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+// An ASCII STL of the axis-aligned box [lo, hi], outward normals (counter-clockwise outside).
+std::string write_box_stl(const std::filesystem::path& path, const std::array<double, 3>& lo, const std::array<double, 3>& hi,
+                          bool inward = false) {
+  const double v[8][3] = {{lo[0], lo[1], lo[2]}, {hi[0], lo[1], lo[2]}, {hi[0], hi[1], lo[2]}, {lo[0], hi[1], lo[2]},
+                          {lo[0], lo[1], hi[2]}, {hi[0], lo[1], hi[2]}, {hi[0], hi[1], hi[2]}, {lo[0], hi[1], hi[2]}};
+  const int t[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                        {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  std::ofstream out(path);
+  out << "solid box\n";
+  for (const auto& tri : t) {
+    out << "facet normal 0 0 0\nouter loop\n";
+    for (int k = 0; k < 3; ++k) {
+      const int idx = tri[inward ? 2 - k : k];
+      out << "vertex " << v[idx][0] << " " << v[idx][1] << " " << v[idx][2] << "\n";
+    }
+    out << "endloop\nendfacet\n";
+  }
+  out << "endsolid box\n";
+  return path.string();
+}
+
+SceneDef base_scene() {
+  SceneDef s;
+  s.path = "constraints (test)";
+  s.material.young = 100;
+  s.material.poisson = 0.3;
+  FixedDef clamp;
+  clamp.select.kind = Selector::Kind::Box;
+  clamp.select.box = {-1, -1, -1, 1e-9, 2, 2};
+  clamp.select.where = "fixed[0]";
+  s.fixed.push_back(clamp);
+  return s;
+}
+
+// A 4 x 1 x 1 bar with an effector, a cable, a cavity and a sensor.
+SceneDef full_scene(const std::string& cavity_stl) {
+  SceneDef s = base_scene();
+  EffectorDef e;
+  e.name = "tip";
+  e.point = {3.9, 0.5, 0.5};
+  s.effectors.push_back(e);
+  ActuatorDef cable;
+  cable.name = "cable";
+  cable.pull_point = {-0.5, 0.8, 0.5};
+  cable.points = {{1, 0.8, 0.5}, {2, 0.8, 0.5}, {3, 0.7, 0.6}, {3.8, 0.8, 0.5}};
+  s.actuators.push_back(cable);
+  ActuatorDef cav;
+  cav.name = "cavity";
+  cav.type = ActuatorType::Cavity;
+  cav.surface_path = cavity_stl;
+  s.actuators.push_back(cav);
+  SensorDef sen;
+  sen.name = "sensor";
+  sen.points = {{0.5, 0.2, 0.2}, {2.2, 0.25, 0.3}, {3.5, 0.2, 0.2}};
+  s.sensors.push_back(sen);
+  return s;
+}
+
+}  // namespace
+
+// Reference: the exact volume of a box (the divergence theorem is exact for planar faces),
+// whichever way the STL is oriented (orientation is taken from the sign).
+TEST(Constraints, CavityVolumeOfABoxIsExact) {
+  const auto dir = test::temp_dir("cavity-box");
+  for (bool inward : {false, true}) {
+    const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8}, inward);
+    auto m = build_model(full_scene(stl), box_mesh({4, 1, 1}, {16, 4, 4}));
+    EXPECT_NEAR(m->constraints.actuators[1].rest_measure, 1.4 * 0.4 * 0.55, 1e-12);
+  }
+}
+
+// Reference: the volume of a sphere. Triangulated spheres (refined icosahedra projected to
+// the sphere) converge to 4/3 pi r^3 at second order in the edge length.
+TEST(Constraints, TriangulatedSphereVolumeConvergesAtSecondOrder) {
+  std::vector<double> v = {};
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  std::vector<std::array<double, 3>> verts = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> tris = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                          {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                          {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  auto normalize = [](std::array<double, 3> p) {
+    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    return std::array<double, 3>{p[0] / n, p[1] / n, p[2] / n};
+  };
+  for (auto& p : verts) p = normalize(p);
+  std::vector<double> errors;
+  for (int level = 0; level < 5; ++level) {
+    std::vector<double> flat;
+    for (auto& p : verts) flat.insert(flat.end(), p.begin(), p.end());
+    std::vector<int32_t> tri;
+    for (auto& q : tris) tri.insert(tri.end(), q.begin(), q.end());
+    ASSERT_EQ(kernels::check_closed_surface(tri.data(), int(tris.size()), int(verts.size())), "");
+    std::vector<double> grad(flat.size());
+    const double vol = kernels::surface_volume(flat.data(), int(verts.size()), tri.data(), int(tris.size()), grad.data());
+    errors.push_back(4.0 / 3.0 * M_PI - vol);
+    // refine: split every triangle in four, project midpoints
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      std::array<double, 3> p{};
+      for (int k = 0; k < 3; ++k) p[k] = 0.5 * (verts[a][k] + verts[b][k]);
+      verts.push_back(normalize(p));
+      return mid[key] = int(verts.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> next;
+    for (auto& q : tris) {
+      const int ab = midpoint(q[0], q[1]), bc = midpoint(q[1], q[2]), ca = midpoint(q[2], q[0]);
+      next.push_back({q[0], ab, ca});
+      next.push_back({q[1], bc, ab});
+      next.push_back({q[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    tris = next;
+  }
+  for (std::size_t k = 2; k < errors.size(); ++k) {
+    EXPECT_GT(errors[k], 0);  // inscribed: always below the sphere
+    EXPECT_NEAR(std::log2(errors[k - 1] / errors[k]), 2.0, 0.1) << "level " << k;
+  }
+}
+
+// Reference: central finite differences of delta (h = 1e-6, tolerance 1e-6 relative) at a
+// random deformed state, for every row type.
+TEST(Constraints, RowsMatchFiniteDifferences) {
+  const auto dir = test::temp_dir("cavity-fd");
+  const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});
+  auto m = build_model(full_scene(stl), box_mesh({4, 1, 1}, {16, 4, 4}));
+  State st = m->make_state();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.02, 0.02);
+  for (int32_t i = 0; i < m->n_free; ++i) st.u[m->free_dofs[i]] = u(rng);
+  const int k = m->constraints.n_rows();
+  std::vector<double> d(k), meas(k), ht(std::size_t(m->n_free) * k), dp(k), dm(k), scratch(ht.size());
+  evaluate_constraints(*m, st.u.data(), d.data(), meas.data(), ht.data());
+  const double h = 1e-6;
+  double max_err = 0, max_ref = 0;
+  for (int32_t i = 0; i < m->n_free; i += 7) {
+    std::vector<double> up = st.u, um = st.u;
+    up[m->free_dofs[i]] += h;
+    um[m->free_dofs[i]] -= h;
+    evaluate_constraints(*m, up.data(), dp.data(), meas.data(), scratch.data());
+    evaluate_constraints(*m, um.data(), dm.data(), meas.data(), scratch.data());
+    for (int r = 0; r < k; ++r) {
+      const double fd = (dp[r] - dm[r]) / (2 * h);
+      max_err = std::max(max_err, std::abs(fd - ht[std::size_t(r) * m->n_free + i]));
+      max_ref = std::max(max_ref, std::abs(fd));
+    }
+  }
+  EXPECT_LT(max_err, 1e-6 * max_ref);
+  // signs: the cable is shortened by pulling its attachment back towards the pull point
+  EXPECT_NEAR(d[m->constraints.actuator_row(0)], 0.0, 0.2);
+}
+
+// Second method: W = H K^-1 H^T from the factor's forward solves equals the dense response
+// of every row to a unit multiplier (Eigen LDLT of the assembled tangent), and is symmetric
+// positive semi-definite. Tolerance 1e-9 relative.
+TEST(Constraints, ComplianceMatchesDenseResponse) {
+  const auto dir = test::temp_dir("cavity-w");
+  const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});
+  SceneDef s = full_scene(stl);
+  s.task = TaskKind::Inverse;
+  auto m = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
+  State st = m->make_state();
+  step::rotations(*m, st);
+  step::internal_forces(*m, st, true);
+  step::factorize(*m, st);
+  std::fill(st.dx.begin(), st.dx.end(), 0.0);
+  step::constraints(*m, st);
+  step::compliance(*m, st);
+  const int k = m->constraints.n_rows(), n = m->n_free;
+  Eigen::MatrixXd kd = Eigen::MatrixXd::Zero(n, n);
+  for (int c = 0; c < n; ++c)
+    for (int p = m->pattern.colptr[c]; p < m->pattern.colptr[c + 1]; ++p)
+      kd(m->pattern.rowind[p], c) = kd(c, m->pattern.rowind[p]) = st.values[p];
+  Eigen::Map<const Eigen::MatrixXd> ht(st.ht_free.data(), n, k);
+  const Eigen::MatrixXd ref = ht.transpose() * kd.ldlt().solve(ht);
+  Eigen::Map<const Eigen::MatrixXd> w(st.w.data(), k, k);
+  EXPECT_LT((w - ref).norm(), 1e-9 * ref.norm());
+  EXPECT_LT((w - w.transpose()).norm(), 1e-12 * w.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(w).eigenvalues().minCoeff(), -1e-12 * w.norm());
+}
+
+TEST(Constraints, BadConstraintsAreClearErrors) {
+  const auto dir = test::temp_dir("cavity-bad");
+  const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});
+  const TetMesh mesh = box_mesh({4, 1, 1}, {8, 2, 2});
+  SceneDef far = full_scene(stl);
+  far.effectors[0].point = {6, 0.5, 0.5};
+  try {
+    build_model(far, mesh);
+    FAIL() << "a point far outside the body was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lies outside the body"), std::string::npos) << e.what();
+  }
+  // an open surface: drop the last facet of the STL
+  std::ifstream in(stl);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::size_t cut = text.rfind("facet normal");
+  const std::string open = test::write_text(dir / "open.stl", text.substr(0, cut) + "endsolid box\n");
+  SceneDef s = full_scene(open);
+  try {
+    build_model(s, mesh);
+    FAIL() << "an open cavity surface was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos) << e.what();
+  }
+}

@@ -1,0 +1,131 @@
+// Forward and inverse tasks on the SoftRobots Finger (tests/.../Finger.scn of SoftRobots.Inverse
+// and Finger.py of SoftRobots), against the QP's own optimality conditions and round trips.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+struct TaskRun {
+  std::shared_ptr<const Model> model;
+  ConstrainedResult result;
+};
+
+TaskRun run(SceneDef s) {
+  TaskRun r;
+  r.model = build_model(s);
+  State st = r.model->make_state();
+  r.result = solve_constrained(*r.model, st);
+  return r;
+}
+
+SceneDef finger_inverse() { return load_scene(test::source_path("scenes/finger/inverse-test.yaml")); }
+
+}  // namespace
+
+// The SoftRobots.Inverse Finger test: each goal in y reached to 1e-10 (the upstream test's
+// tolerance) with the force residual converged, the cable pulling (lambda >= 0) and the stroke
+// limit (delta <= 15) held.
+TEST(Inverse, SoftRobotsFingerTestReachesEveryGoal) {
+  const TaskRun r = run(finger_inverse());
+  ASSERT_TRUE(r.result.converged) << r.result.status;
+  ASSERT_EQ(r.result.samples.size(), 3u);
+  for (const ConstraintSample& s : r.result.samples) {
+    EXPECT_TRUE(s.converged);
+    EXPECT_NEAR(s.effector[0][1], s.goals[0][1], 1e-10) << "goal " << s.index;
+    EXPECT_LT(s.residual, 1e-10);
+    EXPECT_GE(s.lambda[0], 0.0);
+    EXPECT_LE(s.delta[0], 15.0 + 1e-9);
+  }
+  EXPECT_TRUE(r.result.goals_reached);
+}
+
+// An unreachable goal ends at the QP's KKT point: the stroke limit is active (delta = 15),
+// the effector is as close as the limit allows (further than the reachable goals), the run
+// completes with the goal flagged as not reached.
+TEST(Inverse, UnreachableGoalStopsAtTheStrokeLimit) {
+  SceneDef s = finger_inverse();
+  s.effectors[0].trajectory = {{-110, 60, 7.5}};
+  const TaskRun r = run(s);
+  ASSERT_TRUE(r.result.completed) << r.result.status;
+  const ConstraintSample& last = r.result.samples.back();
+  EXPECT_NEAR(last.delta[0], 15.0, 1e-8);
+  EXPECT_GT(last.lambda[0], 0.0);
+  EXPECT_FALSE(r.result.goals_reached);
+  EXPECT_LT(last.effector[0][1], 60.0);
+  EXPECT_GT(last.effector[0][1], 15.0);  // beyond the reachable goal of the upstream test
+}
+
+// Cables never push: a goal that needs a push (the tip moved down, against the cable) leaves
+// the cable slack at lambda = 0 and the tip where gravity alone puts it.
+TEST(Inverse, CablesNeverPush) {
+  SceneDef s = finger_inverse();
+  s.effectors[0].trajectory = {{-110, -20, 7.5}};
+  const TaskRun r = run(s);
+  const ConstraintSample& last = r.result.samples.back();
+  EXPECT_EQ(last.lambda[0], 0.0);
+  EXPECT_FALSE(r.result.goals_reached);
+}
+
+// The default epsilon (1e-3, SOFA's scaling) biases the answer away from the exact goal by a
+// bounded amount: here below 1% of the tip's travel, and non-zero.
+TEST(Inverse, EpsilonBiasIsBounded) {
+  SceneDef s = finger_inverse();
+  s.epsilon = 1e-3;
+  s.effectors[0].trajectory = {{-110, 15, 7.5}};
+  const TaskRun r = run(s);
+  const ConstraintSample& last = r.result.samples.back();
+  const double travel = 15 - 7.49;
+  const double bias = std::abs(last.effector[0][1] - 15);
+  RecordProperty("epsilon_bias_mm", std::to_string(bias));
+  EXPECT_LT(bias, 1e-2 * travel);
+  EXPECT_GT(bias, 1e-9);
+}
+
+// Round trip, second method: the tension the inverse model found, imposed in a forward run
+// (valueType force), lands the tip on the goal (1e-8 mm).
+TEST(Inverse, ForwardWithTheFoundTensionReachesTheGoal) {
+  SceneDef s = finger_inverse();
+  s.effectors[0].trajectory = {{-110, 12, 7.5}};
+  const TaskRun inv = run(s);
+  ASSERT_TRUE(inv.result.converged);
+  const double tension = inv.result.samples.back().lambda[0];
+  SceneDef f = finger_inverse();
+  f.task = TaskKind::Forward;
+  f.effectors[0].trajectory.clear();
+  f.actuators[0].value_type = ValueType::Force;
+  f.actuators[0].value = tension;
+  const TaskRun fwd = run(f);
+  ASSERT_TRUE(fwd.result.converged) << fwd.result.status;
+  EXPECT_NEAR(fwd.result.samples.back().effector[0][1], 12.0, 1e-8);
+}
+
+// Forward displacement control on the direct Finger scene: the cable shortens by exactly the
+// imposed 10 mm while pulling; a command longer than the path under gravity alone leaves it
+// slack (lambda = 0, the shortening that of the unactuated finger).
+TEST(Forward, CableDisplacementControl) {
+  SceneDef s = load_scene(test::source_path("scenes/finger/finger.yaml"));
+  const TaskRun pulled = run(s);
+  ASSERT_TRUE(pulled.result.converged) << pulled.result.status;
+  EXPECT_NEAR(pulled.result.samples.back().delta[0], 10.0, 1e-8);
+  EXPECT_GT(pulled.result.samples.back().lambda[0], 0.0);
+  SceneDef unactuated = s;
+  unactuated.actuators[0].value_type = ValueType::Force;
+  unactuated.actuators[0].value = 0;
+  const TaskRun sag = run(unactuated);
+  ASSERT_TRUE(sag.result.converged) << sag.result.status;
+  const double delta0 = sag.result.samples.back().delta[0];
+  s.actuators[0].value = delta0 - 1;
+  const TaskRun slack = run(s);
+  ASSERT_TRUE(slack.result.converged) << slack.result.status;
+  EXPECT_EQ(slack.result.samples.back().lambda[0], 0.0);
+  EXPECT_NEAR(slack.result.samples.back().delta[0], delta0, 1e-8);
+}
