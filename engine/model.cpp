@@ -278,6 +278,14 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
   if (!matrix_free) build_pattern(*m);
   m->constraints = build_constraints(*m, scene);
+  if (scene.task == TaskKind::Inverse) {
+    int used = 0, free_actuators = 0;
+    for (const auto& e : scene.effectors) used += e.use[0] + e.use[1] + e.use[2];
+    for (const auto& a : scene.actuators) free_actuators += a.value_type == ValueType::Free;
+    if (used > free_actuators)
+      spdlog::warn("{}: {} effector coordinates but {} free actuators: goals are met in the least-squares sense",
+                   scene.path, used, free_actuators);
+  }
   if (m->uses_cholesky()) {
     static std::once_flag once;  // CHOLMOD's OpenMP team would fight TBB for the cores
     std::call_once(once, [] { solvers::set_cholmod_openmp(false); });
@@ -322,6 +330,7 @@ State Model::make_state() const {
   s.w.assign(k * k, 0.0);
   s.correction.assign(nf, 0.0);
   s.goals.assign(constraints.effectors.size(), {0, 0, 0});
+  s.sensor_targets.assign(constraints.sensors.size(), NAN);
   if (!constraints.empty()) s.qp_solver = std::make_unique<solvers::QpSolver>();
   return s;
 }

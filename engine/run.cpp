@@ -64,7 +64,9 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
 
   nlohmann::json j = static_result_json(*model, st, r, total);
   if (constrained) {
-    j["task"] = scene.task == TaskKind::Inverse ? "inverse" : "forward";
+    j["task"] = scene.task == TaskKind::Inverse             ? "inverse"
+                : scene.task == TaskKind::ForwardKinematics ? "forward_kinematics"
+                                                            : "forward";
     add_constrained_json(j, *model, st, cr);
     write_trajectory_csv((dir / "trajectory.csv").string(), *model, cr);
     if (!cr.goals_reached || !cr.qp_feasible) spdlog::warn("{}: {}", scene_path, cr.status);

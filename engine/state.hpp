@@ -57,6 +57,7 @@ struct State {
   std::vector<double> w;            ///< k x k, W = H K^-1 H^T at x_free (column-major)
   std::vector<double> correction;   ///< n_free, K^-1 H_u^T lambda_u
   std::vector<std::array<double, 3>> goals;  ///< n_effectors, current goals
+  std::vector<double> sensor_targets;        ///< n_sensors, measured lengths (NaN: none)
   std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;

@@ -46,7 +46,7 @@ std::vector<MappedPoint> map_points(const Model& m, const std::vector<std::array
                        ") lies outside the body: its nearest element gives a barycentric coordinate of " +
                        std::to_string(best.min_weight) + ", below -" + std::to_string(tolerance) +
                        " (barycentricTolerance)");
-    if (best.min_weight < 0) {
+    if (best.min_weight < -1e-9) {  // below that it is rounding of a point on a face
       ++outside;
       worst = std::min(worst, best.min_weight);
     }

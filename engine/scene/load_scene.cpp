@@ -1,5 +1,6 @@
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -294,7 +295,7 @@ void parse_sensors(const Field& list, SceneDef& s) {
   if (!list.node.IsSequence()) list.fail("expected a list of sensors");
   for (std::size_t i = 0; i < list.node.size(); ++i) {
     const Field f = list.at(i);
-    f.only_keys({"name", "type", "points"});
+    f.only_keys({"name", "type", "points", "targetLength", "trajectory"});
     if (f.has("type")) f["type"].choice({"length"});
     SensorDef d;
     d.name = constraint_name(f, "sensor", i);
@@ -302,6 +303,12 @@ void parse_sensors(const Field& list, SceneDef& s) {
     if (!f.has("points")) f.fail("points are required");
     d.points = point_list(f["points"]);
     if (d.points.size() < 2) f["points"].fail("a length sensor needs at least two points");
+    if (f.has("targetLength")) d.target = f["targetLength"].positive();
+    if (f.has("trajectory")) {
+      const Field t = f["trajectory"];
+      if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of lengths");
+      for (std::size_t k = 0; k < t.node.size(); ++k) d.trajectory.push_back(t.at(k).positive());
+    }
     s.sensors.push_back(d);
   }
 }
@@ -404,8 +411,11 @@ SceneDef load_scene(const std::string& path) {
                                                                    : kernels::RotationMethod::Polar;
   if (top.has("solver")) parse_solver(top["solver"], s.solver);
   if (top.has("task")) {
-    const std::string t = top["task"].choice({"static", "forward", "inverse"});
-    s.task = t == "forward" ? TaskKind::Forward : t == "inverse" ? TaskKind::Inverse : TaskKind::Static;
+    const std::string t = top["task"].choice({"static", "forward", "inverse", "forward_kinematics"});
+    s.task = t == "forward"              ? TaskKind::Forward
+             : t == "inverse"            ? TaskKind::Inverse
+             : t == "forward_kinematics" ? TaskKind::ForwardKinematics
+                                         : TaskKind::Static;
   }
   if (top.has("effectors")) parse_effectors(top["effectors"], s);
   if (top.has("actuators")) parse_actuators(top["actuators"], s);
@@ -432,6 +442,9 @@ SceneDef load_scene(const std::string& path) {
     for (const auto& d : s.sensors) unique(d.name, d.where);
   }
   if (s.task == TaskKind::Inverse && s.effectors.empty()) top["task"].fail("an inverse task needs effectors");
+  if (s.task == TaskKind::ForwardKinematics &&
+      std::none_of(s.sensors.begin(), s.sensors.end(), [](const SensorDef& d) { return d.target || !d.trajectory.empty(); }))
+    top["task"].fail("a forward_kinematics task needs sensors with targetLength or trajectory");
   if (s.task != TaskKind::Static && s.solver.linear != LinearSolverKind::Cholmod)
     top.fail("forward and inverse tasks need solver.linear: cholmod (the compliance W = H K^-1 H^T uses the factor)");
   if (top.has("mode"))

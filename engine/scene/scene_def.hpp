@@ -71,7 +71,7 @@ struct TransformDef {
 enum class Formulation { Linear, Corotational };
 enum class LinearSolverKind { Cholmod, Pcg };
 enum class PcgPreconditionerKind { Jacobi, StaleCholesky };
-enum class TaskKind { Static, Forward, Inverse };
+enum class TaskKind { Static, Forward, Inverse, ForwardKinematics };
 
 /// An end-effector point (thesis 3.5): mapped barycentrically into its tetrahedron.
 struct EffectorDef {
@@ -115,6 +115,8 @@ struct ActuatorDef {
 struct SensorDef {
   std::string name;
   std::vector<std::array<double, 3>> points;
+  std::optional<double> target;   ///< forward_kinematics: the measured length (targetLength)
+  std::vector<double> trajectory; ///< forward_kinematics: measured lengths in turn
   std::string where;
 };
 enum class StaticMode { Converged, Steps };

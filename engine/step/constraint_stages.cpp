@@ -22,7 +22,8 @@ double inf_norm(const Eigen::MatrixXd& a) { return a.cwiseAbs().rowwise().sum().
 
 bool actuator_is_unknown(const Model& m, int i) {
   const ValueType v = m.constraints.actuators[i].def.value_type;
-  return v == ValueType::Displacement || (v == ValueType::Free && m.scene.task == TaskKind::Inverse);
+  return v == ValueType::Displacement ||
+         (v == ValueType::Free && (m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics));
 }
 
 ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown) {
@@ -85,7 +86,9 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   const int n = int(b.vars.size());
   QpOutcome out;
   if (n == 0) return out;
-  const bool inverse = m.scene.task == TaskKind::Inverse;
+  // forward_kinematics (3.28) is the inverse problem with sensor lengths as the tracked rows
+  const bool inverse = m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics;
+  const bool track_sensors = m.scene.task == TaskKind::ForwardKinematics;
 
   // inverse: rows keep each free actuator's delta within its limits, and make a
   // displacement-controlled actuator's delta equal its value. forward: no rows; the
@@ -125,18 +128,24 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
     for (int p = 0; p < n; ++p)
       if (c.actuators[b.vars[p]].def.value_type == ValueType::Displacement)
         b.a_lo[p] = b.a_hi[p] = st.imposed[b.vars[p]] - st.delta_free[c.actuator_row(b.vars[p])];
-    // min 1/2 |W_eu lambda + (delta_e_free - goal)|^2 over the used effector directions
-    for (std::size_t e = 0; e < c.effectors.size(); ++e)
-      for (int ax = 0; ax < 3; ++ax) {
-        if (!c.effectors[e].def.use[ax]) continue;
-        const int re = 3 * int(e) + ax;
-        const double off = st.delta_free[re] - st.goals[e][ax];
-        for (int p = 0; p < n; ++p) {
-          const double wp = w(re, c.actuator_row(b.vars[p]));
-          cv[p] += wp * off;
-          for (int s = 0; s < n; ++s) q(p, s) += wp * w(re, c.actuator_row(b.vars[s]));
-        }
+    // min 1/2 |W_tu lambda + (delta_t_free - target)|^2 over the tracked rows t: the used
+    // effector directions (inverse) or the sensors with a measured length (forward kinematics)
+    auto track = [&](int row, double target) {
+      const double off = st.delta_free[row] - target;
+      for (int p = 0; p < n; ++p) {
+        const double wp = w(row, c.actuator_row(b.vars[p]));
+        cv[p] += wp * off;
+        for (int s = 0; s < n; ++s) q(p, s) += wp * w(row, c.actuator_row(b.vars[s]));
       }
+    };
+    if (track_sensors) {
+      for (std::size_t i = 0; i < c.sensors.size(); ++i)
+        if (!std::isnan(st.sensor_targets[i])) track(c.sensor_row(int(i)), st.sensor_targets[i]);
+    } else {
+      for (std::size_t e = 0; e < c.effectors.size(); ++e)
+        for (int ax = 0; ax < 3; ++ax)
+          if (c.effectors[e].def.use[ax]) track(3 * int(e) + ax, st.goals[e][ax]);
+    }
     if (m.scene.epsilon > 0) {
       const auto& waa = a;  // the rows' matrix is W_uu
       const double scale = m.scene.epsilon_trace_scaling ? q.trace() / std::max(waa.trace(), 1e-300)
@@ -169,6 +178,10 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   st.qp_warm = true;
   for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = st.lambda_base[b.vars[p]] + b.x[p];
   out.solved = res.status == solvers::QpStatus::Optimal;
+  for (int8_t b : st.qp_solver->bound_state()) out.limits_active |= b != solvers::kQpFree;
+  for (int p = 0; p < prob.m; ++p)
+    out.limits_active |= st.qp_solver->row_state()[p] != solvers::kQpFree &&
+                         c.actuators[b.vars[p]].def.value_type != ValueType::Displacement;
   out.violation = res.violation;
   out.iterations = res.iterations;
   return out;

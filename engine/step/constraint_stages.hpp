@@ -21,6 +21,7 @@ struct QpOutcome {
   bool solved = true;     ///< false when the QP was infeasible: least-violation answer used
   double violation = 0;
   int iterations = 0;
+  bool limits_active = false;  ///< some force or displacement limit is active at the answer
 };
 
 /// Norms of the constrained force balance at the current x.

@@ -21,6 +21,7 @@ int n_goals(const ConstraintSet& c) {
   std::size_t n = 1;
   for (const auto& e : c.effectors) n = std::max(n, e.def.trajectory.size());
   for (const auto& a : c.actuators) n = std::max(n, a.def.trajectory.size());
+  for (const auto& s : c.sensors) n = std::max(n, s.def.trajectory.size());
   return int(n);
 }
 
@@ -34,6 +35,12 @@ void set_goal(const Model& m, State& st, int g) {
   for (int i = 0; i < c.n_actuators(); ++i) {
     const auto& t = c.actuators[i].def.trajectory;
     st.imposed[i] = t.empty() ? c.actuators[i].def.value : t[std::min<std::size_t>(g, t.size() - 1)];
+  }
+  for (std::size_t i = 0; i < c.sensors.size(); ++i) {
+    const SensorDef& d = c.sensors[i].def;
+    st.sensor_targets[i] = !d.trajectory.empty() ? d.trajectory[std::min<std::size_t>(g, d.trajectory.size() - 1)]
+                           : d.target            ? *d.target
+                                                 : NAN;
   }
 }
 
@@ -56,14 +63,14 @@ Iterate evaluate(const Model& m, State& st, bool keep_unknown) {
 }
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
-bool linearized_step(const Model& m, State& st, bool steps) {
+step::QpOutcome linearized_step(const Model& m, State& st, bool steps) {
   step::factorize(m, st);
   step::free_motion(m, st);
   step::constraints(m, st);
   step::compliance(m, st);
   const step::QpOutcome q = step::qp(m, st, steps);
   step::correction(m, st);
-  return q.solved;
+  return q;
 }
 
 void effector_positions(const Model& m, const State& st, std::vector<std::array<double, 3>>& out) {
@@ -85,7 +92,8 @@ double norm(const std::vector<double>& v) {
 }
 
 ConstraintSample sample(const Model& m, State& st, int index, int iterations, double residual, bool converged,
-                        bool feasible) {
+                        const step::QpOutcome& q) {
+  const bool feasible = q.solved;
   const ConstraintSet& c = m.constraints;
   evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
   ConstraintSample s;
@@ -102,15 +110,27 @@ ConstraintSample sample(const Model& m, State& st, int index, int iterations, do
   s.residual = residual;
   s.converged = converged;
   s.qp_feasible = feasible;
+  s.limits_active = q.limits_active;
   return s;
 }
 
+// A goal counts as reached when every used coordinate is within 1e-6 of the body size, or when
+// the only thing between it and the goal is the epsilon energy term (no limit active and more
+// actuators than used coordinates). Unreached: a limit is active or the goal is overdetermined.
 bool goal_reached(const Model& m, const ConstraintSample& s) {
   const double tol = 1e-6 * m.length_scale;
+  bool within = true;
+  int used = 0;
   for (std::size_t e = 0; e < s.goals.size(); ++e)
     for (int k = 0; k < 3; ++k)
-      if (m.constraints.effectors[e].def.use[k] && std::abs(s.effector[e][k] - s.goals[e][k]) > tol) return false;
-  return true;
+      if (m.constraints.effectors[e].def.use[k]) {
+        ++used;
+        within &= std::abs(s.effector[e][k] - s.goals[e][k]) <= tol;
+      }
+  if (within) return true;
+  int unknown = 0;
+  for (int i = 0; i < m.constraints.n_actuators(); ++i) unknown += step::actuator_is_unknown(m, i);
+  return !s.limits_active && m.scene.epsilon > 0 && unknown >= used;
 }
 
 }  // namespace
@@ -136,11 +156,11 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       it = evaluate(m, st, false);
       for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
       st.lambda_prev = st.lambda;
-      const bool feasible = linearized_step(m, st, true);
-      r.qp_feasible &= feasible;
+      const step::QpOutcome q = linearized_step(m, st, true);
+      r.qp_feasible &= q.solved;
       ++r.iterations;
       const Iterate after_step = evaluate(m, st, false);
-      ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, feasible);
+      ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
       r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
       r.samples.push_back(std::move(s));
       if (observer) observer(k + 1, n_steps, st);
@@ -154,7 +174,8 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
     r.converged = r.completed = true;
     for (int g = 0; g < goals; ++g) {
       set_goal(m, st, g);
-      bool done = false, feasible = true;
+      bool done = false;
+      step::QpOutcome q;
       double d_lambda = INFINITY, d_effector = INFINITY;
       int iters = 0;
       Iterate it;
@@ -169,7 +190,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         if (k == sol.max_iterations) break;
         effector_positions(m, st, before);
         st.lambda_prev = st.lambda;
-        feasible = linearized_step(m, st, false);
+        q = linearized_step(m, st, false);
         effector_positions(m, st, after);
         double dl = 0;
         for (std::size_t i = 0; i < st.lambda.size(); ++i) dl += std::pow(st.lambda[i] - st.lambda_prev[i], 2);
@@ -178,8 +199,8 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         ++iters;
         ++r.iterations;
       }
-      r.qp_feasible &= feasible;
-      ConstraintSample s = sample(m, st, g, iters, it.relative, done, feasible);
+      r.qp_feasible &= q.solved;
+      ConstraintSample s = sample(m, st, g, iters, it.relative, done, q);
       r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
       r.samples.push_back(std::move(s));
       r.norms = it.norms;

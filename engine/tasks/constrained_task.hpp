@@ -27,6 +27,7 @@ struct ConstraintSample {
   double residual = 0;  ///< relative force residual after the last update
   bool converged = false;
   bool qp_feasible = true;
+  bool limits_active = false;  ///< a force or displacement limit bounds the answer
 };
 
 struct ConstrainedResult {

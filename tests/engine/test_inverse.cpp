@@ -129,3 +129,50 @@ TEST(Forward, CableDisplacementControl) {
   EXPECT_EQ(slack.result.samples.back().lambda[0], 0.0);
   EXPECT_NEAR(slack.result.samples.back().delta[0], delta0, 1e-8);
 }
+
+// Round trip (3.28): inverse to a target, read the sensor lengths, then forward kinematics
+// from those lengths alone lands the effector on the same position (1e-6 of the body size)
+// with the same tension.
+TEST(ForwardKinematics, RoundTripThroughSensorLengths) {
+  SceneDef s = finger_inverse();
+  s.effectors[0].trajectory = {{-110, 12, 7.5}};
+  SensorDef sensor;
+  sensor.name = "underside";
+  sensor.points = {{-20, 1, 7.5}, {-50, 1, 7.5}, {-80, 1, 7.5}, {-95, 2, 7.5}};
+  s.sensors.push_back(sensor);
+  const TaskRun inv = run(s);
+  ASSERT_TRUE(inv.result.converged) << inv.result.status;
+  const ConstraintSample& a = inv.result.samples.back();
+  SceneDef fk = s;
+  fk.task = TaskKind::ForwardKinematics;
+  fk.effectors[0].trajectory.clear();
+  fk.sensors[0].target = a.sensor[0];
+  const TaskRun fwd = run(fk);
+  ASSERT_TRUE(fwd.result.converged) << fwd.result.status;
+  const ConstraintSample& b = fwd.result.samples.back();
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.effector[0][k], a.effector[0][k], 1e-6 * inv.model->length_scale);
+  EXPECT_NEAR(b.lambda[0], a.lambda[0], 1e-6 * a.lambda[0]);
+  EXPECT_NEAR(b.sensor[0], a.sensor[0], 1e-9 * a.sensor[0]);
+}
+
+// method large (SOFA) against polar on the bent Finger (cable pulled 10 mm): the tip
+// positions differ by a recorded amount: 0.39 mm of an 8.3 mm tip travel (4.8%) here, the
+// large frame following one edge of each element rather than its best-fit rotation. The test
+// bounds it at 10% of the travel.
+TEST(Forward, LargeAgainstPolarOnTheFinger) {
+  SceneDef s = load_scene(test::source_path("scenes/finger/finger.yaml"));
+  s.method = kernels::RotationMethod::Polar;
+  const TaskRun polar = run(s);
+  s.method = kernels::RotationMethod::Large;
+  const TaskRun large = run(s);
+  ASSERT_TRUE(polar.result.converged && large.result.converged);
+  const auto& p = polar.result.samples.back().effector[0];
+  const auto& l = large.result.samples.back().effector[0];
+  const double travel = std::hypot(p[0] + 103, p[1] - 7.5, p[2] - 7.5);
+  const double diff = std::hypot(p[0] - l[0], p[1] - l[1], p[2] - l[2]);
+  std::printf("finger tip travel %.4g mm; large vs polar differ by %.4g mm (%.3g%%)\n", travel, diff, 100 * diff / travel);
+  RecordProperty("large_vs_polar_mm", std::to_string(diff));
+  EXPECT_GT(travel, 5.0);
+  EXPECT_GT(diff, 1e-3 * travel);
+  EXPECT_LT(diff, 0.10 * travel);
+}

@@ -1,0 +1,224 @@
+// The full real-time step (mode steps: one linearized step per trajectory entry x stepsPerGoal)
+// of the SoftRobots scenes, steps per second on one core, with the per-stage breakdown of
+// State::times, against the recorded SOFA v25.06 + SoftRobots figures (headless, one thread,
+// same kind of machine). Then the compliance stage (k forward solves, W = Y^T Y) against one full
+// solve on the same factor: the target is compliance / full solve <= 1 + k/4.
+// Everything runs on one core: 1 BLAS thread, CHOLMOD's OpenMP off, TBB limited to 1 thread.
+//   bench_inverse_step --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/step/constraint_stages.hpp"
+#include "engine/step/stages.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "solvers/cholesky.hpp"
+
+#ifndef TENDRIL_SOURCE_DIR
+#define TENDRIL_SOURCE_DIR "."
+#endif
+
+using namespace tendril;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// A scene of the step benchmark: its file, the steps per trajectory entry, and the recorded SOFA
+// steps/s of the matching SOFA scene (0: none recorded).
+struct StepCase {
+  std::string name;
+  std::string file;  // relative to scenes/
+  int steps_per_goal;
+  double sofa_steps_per_s;
+};
+
+const std::vector<StepCase>& step_cases() {
+  static const std::vector<StepCase> cases = {
+      {"finger", "finger/finger.yaml", 200, 1022},          // Finger direct scene (Finger.py)
+      {"finger_inverse", "finger/inverse-test.yaml", 70, 548},  // SoftRobots.Inverse Finger test
+      {"diamond", "diamond/diamond.yaml", 50, 67},          // Diamond tutorial scene
+      {"trunk", "trunk/trunk.yaml", 25, 0},
+      {"cbha", "cbha/cbha.yaml", 25, 0},
+  };
+  return cases;
+}
+
+std::string scene_path(const StepCase& c) { return std::string(TENDRIL_SOURCE_DIR) + "/scenes/" + c.file; }
+
+// Models cached per scene (and steps per goal): load, switch to mode steps, build once.
+std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal) {
+  static std::map<std::string, std::shared_ptr<const Model>> cache;
+  auto& m = cache[c.name + "/" + std::to_string(steps_per_goal)];
+  if (!m) {
+    SceneDef s = load_scene(scene_path(c));
+    s.mode = StaticMode::Steps;
+    s.steps_per_goal = steps_per_goal;
+    m = build_model(s);
+  }
+  return m;
+}
+
+// Back to the rest state with no multipliers: every iteration runs the same trajectory.
+void reset(State& st) {
+  std::fill(st.u.begin(), st.u.end(), 0.0);
+  std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
+  std::fill(st.lambda_prev.begin(), st.lambda_prev.end(), 0.0);
+  std::fill(st.lambda_base.begin(), st.lambda_base.end(), 0.0);
+  std::fill(st.delta_prev.begin(), st.delta_prev.end(), 0.0);
+  st.qp_warm = false;
+}
+
+const char* kind_name(solvers::FactorKind k) {
+  return k == solvers::FactorKind::Supernodal ? "supernodal" : k == solvers::FactorKind::Simplicial ? "simplicial" : "auto";
+}
+
+void model_counters(benchmark::State& bs, const Model& m) {
+  bs.counters["k_rows"] = m.constraints.n_rows();
+  bs.counters["n_free"] = m.n_free;
+  bs.counters["n_tets"] = m.n_tets;
+  if (m.symbolic) {
+    const solvers::FactorStats fs = solvers::factor_stats(*m.symbolic);
+    bs.counters["nnz_L"] = fs.nnz_factor;
+    bs.counters["nnz_K"] = double(m.pattern.rowind.size());
+    bs.counters["MFLOP_fact"] = fs.flops * 1e-6;
+  }
+}
+
+// The full step: solve_constrained in mode steps, from rest, per iteration.
+void BM_Step(benchmark::State& bs, StepCase c) {
+  const std::shared_ptr<const Model> model = step_model(c, c.steps_per_goal);
+  const Model& m = *model;
+  State st = m.make_state();
+  reset(st);
+  tendril::solve_constrained(m, st);  // warm-up: sizes every buffer, CHOLMOD workspace, QP solver
+  st.times = {};
+  int64_t total_steps = 0;
+  double seconds = 0;
+  for (auto _ : bs) {
+    bs.PauseTiming();
+    reset(st);
+    bs.ResumeTiming();
+    const auto t0 = Clock::now();
+    const ConstrainedResult r = tendril::solve_constrained(m, st);
+    seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    benchmark::DoNotOptimize(st.u.data());
+    total_steps += r.iterations;
+    if (!r.completed) {
+      bs.SkipWithError(("run did not complete: " + r.status).c_str());
+      break;
+    }
+  }
+  if (total_steps == 0) return;
+  const double n = double(total_steps);
+  const step::StageTimes& t = st.times;
+  const double ms = 1e3 / n;
+  bs.counters["steps_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  bs.counters["ms_step"] = seconds * ms;
+  bs.counters["rot"] = t.rotations * ms;
+  bs.counters["int_forces"] = t.internal_forces * ms;
+  bs.counters["factorize"] = t.factorize * ms;
+  bs.counters["free_motion"] = t.free_motion * ms;
+  bs.counters["constraints"] = t.constraints * ms;
+  bs.counters["compliance"] = t.compliance * ms;
+  bs.counters["qp"] = t.qp * ms;
+  bs.counters["correction"] = t.correction * ms;
+  const double staged = t.rotations + t.internal_forces + t.factorize + t.free_motion + t.constraints + t.compliance +
+                        t.qp + t.correction;
+  bs.counters["other"] = (seconds - staged) * ms;  // row evaluation in evaluate/sample, bookkeeping
+  if (m.symbolic && t.factorize > 0)
+    bs.counters["fact_GFLOPs"] = solvers::factor_stats(*m.symbolic).flops * double(t.n_factorize) / t.factorize * 1e-9;
+  bs.counters["evals_step"] = double(t.n_internal_forces) / n;  // assemblies per step
+  bs.counters["steps_run"] = double(total_steps) / double(bs.iterations());
+  model_counters(bs, m);
+  if (c.sofa_steps_per_s > 0) bs.counters["x_SOFA"] = n / seconds / c.sofa_steps_per_s;
+}
+
+// Compliance (k forward solves + W = Y^T Y) vs one full solve on the same factor, after one step.
+void BM_ComplianceVsSolve(benchmark::State& bs, StepCase c) {
+  const std::shared_ptr<const Model> model = step_model(c, 1);
+  const Model& m = *model;
+  State st = m.make_state();
+  reset(st);
+  tendril::solve_constrained(m, st);  // leaves a valid factor and H^T at x_free
+  const int k = m.constraints.n_rows();
+  std::vector<double> rhs(st.residual.begin(), st.residual.end()), x(m.n_free);
+  if (std::all_of(rhs.begin(), rhs.end(), [](double v) { return v == 0; })) rhs.assign(m.n_free, 1.0);
+  constexpr int kReps = 50;
+  st.factor->solve(rhs.data(), x.data(), 1);  // warm-up (CHOLMOD's solve workspaces per nrhs)
+  step::compliance(m, st);
+  double solve_s = 0, compliance_s = 0;
+  for (auto _ : bs) {
+    auto t0 = Clock::now();
+    for (int i = 0; i < kReps; ++i) st.factor->solve(rhs.data(), x.data(), 1);
+    auto t1 = Clock::now();
+    for (int i = 0; i < kReps; ++i) step::compliance(m, st);
+    auto t2 = Clock::now();
+    benchmark::DoNotOptimize(x.data());
+    benchmark::DoNotOptimize(st.w.data());
+    solve_s += std::chrono::duration<double>(t1 - t0).count();
+    compliance_s += std::chrono::duration<double>(t2 - t1).count();
+  }
+  const double reps = double(bs.iterations()) * kReps;
+  bs.counters["solve_us"] = solve_s / reps * 1e6;
+  bs.counters["compl_us"] = compliance_s / reps * 1e6;
+  bs.counters["ratio"] = compliance_s / solve_s;
+  bs.counters["bound"] = 1.0 + k / 4.0;
+  bs.counters["within"] = compliance_s / solve_s <= 1.0 + k / 4.0 ? 1 : 0;
+  model_counters(bs, m);
+  bs.SetLabel(m.symbolic ? kind_name(solvers::factor_stats(*m.symbolic).kind) : "");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  solvers::set_blas_threads(1);
+  solvers::set_cholmod_openmp(false);
+  tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  benchmark::Initialize(&argc, argv);
+
+  std::string skipped;
+  for (const StepCase& c : step_cases()) {
+    if (!std::filesystem::exists(scene_path(c))) {
+      skipped += (skipped.empty() ? "" : ", ") + c.file;
+      continue;
+    }
+    benchmark::RegisterBenchmark(("BM_Step/" + c.name).c_str(), BM_Step, c)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(1.0)
+        ->UseRealTime();
+  }
+  for (const StepCase& c : step_cases()) {
+    if (c.name == "finger") continue;  // forward, one displacement-controlled row: the others cover it
+    if (!std::filesystem::exists(scene_path(c))) continue;
+    benchmark::RegisterBenchmark(("BM_ComplianceVsSolve/" + c.name).c_str(), BM_ComplianceVsSolve, c)
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
+  }
+
+  benchmark::AddCustomContext("blas", solvers::blas_description());
+  benchmark::AddCustomContext("threads", "1 BLAS thread, CHOLMOD OpenMP off, TBB max_allowed_parallelism 1");
+  benchmark::AddCustomContext(
+      "baseline",
+      "SOFA v25.06 + SoftRobots, headless, one thread, same kind of machine: Diamond tutorial scene 67 steps/s "
+      "(14.9 ms/step: 40% stiffness assembly, 34% sparse LDL^T factorization); Finger direct scene 1,022 steps/s; "
+      "SoftRobots.Inverse Finger test 548 steps/s. x_SOFA = Tendril steps/s / that figure (finger.yaml vs 1,022, "
+      "inverse-test.yaml vs 548, diamond.yaml vs 67)");
+  benchmark::AddCustomContext("stage columns", "ms per step from State::times; other = wall - stages; "
+                                               "evals_step = internal_forces calls per step");
+  benchmark::AddCustomContext("targets", "Diamond >= 250 steps/s with refactorization every step; Finger >= 5,000 "
+                                         "steps/s; compliance / full solve <= 1 + k/4");
+  if (!skipped.empty()) benchmark::AddCustomContext("skipped (missing)", skipped);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+}
