@@ -28,7 +28,10 @@ namespace {
 //   cubes 6^3..16^3, ratio 109-980:          1.1 vs 3.1 ms ... 0.45 vs 5.2 s (12k): 2.7-12x
 // Nothing else (size, flops) separated the two. With CHOLMOD's OpenMP on (4 threads fixed at
 // its compile time) the break-even moves to a ratio of about 120: see set_cholmod_openmp.
-constexpr double kSupernodalMinFlopsPerEntry = 45;
+// With the relaxed amalgamation below for small fronts, the Trunk (ratio 42) factors faster
+// supernodal (1.18 ms vs 1.32 simplicial) and its 11-column compliance solves use BLAS: the
+// threshold sits at 40, keeping the Finger (31) simplicial.
+constexpr double kSupernodalMinFlopsPerEntry = 40;
 
 // Small fronts (robot-sized meshes) get coarser supernodes than CHOLMOD's default relaxed
 // amalgamation (nrelax 4/16/48, zrelax .8/.1/.05): bench_factorization's scratch study on the

@@ -101,6 +101,10 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
                                    int64_t(st.values.size()));
+  return residual_from_forces(m, st);
+}
+
+ResidualNorms residual_from_forces(const Model& m, State& st) {
   ResidualNorms r;
   const double s = st.load_scale;
   for (int32_t i = 0; i < m.n_free; ++i) {

@@ -56,6 +56,10 @@ void rotations(const Model& m, State& st);
 /// and the tangent values when `tangent` (always when a direct or stale-factor solve needs it).
 ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
 
+/// The residual st.residual = s F_ext - F(x) from the internal forces already in st.force
+/// (no assembly): for a new goal at an unchanged x.
+ResidualNorms residual_from_forces(const Model& m, State& st);
+
 /// Stage factorize. Throws SolveError naming the likely cause when the tangent is singular
 /// or indefinite (an unfixed or under-constrained body).
 void factorize(const Model& m, State& st);

@@ -62,6 +62,17 @@ Iterate evaluate(const Model& m, State& st, bool keep_unknown) {
   return it;
 }
 
+// As evaluate, reusing the forces and tangent already assembled at this x (a new goal).
+Iterate refresh(const Model& m, State& st, bool keep_unknown) {
+  Iterate it;
+  it.norms = step::residual_from_forces(m, st);
+  const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, keep_unknown);
+  it.norms.residual = cn.residual_all;
+  it.norms.h_lambda = cn.h_lambda;
+  it.relative = it.norms.relative();
+  return it;
+}
+
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
 step::QpOutcome linearized_step(const Model& m, State& st, bool steps) {
   step::factorize(m, st);
@@ -153,7 +164,8 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
     Iterate it;
     for (int k = 0; k < n_steps; ++k) {
       set_goal(m, st, k / m.scene.steps_per_goal);
-      it = evaluate(m, st, false);
+      // the evaluation that closed the previous step assembled this x already
+      it = k == 0 ? evaluate(m, st, false) : refresh(m, st, false);
       for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
       st.lambda_prev = st.lambda;
       const step::QpOutcome q = linearized_step(m, st, true);
@@ -165,7 +177,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       r.samples.push_back(std::move(s));
       if (observer) observer(k + 1, n_steps, st);
     }
-    it = evaluate(m, st, false);
+    it = refresh(m, st, false);
     r.norms = it.norms;
     r.residual = it.relative;
     r.converged = r.residual <= sol.tolerance;

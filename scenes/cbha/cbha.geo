@@ -2,6 +2,7 @@
 // Units mm. Axis +z, base at z = 0 (clamped), tip at z = 206.
 // Outer shape: truncated cones, 100 mm wide at the base, 90 mm at the joint, 80 mm at the tip.
 // Chambers: closed cylindrical voids (walls of material at both ends of each section).
+// Rings: 3 thin slabs per section (region 3), made stiff in the scene to act as bellows ribs.
 // Mesh: gmsh -3 cbha.geo -format msh22 -o cbha.msh
 SetFactory("OpenCASCADE");
 
