@@ -77,6 +77,14 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
     }
     j["kinematic_jacobian"] = rows;
   }
+  if (!r.history.empty()) {
+    json h = json::array();
+    for (const auto& it : r.history)
+      h.push_back({{"goal", it.goal}, {"iteration", it.iteration}, {"residual", it.residual},
+                   {"lambda_change", std::isfinite(it.lambda_change) ? json(it.lambda_change) : json()},
+                   {"effector_change", std::isfinite(it.effector_change) ? json(it.effector_change) : json()}});
+    j["history"] = h;
+  }
   j["goals_reached"] = r.goals_reached;
   j["qp_feasible"] = r.qp_feasible;
   j["epsilon"] = m.scene.epsilon;

@@ -193,6 +193,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       Iterate it;
       for (int k = 0; k <= sol.max_iterations; ++k) {
         it = evaluate(m, st, true);
+        r.history.push_back({g, k, it.relative, d_lambda, d_effector});
         const double lambda_scale = std::max(norm(st.lambda), 1e-300);
         if (k > 0 && it.relative <= sol.tolerance && d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
             d_effector <= m.scene.effector_tolerance * m.length_scale) {

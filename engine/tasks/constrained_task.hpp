@@ -41,6 +41,11 @@ struct ConstrainedResult {
   step::ResidualNorms norms;
   double energy = 0;
   std::vector<ConstraintSample> samples;
+  struct IterationRecord {
+    int goal, iteration;
+    double residual, lambda_change, effector_change;
+  };
+  std::vector<IterationRecord> history;  ///< converged mode: one record per iteration
   std::vector<double> w;    ///< k x k compliance at the last step (column-major)
 };
 

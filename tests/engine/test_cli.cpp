@@ -123,11 +123,57 @@ INSTANTIATE_TEST_SUITE_P(
                 "mesh: box.msh\nmaterial: {youngModulus: 5, poissonRatio: 0.3}\nfixed: [{box: [1,-1,-1,0,2,2]}]\n", 1,
                 "min above max"},
         BadCase{"yaml_syntax", "mesh: box.msh\nmaterial: {youngModulus: 5\n", 1, "YAML syntax error"},
+        BadCase{"cable_min_above_max",
+                std::string(kGood) + "task: forward\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], "
+                                     "points: [[3.5, 0.5, 0.5]], minForce: 5, maxForce: 1}]\n",
+                1, "actuator 'c'): the force/pressure minimum is above its maximum"},
+        BadCase{"nan_goal",
+                std::string(kGood) + "task: inverse\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], "
+                                     "points: [[3.5, 0.5, 0.5]]}]\neffectors: [{name: tip, point: [3.9, 0.5, 0.5], "
+                                     "effectorGoal: [.nan, 0, 0]}]\n",
+                1, "effectors[0].effectorGoal[0]: must be a finite number"},
+        BadCase{"point_far_outside",
+                std::string(kGood) + "task: inverse\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], "
+                                     "points: [[3.5, 0.5, 0.5]]}]\neffectors: [{name: tip, point: [40, 0.5, 0.5]}]\n",
+                1, "(effector 'tip'): point 0 (40.000000, 0.500000, 0.500000) lies outside the body"},
+        BadCase{"value_outside_limits",
+                std::string(kGood) + "task: forward\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], "
+                                     "points: [[3.5, 0.5, 0.5]], maxPositiveDisp: 1, valueType: displacement, value: 2}]\n",
+                1, "the imposed displacement/volume growth 2.000000 lies outside its limits"},
+        BadCase{"inverse_without_effectors",
+                std::string(kGood) + "task: inverse\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], "
+                                     "points: [[3.5, 0.5, 0.5]]}]\n",
+                1, "an inverse task needs effectors"},
+        BadCase{"unknown_actuator_type",
+                std::string(kGood) + "task: forward\nactuators: [{name: c, type: muscle}]\n", 1,
+                "actuators[0].type: 'muscle' is not one of: cable, cavity"},
         BadCase{"newton_fails",
                 "mesh: box.msh\nmaterial: {youngModulus: 1, poissonRatio: 0.3, massDensity: 1}\n"
                 "gravity: [0, 0, -1]\nfixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\nsolver: {maxIterations: 2}\n",
                 3, "Newton did not converge in 2 iterations"}),
     [](const auto& info) { return std::string(info.param.name); });
+
+// An inverse run prints the actuation it found and writes the constraint results; an
+// unreachable goal is not an error: exit 0, a flagged status and a warning.
+TEST(Cli, InverseRunPrintsActuationAndFlagsUnreachableGoals) {
+  const std::string scene = std::string(kGood) +
+                            "task: inverse\nepsilon: 0\nactuators: [{name: c, type: cable, pullPoint: [-40, 0.5, 0.9], "
+                            "points: [[0.5, 0.5, 0.9], [2, 0.5, 0.9], [3.8, 0.5, 0.9]], maxPositiveDisp: 0.002}]\n"
+                            "effectors: [{name: tip, point: [3.9, 0.5, 0.5], useDirections: [0, 0, 1], "
+                            "trajectory: [[3.9, 0.5, 0.52], [3.9, 0.5, 3.0]]}]\n";
+  const fs::path dir = make_scene("cli-inverse", scene);
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("c: lambda"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("goal not reached"), std::string::npos) << r.output;
+  std::ifstream j(dir / "out" / "result.json");
+  const nlohmann::json result = nlohmann::json::parse(j);
+  EXPECT_EQ(result["task"], "inverse");
+  EXPECT_FALSE(result["goals_reached"].get<bool>());
+  EXPECT_NEAR(result["actuators"][0]["delta"].get<double>(), 0.002, 1e-9);  // stroke limit active
+  EXPECT_TRUE(result["W"].contains("W_ea"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "trajectory.csv"));
+}
 
 TEST(Cli, MeshWithNoTetrahedraIsAnError) {
   const fs::path dir = make_scene("cli-notets", kGood);
