@@ -320,6 +320,7 @@ State Model::make_state() const {
   s.lambda_base.assign(na, 0.0);
   s.delta_prev.assign(na, 0.0);
   s.imposed.assign(na, 0.0);
+  s.imposed_override.assign(na, NAN);
   s.delta.assign(k, 0.0);
   s.measure.assign(k, 0.0);
   s.delta_free.assign(k, 0.0);

@@ -59,6 +59,7 @@ struct State {
   std::vector<std::array<double, 3>> goals;  ///< n_effectors, current goals
   std::vector<double> sensor_targets;        ///< n_sensors, measured lengths (NaN: none)
   std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
+  std::vector<double> imposed_override;  ///< na, a batch's imposed values (NaN: the scene's)
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
     std::vector<int> vars;          ///< actuator index of each QP variable

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "engine/batch/sweep.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/mesh_io/write_vtu.hpp"
@@ -64,6 +65,14 @@ int main(int argc, char** argv) {
   run->add_option("scene", scene, "scene file (YAML, see docs/scene-format.md)")->required();
   run->add_option("-o,--out", out_dir, "output folder: result.json, displacements.csv, deformed.vtu")->required();
 
+  CLI::App* sweep = app.add_subcommand("sweep", "Run the scene's `sweep:` (workspace of forward equilibria) into DIR/results.csv and DIR/sweep.json; restarting resumes");
+  sweep->fallthrough();
+  std::string sweep_scene, sweep_out;
+  bool quiet = false;
+  sweep->add_option("scene", sweep_scene, "scene file with a sweep: section")->required();
+  sweep->add_option("-o,--out", sweep_out, "output folder")->required();
+  sweep->add_flag("-q,--quiet", quiet, "no progress output");
+
   CLI::App* mesh = app.add_subcommand("mesh", "Generate meshes");
   mesh->require_subcommand(1);
   CLI::App* box = mesh->add_subcommand("box", "A structured tetrahedral box (6 tetrahedra per cell)");
@@ -88,6 +97,12 @@ int main(int argc, char** argv) {
 
   try {
     if (*run) return run_command(scene, out_dir);
+    if (*sweep) {
+      const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet);
+      std::printf("%s: %d samples (%d computed, %d resumed), %d converged, %.2f s; results in %s/results.csv\n",
+                  sweep_scene.c_str(), o.samples, o.computed, o.resumed, o.converged, o.seconds, sweep_out.c_str());
+      return kOk;
+    }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

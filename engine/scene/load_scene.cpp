@@ -313,6 +313,52 @@ void parse_sensors(const Field& list, SceneDef& s) {
   }
 }
 
+void parse_sweep(const Field& f, SceneDef& s) {
+  f.only_keys({"type", "sampling", "samples", "seed", "chainLength", "inputs"});
+  SweepDef& w = s.sweep;
+  w.present = true;
+  w.where = f.where();
+  if (f.has("type")) f["type"].choice({"workspace"});
+  if (f.has("sampling")) w.sampling = f["sampling"].choice({"grid", "random", "lhs"});
+  if (f.has("samples")) {
+    w.samples = f["samples"].integer();
+    if (w.samples < 1) f["samples"].fail("the sample count must be at least 1");
+  }
+  if (w.sampling != "grid" && w.samples == 0) f.fail("random and lhs sampling need `samples`");
+  if (f.has("seed")) w.seed = uint64_t(f["seed"].integer());
+  if (f.has("chainLength")) {
+    w.chain_length = f["chainLength"].integer();
+    if (w.chain_length < 1) f["chainLength"].fail("must be at least 1");
+  }
+  if (!f.has("inputs")) f.fail("inputs (the swept actuators) are required");
+  const Field list = f["inputs"];
+  if (!list.node.IsSequence() || list.node.size() == 0) list.fail("expected a non-empty list of inputs");
+  for (std::size_t i = 0; i < list.node.size(); ++i) {
+    const Field in = list.at(i);
+    in.only_keys({"actuator", "range", "count"});
+    SweepInputDef d;
+    d.where = in.where();
+    if (!in.has("actuator") || !in.has("range")) in.fail("an input needs actuator and range: [lo, hi]");
+    d.actuator = in["actuator"].text();
+    const auto r = in["range"].numbers<2>();
+    d.lo = r[0];
+    d.hi = r[1];
+    if (!(d.lo < d.hi)) in["range"].fail("the range is empty (lo must be below hi)");
+    if (w.sampling == "grid") {
+      if (!in.has("count")) in.fail("grid sampling needs count (grid points of this input)");
+      d.count = in["count"].integer();
+      if (d.count < 1) in["count"].fail("the sample count must be at least 1");
+    }
+    const auto it = std::find_if(s.actuators.begin(), s.actuators.end(), [&](const ActuatorDef& a) { return a.name == d.actuator; });
+    if (it == s.actuators.end()) in["actuator"].fail("no actuator is named '" + d.actuator + "'");
+    if (it->value_type == ValueType::Free) in["actuator"].fail("a swept actuator needs a valueType (force/displacement or pressure/volumeGrowth)");
+    const bool force = it->value_type == ValueType::Force;
+    if (d.lo < (force ? it->min_force : it->min_delta) || d.hi > (force ? it->max_force : it->max_delta))
+      in["range"].fail("the range leaves the actuator's limits");
+    w.inputs.push_back(d);
+  }
+}
+
 }  // namespace
 
 SceneDef load_scene(const std::string& path) {
@@ -330,7 +376,7 @@ SceneDef load_scene(const std::string& path) {
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
                  "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "stepsPerGoal",
-                 "lambdaTolerance", "effectorTolerance"});
+                 "lambdaTolerance", "effectorTolerance", "sweep"});
 
   if (top.has("units")) s.units = top["units"].text();
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
@@ -432,6 +478,7 @@ SceneDef load_scene(const std::string& path) {
   }
   if (top.has("lambdaTolerance")) s.lambda_tolerance = top["lambdaTolerance"].positive();
   if (top.has("effectorTolerance")) s.effector_tolerance = top["effectorTolerance"].positive();
+  if (top.has("sweep")) parse_sweep(top["sweep"], s);
   {
     std::set<std::string> names;
     auto unique = [&](const std::string& n, const std::string& where) {

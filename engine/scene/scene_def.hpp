@@ -4,6 +4,7 @@
 // Key names follow SOFA's where SOFA has the parameter; docs/scene-format.md is the reference.
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -134,6 +135,25 @@ struct SolverDef {
   std::string ordering = "auto";        ///< auto | amd | metis | natural
 };
 
+/// One swept input: an actuator's imposed value (its valueType) over [lo, hi].
+struct SweepInputDef {
+  std::string actuator;
+  double lo = 0, hi = 0;
+  int count = 0;  ///< grid points (grid sampling)
+  std::string where;
+};
+
+/// The `sweep:` section: a workspace sweep of forward equilibria over actuator values.
+struct SweepDef {
+  bool present = false;
+  std::string sampling = "grid";  ///< grid | random | lhs
+  int samples = 0;                ///< random / lhs sample count
+  uint64_t seed = 1;
+  int chain_length = 32;          ///< samples per warm-start chain (fixed by the definition)
+  std::vector<SweepInputDef> inputs;
+  std::string where;
+};
+
 struct SceneDef {
   std::string path;        ///< the scene file
   std::string units = "SI";
@@ -160,6 +180,7 @@ struct SceneDef {
   int steps_per_goal = 1;             ///< steps mode: steps spent on each trajectory entry
   double lambda_tolerance = 1e-8;     ///< converged mode: relative change of lambda
   double effector_tolerance = 1e-9;   ///< converged mode: effector motion relative to the body size
+  SweepDef sweep;                     ///< `tendril sweep`
 };
 
 /// Parses and validates a scene file; InputError naming "file:line: field" on any problem.

@@ -35,6 +35,7 @@ void set_goal(const Model& m, State& st, int g) {
   for (int i = 0; i < c.n_actuators(); ++i) {
     const auto& t = c.actuators[i].def.trajectory;
     st.imposed[i] = t.empty() ? c.actuators[i].def.value : t[std::min<std::size_t>(g, t.size() - 1)];
+    if (!std::isnan(st.imposed_override[i])) st.imposed[i] = st.imposed_override[i];
   }
   for (std::size_t i = 0; i < c.sensors.size(); ++i) {
     const SensorDef& d = c.sensors[i].def;

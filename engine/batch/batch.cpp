@@ -1,0 +1,66 @@
+#include "engine/batch/batch.hpp"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+
+namespace tendril {
+
+std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, const std::vector<char>& skip,
+                                   const std::function<void(int, const std::vector<BatchResult>&)>& on_chain) {
+  tbb::enumerable_thread_specific<State> states([&m] { return m.make_state(); });
+  std::vector<std::vector<BatchResult>> per_chain(req.chains.size());
+  std::mutex report;
+  tbb::parallel_for(std::size_t(0), req.chains.size(), [&](std::size_t c) {
+    if (!skip.empty() && skip[c]) return;
+    State& st = states.local();
+    // a chain starts from rest, whatever ran on this thread before: chains fix the results
+    std::fill(st.u.begin(), st.u.end(), 0.0);
+    std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
+    std::vector<BatchResult>& out = per_chain[c];
+    for (int s : req.chains[c]) {
+      std::fill(st.imposed_override.begin(), st.imposed_override.end(), NAN);
+      for (std::size_t k = 0; k < req.actuators.size(); ++k) st.imposed_override[req.actuators[k]] = req.values[s][k];
+      BatchResult b;
+      b.id = s;
+      try {
+        const ConstrainedResult r = solve_constrained(m, st);
+        const ConstraintSample& last = r.samples.back();
+        b.converged = r.converged;
+        b.iterations = r.iterations;
+        b.residual = r.residual;
+        b.energy = r.energy;
+        b.effectors = last.effector;
+        b.lambda = last.lambda;
+        b.delta = last.delta;
+        b.measure = last.measure;
+        b.sensors = last.sensor;
+      } catch (const SolveError&) {
+        // one bad instance never sinks a batch: record it, restart the chain from rest
+        b.converged = false;
+        b.residual = NAN;
+        std::fill(st.u.begin(), st.u.end(), 0.0);
+        std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
+      }
+      out.push_back(std::move(b));
+    }
+    if (on_chain) {
+      std::lock_guard<std::mutex> lock(report);
+      on_chain(int(c), out);
+    }
+  });
+  std::vector<BatchResult> all;
+  for (auto& c : per_chain) all.insert(all.end(), std::make_move_iterator(c.begin()), std::make_move_iterator(c.end()));
+  std::sort(all.begin(), all.end(), [](const BatchResult& a, const BatchResult& b) { return a.id < b.id; });
+  return all;
+}
+
+}  // namespace tendril

@@ -1,0 +1,30 @@
+#pragma once
+// `tendril sweep`: a workspace sweep of forward equilibria over actuator values, written to
+// DIR/results.csv (one row per sample, sorted by `sample`) and DIR/sweep.json. Finished chains
+// are appended as they complete, so a run killed at any moment and restarted with the same
+// command recomputes nothing finished and loses nothing.
+#include <string>
+#include <vector>
+
+#include "engine/scene/scene_def.hpp"
+
+namespace tendril {
+
+/// Sample inputs (n_samples x n_inputs) of a sweep definition: a grid (cartesian product,
+/// serpentine order), random (uniform, seeded) or a Latin hypercube (seeded).
+std::vector<std::vector<double>> sweep_samples(const SweepDef& sweep);
+
+/// Chains of consecutive neighbouring samples (chain_length each), fixed by the definition:
+/// grid samples in serpentine order, random and lhs ones along a Morton curve of the inputs.
+std::vector<std::vector<int>> sweep_chains(const SweepDef& sweep, const std::vector<std::vector<double>>& samples);
+
+struct SweepOutcome {
+  int samples = 0, computed = 0, resumed = 0, converged = 0;
+  double seconds = 0;
+};
+
+/// Runs the scene's sweep into out_dir (InputError when the scene has no sweep, or out_dir
+/// holds a different sweep or foreign results). progress: print progress to stderr.
+SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress = true);
+
+}  // namespace tendril
