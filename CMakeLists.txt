@@ -17,6 +17,7 @@ option(TENDRIL_BUILD_TESTS "Build the tests" ${TENDRIL_TOP_LEVEL})
 option(TENDRIL_BUILD_BENCHMARKS "Build the benchmarks" ${TENDRIL_TOP_LEVEL})
 
 include(TendrilDependencies)   # every find_package in one place
+include(GNUInstallDirs)        # before the targets: their install include paths use it
 
 # Vector instructions: one setting for every target (Eigen's fixed-size types must agree on
 # alignment across translation units). AVX2+FMA (x86-64-v3) when the build machine runs it.
@@ -49,7 +50,6 @@ if(TENDRIL_BUILD_BENCHMARKS)
 endif()
 
 # ---- install and CMake package export (find_package(Tendril)) ----
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 foreach(part kernels solvers mesh_io engine warnings)
   set_target_properties(tendril_${part} PROPERTIES EXPORT_NAME ${part})
