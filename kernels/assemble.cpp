@@ -18,6 +18,8 @@ using Mat34 = Eigen::Matrix<double, 3, 4>;
 constexpr int32_t kSerialBelow = 2048;
 constexpr std::size_t kGrain = 256;
 
+thread_local bool t_serial = false;
+
 inline Mat34 gather(const int32_t* t, const double* a) {
   Mat34 p;
   for (int i = 0; i < 4; ++i) p.col(i) = Eigen::Map<const Vec3>(a + 3 * t[i]);
@@ -42,7 +44,7 @@ inline Mat3 load_rotation(const double* rot, int32_t e) {
 // elements of a block in order.
 template <class Body>
 void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body& body) {
-  const bool serial = n_tets < kSerialBelow;
+  const bool serial = n_tets < kSerialBelow || t_serial;
   auto run_block = [&](int32_t blk) {
     for (int32_t e = colors.block_begin[blk]; e < colors.block_begin[blk + 1]; ++e) body(e);
   };
@@ -60,7 +62,7 @@ void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body&
 
 template <class Body>
 void for_each_element(int32_t n_tets, const Body& body) {
-  if (n_tets < kSerialBelow) {
+  if (n_tets < kSerialBelow || t_serial) {
     for (int32_t e = 0; e < n_tets; ++e) body(e);
   } else {
     tbb::parallel_for(tbb::blocked_range<int32_t>(0, n_tets, kGrain), [&](const auto& r) {
@@ -70,7 +72,7 @@ void for_each_element(int32_t n_tets, const Body& body) {
 }
 
 void parallel_zero(double* a, int64_t n) {
-  if (n < 65536) {
+  if (n < 65536 || t_serial) {
     std::fill(a, a + n, 0.0);
     return;
   }
@@ -79,6 +81,9 @@ void parallel_zero(double* a, int64_t n) {
 }
 
 }  // namespace
+
+SerialKernelsScope::SerialKernelsScope() : previous_(t_serial) { t_serial = true; }
+SerialKernelsScope::~SerialKernelsScope() { t_serial = previous_; }
 
 void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot) {
   for_each_element(el.n_tets, [&](int32_t e) {

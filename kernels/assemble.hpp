@@ -7,6 +7,19 @@
 
 namespace tendril::kernels {
 
+/// While alive, the element loops of this thread run serially: batch workers already fill the
+/// cores with one instance each, and nested parallel loops would only add synchronization.
+class SerialKernelsScope {
+ public:
+  SerialKernelsScope();
+  ~SerialKernelsScope();
+  SerialKernelsScope(const SerialKernelsScope&) = delete;
+  SerialKernelsScope& operator=(const SerialKernelsScope&) = delete;
+
+ private:
+  bool previous_;
+};
+
 /// Stage `rotations`: R per element (n_tets x 9, row-major) from displacements u (n_nodes x 3).
 /// Corotational off (linear formulation) is R = I and needs no call.
 void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot);

@@ -11,6 +11,7 @@
 #include "engine/model.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "kernels/assemble.hpp"
 
 namespace tendril {
 
@@ -22,6 +23,7 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
   tbb::parallel_for(std::size_t(0), req.chains.size(), [&](std::size_t c) {
     if (!skip.empty() && skip[c]) return;
     State& st = states.local();
+    const kernels::SerialKernelsScope serial;  // one instance per worker fills the cores
     // a chain starts from rest, whatever ran on this thread before: chains fix the results
     std::fill(st.u.begin(), st.u.end(), 0.0);
     std::fill(st.lambda.begin(), st.lambda.end(), 0.0);

@@ -1,0 +1,134 @@
+// Converged forward equilibria per second in batches (workspace sweeps), 1 and 2 threads,
+// against the single-instance path run N times cold in one thread and against N separate
+// `tendril run` processes (the baselines, measured in the same run).
+//   bench_batch --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+#include <sys/wait.h>
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+
+#include "engine/batch/batch.hpp"
+#include "engine/batch/sweep.hpp"
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "solvers/cholesky.hpp"
+
+using namespace tendril;
+
+namespace {
+
+struct Case {
+  std::shared_ptr<const Model> model;
+  BatchRequest chained;  ///< the sweep's own chains (warm starts)
+  BatchRequest cold;     ///< one sample per chain: every sample from rest
+};
+
+// A forward workspace over each cable's stroke (displacement control), 200 samples.
+SceneDef workspace(const std::string& scene_file, double stroke) {
+  SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/" + scene_file);
+  s.task = TaskKind::Forward;
+  s.solver.tolerance = 1e-8;
+  s.lambda_tolerance = 1e-8;
+  s.effector_tolerance = 1e-9;
+  for (auto& e : s.effectors) e.trajectory.clear();
+  s.sweep = {};
+  s.sweep.present = true;
+  s.sweep.sampling = "lhs";
+  s.sweep.samples = 200;
+  s.sweep.seed = 7;
+  s.sweep.chain_length = 25;
+  for (auto& a : s.actuators) {
+    a.value_type = a.type == ActuatorType::Cable ? ValueType::Displacement : ValueType::Force;
+    a.value = 0;
+    SweepInputDef in;
+    in.actuator = a.name;
+    in.lo = 0;
+    in.hi = stroke;
+    s.sweep.inputs.push_back(in);
+  }
+  return s;
+}
+
+Case& get(const std::string& name) {
+  static std::map<std::string, Case> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  SceneDef s = name == "finger"        ? workspace("scenes/finger/workspace.yaml", 15)
+               : name == "finger-fine" ? workspace("scenes/finger/workspace-fine.yaml", 15)
+               : name == "diamond"     ? workspace("scenes/diamond/diamond.yaml", 6)
+                                       : workspace("scenes/cbha/cbha-forward.yaml", 30);
+  Case c;
+  c.model = build_model(s);
+  for (int i = 0; i < c.model->constraints.n_actuators(); ++i) c.chained.actuators.push_back(i);
+  c.chained.values = sweep_samples(s.sweep);
+  c.chained.chains = sweep_chains(s.sweep, c.chained.values);
+  c.cold = c.chained;
+  c.cold.chains.clear();
+  for (std::size_t k = 0; k < c.cold.values.size(); ++k) c.cold.chains.push_back({int(k)});
+  return cache[name] = std::move(c);
+}
+
+void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
+  int conv = 0;
+  long iters = 0;
+  for (const auto& b : r) conv += b.converged, iters += b.iterations;
+  bs.counters["equilibria_per_s"] = benchmark::Counter(double(r.size()), benchmark::Counter::kIsIterationInvariantRate);
+  bs.counters["converged"] = conv;
+  bs.counters["mean_iterations"] = double(iters) / r.size();
+}
+
+const char* kNames[] = {"finger", "finger-fine", "diamond", "cbha"};
+
+void BM_BatchWarm(benchmark::State& bs) {
+  Case& c = get(kNames[bs.range(0)]);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(1));
+  std::vector<BatchResult> r;
+  for (auto _ : bs) r = run_batch(*c.model, c.chained);
+  report(bs, r);
+  bs.counters["threads"] = double(bs.range(1));
+  bs.counters["tets"] = c.model->n_tets;
+  bs.SetLabel(kNames[bs.range(0)]);
+}
+
+void BM_SingleCold(benchmark::State& bs) {
+  Case& c = get(kNames[bs.range(0)]);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+  std::vector<BatchResult> r;
+  for (auto _ : bs) r = run_batch(*c.model, c.cold);
+  report(bs, r);
+  bs.counters["tets"] = c.model->n_tets;
+  bs.SetLabel(std::string(kNames[bs.range(0)]) + ": every sample from rest, one thread");
+}
+
+// N separate processes, one `tendril run` each (the Finger workspace scene at one value).
+void BM_SeparateProcesses(benchmark::State& bs) {
+  const std::string tendril = std::filesystem::path(TENDRIL_SOURCE_DIR) / "build" / "tendril";
+  const std::string bin = std::getenv("TENDRIL_BIN") ? std::getenv("TENDRIL_BIN") : tendril;
+  const int n = 20;
+  for (auto _ : bs)
+    for (int k = 0; k < n; ++k) {
+      const std::string cmd = bin + " run " + TENDRIL_SOURCE_DIR + "/scenes/finger/finger.yaml --out /tmp/tendril-bench-proc > /dev/null 2>&1";
+      if (std::system(cmd.c_str()) != 0) bs.SkipWithError("tendril run failed (set TENDRIL_BIN)");
+    }
+  bs.counters["equilibria_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  bs.SetLabel("finger: 20 x `tendril run` (process start, scene load, model build, solve, output)");
+}
+
+}  // namespace
+
+BENCHMARK(BM_BatchWarm)->ArgsProduct({{0, 1, 2, 3}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_SingleCold)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_SeparateProcesses)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+
+int main(int argc, char** argv) {
+  solvers::set_blas_threads(1);
+  solvers::set_cholmod_openmp(false);
+  benchmark::Initialize(&argc, argv);
+  benchmark::AddCustomContext("blas", solvers::blas_description());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+}
