@@ -19,6 +19,7 @@
 #include "engine/batch/batch.hpp"
 #include "engine/error.hpp"
 #include "engine/model.hpp"
+#include "engine/output/svg_plot.hpp"
 #include "engine/output/write_results.hpp"
 
 namespace tendril {
@@ -283,6 +284,35 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     if (cols.size() >= 2) ++histogram[std::atoi(cols[cols.size() - 2].c_str())];
   }
   write_file_atomic(csv.string(), text);
+
+  // pictures: the first effector's workspace in three projections, colored by the first input
+  if (!model->constraints.effectors.empty()) {
+    const std::string name = model->constraints.effectors[0].def.name;
+    std::vector<double> px, py, pz, color;
+    for (const auto& [id, line] : rows) {
+      std::vector<double> cols;
+      std::stringstream ls(line);
+      for (std::string col; std::getline(ls, col, ',');) cols.push_back(std::strtod(col.c_str(), nullptr));
+      const std::size_t e0 = 1 + scene.sweep.inputs.size();
+      if (cols.size() < e0 + 3) continue;
+      color.push_back(cols[1]);
+      px.push_back(cols[e0]), py.push_back(cols[e0 + 1]), pz.push_back(cols[e0 + 2]);
+    }
+    const std::string clabel = scene.sweep.inputs[0].actuator + " input";
+    const char* axes[3][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}};
+    const std::vector<double>* data[3][2] = {{&px, &py}, {&px, &pz}, {&py, &pz}};
+    for (int k = 0; k < 3; ++k) {
+      ScatterPlot p;
+      p.title = "workspace of " + name + " (" + std::to_string(px.size()) + " equilibria), " + axes[k][0] + "-" + axes[k][1];
+      p.x_label = name + "." + axes[k][0];
+      p.y_label = name + "." + axes[k][1];
+      p.color_label = clabel;
+      p.x = *data[k][0];
+      p.y = *data[k][1];
+      p.color = color;
+      write_scatter_svg((dir / ("workspace_" + std::string(axes[k][0]) + axes[k][1] + ".svg")).string(), p);
+    }
+  }
   nlohmann::json hist = nlohmann::json::object();
   for (const auto& [k, v] : histogram) hist[std::to_string(k)] = v;
   j["iterations_histogram"] = hist;

@@ -12,6 +12,7 @@
 #include "engine/batch/sweep.hpp"
 #include "engine/error.hpp"
 #include "engine/model.hpp"
+#include "engine/output/svg_plot.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
 #include "support/test_support.hpp"
@@ -116,6 +117,14 @@ TEST(Sweep, ResumesAfterAKill) {
   EXPECT_EQ(partial_rows, 16);  // two chains of 8
   ASSERT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q"), 0);
   EXPECT_EQ(read(killed / "results.csv"), read(whole / "results.csv"));
+  // the pictures: three projections of the effector's workspace, one marker per sample
+  for (const char* proj : {"xy", "xz", "yz"}) {
+    const std::string svg = read(whole / ("workspace_" + std::string(proj) + ".svg"));
+    std::size_t circles = 0;
+    for (std::size_t p = svg.find("<circle"); p != std::string::npos; p = svg.find("<circle", p + 1)) ++circles;
+    EXPECT_EQ(circles, 40u) << proj;
+    EXPECT_NE(svg.find("tip." + std::string(1, proj[0])), std::string::npos);  // axis label
+  }
   const std::string meta = read(killed / "sweep.json");
   EXPECT_NE(meta.find("\"computed_last_run\": 24"), std::string::npos) << meta;
 }
@@ -147,4 +156,13 @@ TEST(Sweep, BadDefinitionsAreClearErrors) {
   test::write_text(foreign / "results.csv", "precious\n");
   EXPECT_EQ(run_cli("sweep " + a + " --out " + foreign.string() + " -q"), 1);
   EXPECT_EQ(read(foreign / "results.csv"), "precious\n");
+}
+
+// Reference: hand-picked tick sets (steps of 1, 2 or 5 x 10^k covering the range).
+TEST(SvgPlot, NiceTicks) {
+  EXPECT_EQ(nice_ticks(0, 10, 5), (std::vector<double>{0, 2, 4, 6, 8, 10}));
+  EXPECT_EQ(nice_ticks(-103.2, -89.5, 6), (std::vector<double>{-100, -95, -90}));  // raw step 2.28 -> 5
+  const auto t = nice_ticks(0.013, 0.0187, 4);
+  ASSERT_FALSE(t.empty());
+  EXPECT_NEAR(t[1] - t[0], 0.002, 1e-15);
 }
