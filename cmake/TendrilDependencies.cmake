@@ -10,6 +10,7 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Gmsh REQUIRED)
+find_package(MPI COMPONENTS C QUIET)   # optional: `mpirun tendril sweep` shards a sweep
 if(TENDRIL_BUILD_TESTS OR TENDRIL_BUILD_BENCHMARKS)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

@@ -8,7 +8,7 @@ PKGS=(build-essential cmake ninja-build pkg-config git
       libeigen3-dev libsuitesparse-dev libmetis-dev libopenblas0-pthread libopenblas-dev
       libtbb-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
       zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
-      libgmsh-dev gmsh libcgal-dev libgmp-dev)
+      libgmsh-dev gmsh libcgal-dev libgmp-dev libopenmpi-dev openmpi-bin)
 
 missing=()
 for p in "${PKGS[@]}"; do

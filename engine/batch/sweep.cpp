@@ -151,7 +151,11 @@ void append_durable(const fs::path& p, const std::string& lines) {
 
 }  // namespace
 
-SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress) {
+SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress, const SweepRanks& ranks) {
+  const bool parallel = ranks.size > 1;
+  auto barrier = [&] {
+    if (parallel && ranks.barrier) ranks.barrier();
+  };
   const auto t0 = std::chrono::steady_clock::now();
   const SceneDef scene = load_scene(scene_path);
   if (!scene.sweep.present) throw InputError(scene_path + ": the scene has no `sweep:` section");
@@ -200,20 +204,23 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   j["residual_definition"] = "||F_ext - F(x) + H^T lambda|| over the free DOFs / max(||F_ext||, ||F(x)||, ||H^T lambda||)";
   j["version"] = "tendril 0.1.0";
   j["complete"] = false;
-  if (!fs::exists(meta)) write_file_atomic(meta.string(), j.dump(2) + "\n");
+  if (!fs::exists(meta) && ranks.rank == 0) write_file_atomic(meta.string(), j.dump(2) + "\n");
 
-  // resume: complete rows already in results.csv (a torn last line is dropped)
+  // resume: complete rows already in results.csv and in any rank's part file (a torn last
+  // line is dropped)
   std::map<int, std::string> done;
-  if (fs::exists(csv)) {
-    std::istringstream in(read_text(csv));
+  auto read_rows = [&](const fs::path& file, bool has_header) {
+    if (!fs::exists(file)) return;
+    const std::string text = read_text(file);
+    std::istringstream in(text);
     std::string line;
-    bool first = true;
+    bool first = has_header;
     while (std::getline(in, line)) {
       if (first) {
         first = false;
         continue;
       }
-      if (in.eof() && !line.empty() && read_text(csv).back() != '\n') break;
+      if (in.eof() && !text.empty() && text.back() != '\n') break;
       const std::size_t comma = line.find(',');
       if (comma == std::string::npos) continue;
       try {
@@ -221,23 +228,36 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
       } catch (const std::exception&) {
       }
     }
-  }
+  };
+  read_rows(csv, true);
+  std::vector<fs::path> parts;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") parts.push_back(e.path());
+  std::sort(parts.begin(), parts.end());
+  for (const auto& p : parts) read_rows(p, false);
   std::vector<char> skip(chains.size(), 0);
   int resumed = 0;
   for (std::size_t c = 0; c < chains.size(); ++c) {
     skip[c] = std::all_of(chains[c].begin(), chains[c].end(), [&](int s) { return done.count(s) > 0; });
     if (skip[c]) resumed += int(chains[c].size());
+    if (int(c) % ranks.size != ranks.rank) skip[c] = 1;  // another rank's chain
   }
-  // rewrite the file with only whole chains' rows, so appends continue on a clean line
-  {
+  barrier();  // every rank has read the old files before rank 0 rewrites them
+  // rank 0 rewrites results.csv with the whole chains finished so far and drops the parts;
+  // each rank then appends its chains to its own part file
+  const fs::path appends = parallel ? dir / ("results.rank" + std::to_string(ranks.rank) + ".part") : csv;
+  if (ranks.rank == 0) {
     std::string text = header(*model, scene.sweep) + "\n";
     for (std::size_t c = 0; c < chains.size(); ++c)
-      if (skip[c])
+      if (std::all_of(chains[c].begin(), chains[c].end(), [&](int s) { return done.count(s) > 0; }))
         for (int s : chains[c]) text += done[s] + "\n";
     write_file_atomic(csv.string(), text);
+    for (const auto& p : parts) fs::remove(p);
   }
+  barrier();
 
   const bool tty = isatty(STDERR_FILENO);
+  progress = progress && ranks.rank == 0;  // rank 0 reports its own share
   int finished = resumed;
   auto last_print = std::chrono::steady_clock::now();
   const auto start = last_print;
@@ -245,7 +265,7 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   const auto results = run_batch(*model, req, skip, [&](int c, const std::vector<BatchResult>& rs) {
     std::string lines;
     for (const BatchResult& r : rs) lines += row(r, samples[r.id]) + "\n";
-    append_durable(csv, lines);
+    append_durable(appends, lines);
     finished += int(rs.size());
     // test hook: die like kill -9 after this many chains of this run (no cleanup at all)
     static const char* stop = std::getenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
@@ -267,13 +287,28 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     }
   });
   if (progress && tty) std::fprintf(stderr, "\n");
+  barrier();  // every rank's part file is complete
+  SweepOutcome out;
+  if (ranks.rank != 0) {
+    out.samples = total;
+    out.computed = int(results.size());
+    return out;
+  }
 
   // the final file: every row, sorted by sample
   std::map<int, std::string> rows = done;
   for (const BatchResult& r : results) rows[r.id] = row(r, samples[r.id]);
+  if (parallel) {
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") {
+        done.clear();
+        read_rows(e.path(), false);
+        for (auto& [id, line] : done) rows[id] = line;
+        out.computed += int(done.size());
+      }
+  }
   std::string text = header(*model, scene.sweep) + "\n";
   std::map<int, int> histogram;
-  SweepOutcome out;
   for (const auto& [id, line] : rows) {
     text += line + "\n";
     std::vector<std::string> cols;
@@ -284,6 +319,10 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     if (cols.size() >= 2) ++histogram[std::atoi(cols[cols.size() - 2].c_str())];
   }
   write_file_atomic(csv.string(), text);
+  if (parallel)
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") fs::remove(e.path());
+  j["ranks"] = ranks.size;
 
   // pictures: the first effector's workspace in three projections, colored by the first input
   if (!model->constraints.effectors.empty()) {
@@ -319,7 +358,7 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   j["converged"] = out.converged;
   j["complete"] = true;
   out.samples = total;
-  out.computed = int(results.size());
+  if (!parallel) out.computed = int(results.size());
   out.resumed = resumed;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   j["seconds_last_run"] = out.seconds;

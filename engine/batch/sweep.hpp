@@ -3,6 +3,7 @@
 // DIR/results.csv (one row per sample, sorted by `sample`) and DIR/sweep.json. Finished chains
 // are appended as they complete, so a run killed at any moment and restarted with the same
 // command recomputes nothing finished and loses nothing.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,8 +24,18 @@ struct SweepOutcome {
   double seconds = 0;
 };
 
+/// How a sweep is split across processes (MPI ranks): rank r runs the chains c with
+/// c % size == r and appends to DIR/results.rank<r>.part; after `barrier` rank 0 merges every
+/// row into DIR/results.csv, the same file a one-process run writes. The split is fixed by the
+/// chain index, so it never changes the results.
+struct SweepRanks {
+  int rank = 0, size = 1;
+  std::function<void()> barrier;  ///< all ranks wait here (MPI_Barrier); unused when size == 1
+};
+
 /// Runs the scene's sweep into out_dir (InputError when the scene has no sweep, or out_dir
 /// holds a different sweep or foreign results). progress: print progress to stderr.
-SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress = true);
+SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress = true,
+                       const SweepRanks& ranks = {});
 
 }  // namespace tendril

@@ -6,6 +6,12 @@
 #include <tbb/global_control.h>
 
 #include <cstdio>
+#include <cstdlib>
+#ifdef TENDRIL_HAVE_MPI
+#define OMPI_SKIP_MPICXX 1  // the C API only (no deprecated C++ bindings)
+#define MPICH_SKIP_MPICXX 1
+#include <mpi.h>
+#endif
 #include <filesystem>
 #include <memory>
 
@@ -98,7 +104,39 @@ int main(int argc, char** argv) {
   try {
     if (*run) return run_command(scene, out_dir);
     if (*sweep) {
-      const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet);
+      tendril::SweepRanks ranks;
+#ifdef TENDRIL_HAVE_MPI
+      // under mpirun: one rank per process, chains sharded by index, rank 0 merges
+      struct MpiSession {
+        bool active = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE");
+        MpiSession() {
+          if (active) MPI_Init(nullptr, nullptr);
+        }
+        ~MpiSession() {
+          if (active) MPI_Finalize();
+        }
+      } mpi;
+      if (mpi.active) {
+        MPI_Comm_rank(MPI_COMM_WORLD, &ranks.rank);
+        MPI_Comm_size(MPI_COMM_WORLD, &ranks.size);
+        ranks.barrier = [] { MPI_Barrier(MPI_COMM_WORLD); };
+      }
+      try {
+        const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet, ranks);
+        if (ranks.rank == 0)
+          std::printf("%s: %d samples (%d computed, %d resumed), %d converged, %.2f s, %d rank(s); results in %s/results.csv\n",
+                      sweep_scene.c_str(), o.samples, o.computed, o.resumed, o.converged, o.seconds, ranks.size,
+                      sweep_out.c_str());
+        return kOk;
+      } catch (const std::exception& e) {
+        if (ranks.size > 1) {  // the other ranks would wait at a barrier forever
+          std::fprintf(stderr, "error (rank %d): %s\n", ranks.rank, e.what());
+          MPI_Abort(MPI_COMM_WORLD, dynamic_cast<const tendril::InputError*>(&e) ? kBadInput : kSolveFailed);
+        }
+        throw;
+      }
+#endif
+      const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet, ranks);
       std::printf("%s: %d samples (%d computed, %d resumed), %d converged, %.2f s; results in %s/results.csv\n",
                   sweep_scene.c_str(), o.samples, o.computed, o.resumed, o.converged, o.seconds, sweep_out.c_str());
       return kOk;

@@ -166,3 +166,21 @@ TEST(SvgPlot, NiceTicks) {
   ASSERT_FALSE(t.empty());
   EXPECT_NEAR(t[1] - t[0], 0.002, 1e-15);
 }
+
+// `mpirun -n 2 tendril sweep` shards the chains over two ranks and rank 0 writes the same
+// results.csv as a one-process run (byte for byte: chains fix the results). Skipped only when
+// the tool was built without MPI or mpirun is missing.
+TEST(Sweep, TwoMpiRanksWriteTheOneProcessFile) {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const std::string scene = small_sweep_scene("sweep-mpi", kSweep);
+  const fs::path one = test::temp_dir("sweep-mpi-1"), two = test::temp_dir("sweep-mpi-2");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + one.string() + " -q"), 0);
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 mpirun -n 2 --oversubscribe " +
+                          std::string(TENDRIL_CLI) + " sweep " + scene + " --out " + two.string() + " -q -j 1 > " +
+                          (two / "log.txt").string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read(two / "log.txt");
+  if (read(two / "log.txt").find("2 rank(s)") == std::string::npos) GTEST_SKIP() << "tendril built without MPI";
+  EXPECT_EQ(read(two / "results.csv"), read(one / "results.csv"));
+  for (const auto& e : fs::directory_iterator(two)) EXPECT_NE(e.path().extension(), ".part") << e.path();
+}
