@@ -86,7 +86,7 @@ SceneDef scene(LinearSolverKind kind, PcgPreconditionerKind pre) {
   return s;
 }
 
-void run_case(const char* name, LinearSolverKind kind, PcgPreconditionerKind pre, int cells) {
+void expect_no_allocation(const char* name, LinearSolverKind kind, PcgPreconditionerKind pre, int cells) {
   auto m = build_model(scene(kind, pre), box_mesh({4, 1, 1}, {4 * cells, cells, cells}));
   State st = m->make_state();
   auto step = [&] {
@@ -109,14 +109,14 @@ void run_case(const char* name, LinearSolverKind kind, PcgPreconditionerKind pre
 
 TEST(NoAllocation, WarmStepWithCholmod) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-  run_case("cholmod-small", LinearSolverKind::Cholmod, PcgPreconditionerKind::Jacobi, 2);  // serial loops
-  run_case("cholmod-parallel", LinearSolverKind::Cholmod, PcgPreconditionerKind::Jacobi, 10);  // TBB loops
+  expect_no_allocation("cholmod-small", LinearSolverKind::Cholmod, PcgPreconditionerKind::Jacobi, 2);  // serial loops
+  expect_no_allocation("cholmod-parallel", LinearSolverKind::Cholmod, PcgPreconditionerKind::Jacobi, 10);  // TBB loops
 }
 
 TEST(NoAllocation, WarmStepWithPcg) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-  run_case("pcg-jacobi", LinearSolverKind::Pcg, PcgPreconditionerKind::Jacobi, 10);
-  run_case("pcg-stale-cholesky", LinearSolverKind::Pcg, PcgPreconditionerKind::StaleCholesky, 10);
+  expect_no_allocation("pcg-jacobi", LinearSolverKind::Pcg, PcgPreconditionerKind::Jacobi, 10);
+  expect_no_allocation("pcg-stale-cholesky", LinearSolverKind::Pcg, PcgPreconditionerKind::StaleCholesky, 10);
 }
 
 // The counter itself works: a vector allocation inside the window is seen.

@@ -309,29 +309,5 @@ TEST(Qp, NoReallocation) {
 }
 
 // Timing (printed, not asserted): warm and cold solves at the inverse-model sizes.
-TEST(Qp, Timing) {
-  std::mt19937 rng(17);
-  for (const auto& [n, m] : {std::pair{4, 8}, std::pair{8, 16}}) {
-    std::vector<OwnedQp> probs;
-    for (int t = 0; t < 200; ++t) probs.push_back(random_qp(rng, n, m, n - 1));
-    QpSolver s;
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-    const auto t0 = std::chrono::steady_clock::now();
-    int count = 0;
-    for (int rep = 0; rep < 5; ++rep)
-      for (const auto& p : probs) {
-        s.solve(p.view(), x.data(), false);
-        ++count;
-      }
-    const auto t1 = std::chrono::steady_clock::now();
-    for (int rep = 0; rep < 5; ++rep)
-      for (int k = 0; k < 1000; ++k) s.solve(probs[0].view(), x.data(), true);
-    const auto t2 = std::chrono::steady_clock::now();
-    const double cold = std::chrono::duration<double, std::micro>(t1 - t0).count() / count;
-    const double warm = std::chrono::duration<double, std::micro>(t2 - t1).count() / 5000;
-    std::printf("n %d m %d: cold %.2f us, warm (same problem) %.2f us per solve\n", n, m, cold, warm);
-  }
-}
-
 }  // namespace
 }  // namespace tendril::solvers
