@@ -287,8 +287,12 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
                    scene.path, used, free_actuators);
   }
   if (m->uses_cholesky()) {
-    static std::once_flag once;  // CHOLMOD's OpenMP team would fight TBB for the cores
-    std::call_once(once, [] { solvers::set_cholmod_openmp(false); });
+    // CHOLMOD's OpenMP team and a multi-threaded BLAS would fight TBB's workers for the cores
+    static std::once_flag once;
+    std::call_once(once, [] {
+      solvers::set_cholmod_openmp(false);
+      solvers::set_blas_threads(1);
+    });
   }
   if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, cholesky_options(scene.solver));
   return m;
