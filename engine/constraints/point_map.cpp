@@ -54,7 +54,7 @@ std::vector<MappedPoint> map_points(const Model& m, const std::vector<std::array
   }
   if (outside > 0)
     spdlog::warn("{}: {} point(s) lie slightly outside the body and are extrapolated from the nearest element "
-                 "(lowest barycentric coordinate {:.3f})", where, outside, worst);
+                 "(lowest barycentric coordinate {:.2g})", where, outside, worst);
   return out;
 }
 
