@@ -50,6 +50,22 @@ Fixture& fixture(int cells) {
   return *f;
 }
 
+// The element math both the floor and the baseline run: forces fe and rotated gradients rg.
+struct ElementOut {
+  Eigen::Matrix<double, 3, 4> fe, rg;
+};
+inline ElementOut element_math(const kernels::ElementArrays& el, const double* u, int32_t e) {
+  const int32_t* t = el.tets + 4 * e;
+  Eigen::Matrix<double, 3, 4> ue;
+  for (int i = 0; i < 4; ++i) ue.col(i) = Eigen::Map<const Eigen::Vector3d>(&u[3 * t[i]]);
+  const Eigen::Matrix<double, 3, 4> g = kernels::tet_gradients(el.inv_dm + 9 * e);
+  const Eigen::Matrix3d h = kernels::displacement_gradient(ue, g);
+  const Eigen::Matrix3d r = kernels::polar_rotation(Eigen::Matrix3d::Identity() + h);
+  const Eigen::Matrix3d eps = kernels::corotated_strain_from_h(r, h);
+  const Eigen::Matrix3d sig = el.lambda[e] * eps.trace() * Eigen::Matrix3d::Identity() + 2 * el.mu[e] * eps;
+  return {kernels::element_forces(r, sig, el.volume[e], g), r * g};
+}
+
 void report(benchmark::State& bs, const Model& m) {
   bs.SetItemsProcessed(bs.iterations() * m.n_tets);
   bs.counters["tets"] = m.n_tets;
@@ -77,18 +93,10 @@ void BM_ElementWorkOnly(benchmark::State& bs) {
   double sink = 0;
   for (auto _ : bs) {
     for (int32_t e = 0; e < m.n_tets; ++e) {
-      const int32_t* t = el.tets + 4 * e;
-      Eigen::Matrix<double, 3, 4> ue;
-      for (int i = 0; i < 4; ++i) ue.col(i) = Eigen::Map<const Eigen::Vector3d>(&f.state.u[3 * t[i]]);
-      const Eigen::Matrix<double, 3, 4> g = kernels::tet_gradients(el.inv_dm + 9 * e);
-      const Eigen::Matrix3d h = kernels::displacement_gradient(ue, g);
-      const Eigen::Matrix3d r = kernels::polar_rotation(Eigen::Matrix3d::Identity() + h);
-      const Eigen::Matrix3d eps = kernels::corotated_strain_from_h(r, h);
-      const Eigen::Matrix3d sig = el.lambda[e] * eps.trace() * Eigen::Matrix3d::Identity() + 2 * el.mu[e] * eps;
-      const Eigen::Matrix<double, 3, 4> fe = kernels::element_forces(r, sig, el.volume[e], g);
+      const ElementOut o = element_math(el, f.state.u.data(), e);
       double entries[kernels::kTetEntries];
-      kernels::tangent_entries(r * g, el.volume[e], el.lambda[e], el.mu[e], entries);
-      sink += fe(0, 0) + entries[e % kernels::kTetEntries];
+      kernels::tangent_entries(o.rg, el.volume[e], el.lambda[e], el.mu[e], entries);
+      sink += o.fe(0, 0) + entries[e % kernels::kTetEntries];
     }
     benchmark::DoNotOptimize(sink);
   }
@@ -108,15 +116,9 @@ void BM_EigenTripletBaseline(benchmark::State& bs) {
     force.setZero();
     for (int32_t e = 0; e < m.n_tets; ++e) {
       const int32_t* t = el.tets + 4 * e;
-      Eigen::Matrix<double, 3, 4> ue;
-      for (int i = 0; i < 4; ++i) ue.col(i) = Eigen::Map<const Eigen::Vector3d>(&f.state.u[3 * t[i]]);
-      const Eigen::Matrix<double, 3, 4> g = kernels::tet_gradients(el.inv_dm + 9 * e);
-      const Eigen::Matrix3d h = kernels::displacement_gradient(ue, g);
-      const Eigen::Matrix3d r = kernels::polar_rotation(Eigen::Matrix3d::Identity() + h);
-      const Eigen::Matrix3d eps = kernels::corotated_strain_from_h(r, h);
-      const Eigen::Matrix3d sig = el.lambda[e] * eps.trace() * Eigen::Matrix3d::Identity() + 2 * el.mu[e] * eps;
-      const Eigen::Matrix<double, 3, 4> fe = kernels::element_forces(r, sig, el.volume[e], g);
-      const Eigen::Matrix<double, 3, 4> rg = r * g;
+      const ElementOut o = element_math(el, f.state.u.data(), e);
+      const Eigen::Matrix<double, 3, 4>& fe = o.fe;
+      const Eigen::Matrix<double, 3, 4>& rg = o.rg;
       for (int i = 0; i < 4; ++i) {
         force.segment<3>(3 * t[i]) += fe.col(i);
         for (int j = 0; j < 4; ++j) {

@@ -46,20 +46,12 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
     };
   }
   const bool constrained = scene.task != TaskKind::Static || !model->constraints.actuators.empty();
-  StaticResult r;
   ConstrainedResult cr;
-  if (constrained) {
+  if (constrained)
     cr = solve_constrained(*model, st, observer);
-    r.converged = cr.converged;
-    r.completed = cr.completed;
-    r.status = cr.status;
-    r.iterations = cr.iterations;
-    r.residual = cr.residual;
-    r.norms = cr.norms;
-    r.energy = cr.energy;
-  } else {
-    r = solve_static(*model, st, observer);
-  }
+  else
+    static_cast<StaticResult&>(cr) = solve_static(*model, st, observer);
+  const StaticResult& r = cr;
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   nlohmann::json j = static_result_json(*model, st, r, total);

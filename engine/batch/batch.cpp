@@ -35,20 +35,20 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       b.id = s;
       try {
         const ConstrainedResult r = solve_constrained(m, st);
-        const ConstraintSample& last = r.samples.back();
         b.converged = r.converged;
         b.iterations = r.iterations;
         b.residual = r.residual;
         b.energy = r.energy;
-        b.effectors = last.effector;
-        b.lambda = last.lambda;
-        b.delta = last.delta;
-        b.measure = last.measure;
-        b.sensors = last.sensor;
+        b.last = r.samples.back();
       } catch (const SolveError&) {
         // one bad instance never sinks a batch: record it, restart the chain from rest
         b.converged = false;
         b.residual = NAN;
+        const ConstraintSet& cs = m.constraints;  // a full row of NaN keeps results.csv rectangular
+        b.last.effector.assign(cs.effectors.size(), {NAN, NAN, NAN});
+        b.last.lambda.assign(cs.n_actuators(), NAN);
+        b.last.delta = b.last.measure = b.last.lambda;
+        b.last.sensor.assign(cs.sensors.size(), NAN);
         std::fill(st.u.begin(), st.u.end(), 0.0);
         std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
       }

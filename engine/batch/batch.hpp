@@ -3,9 +3,10 @@
 // into chains fixed by the caller (never by the thread count); a chain runs in order, each
 // sample warm-started from the previous one's equilibrium, and chains run in parallel with TBB,
 // each worker thread reusing one State. Results do not depend on the thread count.
-#include <array>
 #include <functional>
 #include <vector>
+
+#include "engine/tasks/constrained_task.hpp"
 
 namespace tendril {
 
@@ -18,9 +19,7 @@ struct BatchResult {
   int iterations = 0;
   double residual = 0;
   double energy = 0;
-  std::vector<std::array<double, 3>> effectors;  ///< per effector, position
-  std::vector<double> lambda, delta, measure;    ///< per actuator
-  std::vector<double> sensors;                   ///< per sensor, length
+  ConstraintSample last;  ///< effector positions, actuator lambda/delta/measure, sensor lengths
 };
 
 /// A batch: imposed values values[s][k] for actuator `actuators[k]` of sample s, and chains of

@@ -115,10 +115,11 @@ std::string row(const BatchResult& r, const std::vector<double>& inputs) {
     s += buf;
   };
   for (double v : inputs) num(v);
-  for (const auto& e : r.effectors)
+  const ConstraintSample& last = r.last;
+  for (const auto& e : last.effector)
     for (double v : e) num(v);
-  for (std::size_t i = 0; i < r.lambda.size(); ++i) num(r.lambda[i]), num(r.delta[i]), num(r.measure[i]);
-  for (double v : r.sensors) num(v);
+  for (std::size_t i = 0; i < last.lambda.size(); ++i) num(last.lambda[i]), num(last.delta[i]), num(last.measure[i]);
+  for (double v : last.sensor) num(v);
   num(r.energy);
   s += std::string(",") + (r.converged ? "1" : "0") + "," + std::to_string(r.iterations);
   num(r.residual);

@@ -77,9 +77,9 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
     }
     j["kinematic_jacobian"] = rows;
   }
-  if (!r.history.empty()) {
+  if (!r.iteration_history.empty()) {
     json h = json::array();
-    for (const auto& it : r.history)
+    for (const auto& it : r.iteration_history)
       h.push_back({{"goal", it.goal}, {"iteration", it.iteration}, {"residual", it.residual},
                    {"lambda_change", std::isfinite(it.lambda_change) ? json(it.lambda_change) : json()},
                    {"effector_change", std::isfinite(it.effector_change) ? json(it.effector_change) : json()}});

@@ -103,11 +103,11 @@ double norm(const std::vector<double>& v) {
   return std::sqrt(s);
 }
 
-ConstraintSample sample(const Model& m, State& st, int index, int iterations, double residual, bool converged,
+// Reads the rows that the evaluation at the current x (which always precedes it) computed.
+ConstraintSample sample(const Model& m, const State& st, int index, int iterations, double residual, bool converged,
                         const step::QpOutcome& q) {
   const bool feasible = q.solved;
   const ConstraintSet& c = m.constraints;
-  evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
   ConstraintSample s;
   s.index = index;
   s.goals = st.goals;
@@ -194,7 +194,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       Iterate it;
       for (int k = 0; k <= sol.max_iterations; ++k) {
         it = evaluate(m, st, true);
-        r.history.push_back({g, k, it.relative, d_lambda, d_effector});
+        r.iteration_history.push_back({g, k, it.relative, d_lambda, d_effector});
         const double lambda_scale = std::max(norm(st.lambda), 1e-300);
         if (k > 0 && it.relative <= sol.tolerance && d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
             d_effector <= m.scene.effector_tolerance * m.length_scale) {

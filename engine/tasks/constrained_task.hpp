@@ -30,22 +30,17 @@ struct ConstraintSample {
   bool limits_active = false;  ///< a force or displacement limit bounds the answer
 };
 
-struct ConstrainedResult {
-  bool converged = false;   ///< every goal converged (converged mode) or the last step's residual is within tolerance
-  bool completed = false;   ///< the run finished (false only when Newton-like iterations failed)
+/// The static result's fields (converged: every goal converged, or the last step's residual is
+/// within tolerance; completed: false only when the iterations failed) plus the constraint space.
+struct ConstrainedResult : StaticResult {
   bool goals_reached = true;///< every effector within 1e-6 of the body size of its (used) goal
   bool qp_feasible = true;  ///< no QP turned infeasible
-  std::string status;
-  int iterations = 0;
-  double residual = 0;
-  step::ResidualNorms norms;
-  double energy = 0;
   std::vector<ConstraintSample> samples;
   struct IterationRecord {
     int goal, iteration;
     double residual, lambda_change, effector_change;
   };
-  std::vector<IterationRecord> history;  ///< converged mode: one record per iteration
+  std::vector<IterationRecord> iteration_history;  ///< converged mode: one record per iteration
   std::vector<double> w;    ///< k x k compliance at the last step (column-major)
 };
 

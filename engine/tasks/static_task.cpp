@@ -33,8 +33,9 @@ void update_displacements(const Model& m, State& st, const std::vector<double>& 
   for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = base[m.free_dofs[i]] + alpha * st.dx[i];
 }
 
-step::ResidualNorms evaluate(const Model& m, State& st, bool tangent) {
-  step::rotations(m, st);
+// rotations_current: st.rot already belongs to st.u (the line search's accepted trial).
+step::ResidualNorms evaluate(const Model& m, State& st, bool tangent, bool rotations_current = false) {
+  if (!rotations_current) step::rotations(m, st);
   return step::internal_forces(m, st, tangent);
 }
 
@@ -50,8 +51,9 @@ step::ResidualNorms apply_load_scale(const Model& m, State& st, double s) {
 
 bool needs_factor(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
 
-double finish(const Model& m, State& st, StaticResult& r) {
-  r.norms = evaluate(m, st, false);
+// The final figures; `norms` when the caller has just evaluated the current x.
+double finish(const Model& m, State& st, StaticResult& r, const step::ResidualNorms* norms = nullptr) {
+  r.norms = norms ? *norms : evaluate(m, st, false);
   r.residual = r.norms.relative();
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
@@ -86,11 +88,13 @@ void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver&
 void solve_converged(const Model& m, State& st, StaticResult& r) {
   const SolverDef& sol = m.scene.solver;
   const int n_inc = std::max(1, sol.load_increments);
+  step::ResidualNorms last;
   for (int inc = 1; inc <= n_inc; ++inc) {
     double last_increment = INFINITY;
-    bool done = false;
+    bool done = false, rotations_current = false;
+    step::ResidualNorms norms;
     for (int it = 0; it <= sol.max_iterations; ++it) {
-      const step::ResidualNorms norms = it == 0 ? apply_load_scale(m, st, double(inc) / n_inc) : evaluate(m, st, true);
+      norms = it == 0 ? apply_load_scale(m, st, double(inc) / n_inc) : evaluate(m, st, true, rotations_current);
       const double rel = norms.relative();
       if (rel <= sol.tolerance && (it == 0 || last_increment <= sol.increment_tolerance)) {
         done = true;
@@ -118,7 +122,8 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
         if (trial <= (1 - 1e-4 * alpha) * rel || rel <= sol.tolerance) break;
         alpha *= 0.5;
       }
-      if (alpha != best_alpha) update_displacements(m, st, st.u_base, best_alpha);
+      rotations_current = alpha == best_alpha;  // the last trial evaluated is the one kept
+      if (!rotations_current) update_displacements(m, st, st.u_base, best_alpha);
       rec.step_length = best_alpha;
       last_increment = best_alpha * free_norm(m, st.dx) /
                        std::max(displacement_norm(m, st), 1e-12 * m.length_scale);
@@ -127,15 +132,16 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       ++r.iterations;
     }
     if (!done) {
-      finish(m, st, r);
+      finish(m, st, r, &norms);
       r.converged = false;
       r.status = "Newton did not converge in " + std::to_string(sol.max_iterations) + " iterations (load increment " +
                  std::to_string(inc) + " of " + std::to_string(n_inc) + ", relative residual " +
                  std::to_string(r.residual) + ")";
       return;
     }
+    last = norms;
   }
-  finish(m, st, r);
+  finish(m, st, r, &last);
   r.converged = r.completed = true;
   r.status = "converged";
 }

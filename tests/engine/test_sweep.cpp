@@ -67,8 +67,8 @@ TEST(Batch, EqualsSingleRuns) {
     State st = m->make_state();
     const ConstrainedResult r = solve_constrained(*m, st);
     ASSERT_TRUE(r.converged && batch[k].converged);
-    for (int a = 0; a < 3; ++a) EXPECT_NEAR(batch[k].effectors[0][a], r.samples.back().effector[0][a], 1e-6);
-    EXPECT_NEAR(batch[k].delta[0], req.values[k][0], 1e-8);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(batch[k].last.effector[0][a], r.samples.back().effector[0][a], 1e-6);
+    EXPECT_NEAR(batch[k].last.delta[0], req.values[k][0], 1e-8);
   }
   // the warm start saves iterations against the cold first sample of the chain
   int warm = 0;
@@ -95,8 +95,8 @@ TEST(Batch, ThreadCountIndependent) {
   }
   ASSERT_EQ(one.size(), two.size());
   for (std::size_t i = 0; i < one.size(); ++i) {
-    EXPECT_EQ(one[i].effectors, two[i].effectors) << i;
-    EXPECT_EQ(one[i].lambda, two[i].lambda) << i;
+    EXPECT_EQ(one[i].last.effector, two[i].last.effector) << i;
+    EXPECT_EQ(one[i].last.lambda, two[i].last.lambda) << i;
     EXPECT_EQ(one[i].iterations, two[i].iterations) << i;
   }
 }
