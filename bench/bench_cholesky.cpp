@@ -82,7 +82,7 @@ void bench_eigen(benchmark::State& state, Grid g) {
   set_counters(state, a, nnz_l, flops);
 }
 
-const char* kind_name(FactorKind k) { return k == FactorKind::Supernodal ? "supernodal" : "simplicial"; }
+const char* kind_name(FactorKind k) { return factor_kind_name(k); }
 const char* ordering_name(Ordering o) { return o == Ordering::Metis ? "metis" : "amd"; }
 
 void add_cholmod(Grid g, FactorKind kind, Ordering ordering, const std::string& group) {

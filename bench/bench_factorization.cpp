@@ -20,16 +20,14 @@
 #include "solvers/sparse.hpp"
 
 using namespace tendril;
-using Clock = std::chrono::steady_clock;
+using Clock = bench::ThreadCpuClock;  // one thread: its CPU time (the machine is shared)
 
 namespace {
 
 constexpr double kMild = 0.02;   // random displacement, x edge length: rotations of ~1e-2 rad
 constexpr double kStale = 5.0;   // the PCG system is assembled at 5x that displacement
 
-const char* kind_name(solvers::FactorKind k) {
-  return k == solvers::FactorKind::Supernodal ? "supernodal" : k == solvers::FactorKind::Simplicial ? "simplicial" : "auto";
-}
+const char* kind_name(solvers::FactorKind k) { return solvers::factor_kind_name(k); }
 const char* ordering_name(solvers::Ordering o) {
   switch (o) {
     case solvers::Ordering::Amd: return "AMD";
@@ -79,7 +77,8 @@ void timing_counters(benchmark::State& bs, double factor_s, double solve_s, doub
   bs.counters["GFLOP/s"] = flops * 1e-9 * it / factor_s;  // of the factorization alone
 }
 
-// CHOLMOD through solvers::CholeskyFactor, the way stage factorize + free_motion call it.
+// solvers::CholeskyFactor (CHOLMOD's kinds or Tendril's native one), the way stage factorize +
+// free_motion call it.
 void bench_cholmod(benchmark::State& bs, std::string mesh, std::string factor, std::string ordering) {
   const auto model = bench::cached_model(mesh, factor, ordering);
   const Model& m = *model;
@@ -115,7 +114,7 @@ void bench_cholmod(benchmark::State& bs, std::string mesh, std::string factor, s
   common_counters(bs, m, mesh);
   timing_counters(bs, factor_s, solve_s, stats.flops, stats.nnz_factor);
   bs.counters["rel_res"] = res;
-  bs.SetLabel(mesh + ": CHOLMOD " + (factor == "auto" ? "auto -> " : "") + kind_name(stats.kind) + " " +
+  bs.SetLabel(mesh + ": " + (stats.kind == solvers::FactorKind::Native ? "Tendril " : "CHOLMOD ") + (factor == "auto" ? "auto -> " : "") + kind_name(stats.kind) + " " +
               (ordering == "auto" ? "auto -> " : "") + ordering_name(stats.ordering) + ", auto rule picks " +
               kind_name(auto_kind(mesh)));
 }
@@ -236,13 +235,14 @@ int main(int argc, char** argv) {
   const std::vector<std::string> meshes = {"finger", "trunk", "diamond", "box10x9x9", "box21x21x21", "box46x46x46"};
   for (const std::string& mesh : meshes) {
     const bool huge = mesh == "box46x46x46", large = mesh == "box21x21x21";
-    for (const char* factor : {"supernodal", "simplicial"})
+    for (const char* factor : {"native", "supernodal", "simplicial"})
       for (const char* ordering : {"amd", "metis"}) {
         // 300k: supernodal METIS only (the others take minutes). 30k: simplicial AMD skipped,
         // one factorization takes 28 s there (fl 3.2e10, 1.1 GFLOP/s); simplicial METIS takes
         // 14 s (fl 1.5e10) and runs once. Eigen's LDLT (AMD) is skipped at 30k for the same reason.
         const bool simplicial = std::string(factor) == "simplicial", metis = std::string(ordering) == "metis";
         if (huge && (simplicial || !metis)) continue;
+        if (huge && std::string(factor) == "native") continue;  // CHOLMOD's BLAS kernels win at that size
         if (large && simplicial && !metis) continue;
         auto* b = benchmark::RegisterBenchmark(("factor/" + mesh + "/cholmod_" + factor + "_" + ordering).c_str(),
                                                bench_cholmod, mesh, std::string(factor), std::string(ordering));

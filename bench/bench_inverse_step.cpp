@@ -79,9 +79,7 @@ void reset(State& st) {
   st.qp_warm = false;
 }
 
-const char* kind_name(solvers::FactorKind k) {
-  return k == solvers::FactorKind::Supernodal ? "supernodal" : k == solvers::FactorKind::Simplicial ? "simplicial" : "auto";
-}
+const char* kind_name(solvers::FactorKind k) { return solvers::factor_kind_name(k); }
 
 void model_counters(benchmark::State& bs, const Model& m) {
   bs.counters["k_rows"] = m.constraints.n_rows();

@@ -2,8 +2,11 @@
 // Shared by the benchmarks: the real robots (meshes of scenes/, fixed boxes and placement of
 // /work/shared/scenes/*/SCENE.md) and clamped structured boxes, as in-code SceneDefs, plus a
 // deterministic mildly deformed State whose tangent values are assembled by the engine.
+#include <time.h>
+
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
@@ -27,6 +30,21 @@
 #endif
 
 namespace tendril::bench {
+
+/// The calling thread's CPU time as a std::chrono clock: single-threaded kernels timed with it
+/// are not inflated when the shared machine deschedules the benchmark.
+struct ThreadCpuClock {
+  using duration = std::chrono::nanoseconds;
+  using rep = duration::rep;
+  using period = duration::period;
+  using time_point = std::chrono::time_point<ThreadCpuClock>;
+  static constexpr bool is_steady = true;
+  static time_point now() noexcept {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return time_point(duration(std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec));
+  }
+};
 
 /// A mesh with its placement and fixed box, ready to become a Model.
 struct RobotCase {

@@ -1,5 +1,7 @@
 #include "solvers/cholesky.hpp"
 
+#include "solvers/supernodal.hpp"
+
 #include <cholmod.h>
 #include <dlfcn.h>
 
@@ -32,6 +34,14 @@ namespace {
 // supernodal (1.18 ms vs 1.32 simplicial) and its 11-column compliance solves use BLAS: the
 // threshold sits at 40, keeping the Finger (31) simplicial.
 constexpr double kSupernodalMinFlopsPerEntry = 40;
+
+// Tendril's own supernodal factor (Native) below this many flops (sum of squared column counts)
+// and CHOLMOD above. bench_factorization, same run, 1 core, METIS, factorize times native vs
+// CHOLMOD's best kind: Finger (4.8e5) 0.13 vs 0.30 ms, Trunk (3.6e6) 0.84 vs 2.0, Diamond
+// (1.3e7) 2.4-2.7 vs 5.8-8.1, 3k-DOF box (1.2e8) 11.1 vs 13.8-16.7; 30k-DOF box (1.5e10)
+// 660 vs 515 ms, where OpenBLAS's kernels on wide fronts win. Native also scales across TBB
+// workers (no BLAS calls, which the pthread OpenBLAS serializes).
+constexpr double kNativeMaxFlops = 2e9;
 
 // Small fronts (robot-sized meshes) get coarser supernodes than CHOLMOD's default relaxed
 // amalgamation (nrelax 4/16/48, zrelax .8/.1/.05): bench_factorization's scratch study on the
@@ -146,7 +156,8 @@ class CholeskySymbolic {
   std::vector<int32_t> scatter;  // index into A's values -> index into permuted's values
   int stype = 1;
   Common common;                 // used by the constructor and destructor only
-  cholmod_factor* factor = nullptr;  // symbolic, CHOLMOD_NATURAL ordering of P A P^T
+  cholmod_factor* factor = nullptr;  // symbolic, CHOLMOD_NATURAL ordering of P A P^T (not Native)
+  detail::SupernodalPlan plan;       // Native only
 };
 
 CholeskySymbolic::CholeskySymbolic(const CscPattern& pattern, const CholeskyOptions& options) {
@@ -157,8 +168,9 @@ CholeskySymbolic::CholeskySymbolic(const CscPattern& pattern, const CholeskyOpti
   stats.flops = ord.flops;
   stats.kind = options.kind == FactorKind::Auto ? choose_factor_kind(ord.flops, ord.nnz_factor) : options.kind;
 
-  // Supernodal takes the lower triangle without a copy, simplicial the upper one.
-  const bool lower = stats.kind == FactorKind::Supernodal;
+  // Supernodal and Native take the lower triangle without a copy, simplicial the upper one.
+  const bool native = stats.kind == FactorKind::Native;
+  const bool lower = stats.kind == FactorKind::Supernodal || native;
   stype = lower ? -1 : 1;
   const int32_t n = pattern.n;
   std::vector<int32_t> iperm(n);
@@ -197,7 +209,7 @@ CholeskySymbolic::CholeskySymbolic(const CscPattern& pattern, const CholeskyOpti
   common.c.method[0].ordering = CHOLMOD_NATURAL;
   common.c.postorder = 0;  // perm is already postordered; keep L->ordering == CHOLMOD_NATURAL
   common.c.supernodal = lower ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
-  if (lower && stats.flops < kRelaxBelowFlopsPerEntry * stats.nnz_factor) {
+  if (stats.kind == FactorKind::Supernodal && stats.flops < kRelaxBelowFlopsPerEntry * stats.nnz_factor) {
     common.c.nrelax[0] = 16, common.c.nrelax[1] = 64, common.c.nrelax[2] = 192;
     common.c.zrelax[0] = 0.8, common.c.zrelax[1] = 0.3, common.c.zrelax[2] = 0.15;
   }
@@ -205,9 +217,32 @@ CholeskySymbolic::CholeskySymbolic(const CscPattern& pattern, const CholeskyOpti
   factor = cholmod_analyze(&a, &common.c);
   if (!factor || factor->ordering != CHOLMOD_NATURAL || bool(factor->is_super) != lower)
     throw std::runtime_error("cholmod_analyze of the permuted pattern failed");
+  if (native) {  // keep CHOLMOD's supernodal structure only
+    plan = detail::make_supernodal_plan(static_cast<int32_t>(factor->nsuper), static_cast<const int32_t*>(factor->super),
+                                        static_cast<const int32_t*>(factor->pi), static_cast<const int32_t*>(factor->s),
+                                        permuted, scatter);
+    cholmod_free_factor(&factor, &common.c);
+  }
+}
+
+const char* factor_kind_name(FactorKind kind) {
+  switch (kind) {
+    case FactorKind::Supernodal: return "supernodal";
+    case FactorKind::Simplicial: return "simplicial";
+    case FactorKind::Native: return "native";
+    case FactorKind::Auto: break;
+  }
+  return "auto";
+}
+
+FactorKind parse_factor_kind(const std::string& name) {
+  for (FactorKind k : {FactorKind::Auto, FactorKind::Supernodal, FactorKind::Simplicial, FactorKind::Native})
+    if (name == factor_kind_name(k)) return k;
+  throw std::invalid_argument("unknown factorization kind '" + name + "'");
 }
 
 FactorKind choose_factor_kind(double flops, double nnz_factor) {
+  if (flops < kNativeMaxFlops) return FactorKind::Native;
   return flops >= kSupernodalMinFlopsPerEntry * nnz_factor ? FactorKind::Supernodal : FactorKind::Simplicial;
 }
 
@@ -235,15 +270,36 @@ struct CholeskyFactor::Impl {
   Common common;
   cholmod_factor* factor = nullptr;
   std::vector<double> values;   // P A P^T in symbolic->permuted's layout
-  mutable std::vector<double> w1, w2;
+  mutable detail::AlignedVector w1, w2;
   mutable std::vector<SolveWork> work;
   bool valid = false;
   int32_t failed = -1;
 
+  // Native: the factor's panels and the update / solve workspace.
+  detail::AlignedVector lx;
+  mutable detail::AlignedVector work_native;
+  bool native = false;
+
   explicit Impl(std::shared_ptr<const CholeskySymbolic> s) : symbolic(std::move(s)) {
+    native = symbolic->stats.kind == FactorKind::Native;
+    if (native) {
+      lx.resize(static_cast<std::size_t>(symbolic->plan.xsize()));
+      work_native.resize(std::max<std::size_t>(symbolic->plan.update_buffer, symbolic->plan.max_below));
+      return;
+    }
     factor = cholmod_copy_factor(symbolic->factor, &common.c);
     if (!factor) throw std::runtime_error("cholmod_copy_factor failed");
     values.resize(symbolic->scatter.size());
+  }
+
+  double* native_work(int nrhs) const {
+    const std::size_t size = symbolic->plan.max_below * static_cast<std::size_t>(nrhs);
+    if (work_native.size() < size) work_native.resize(size);
+    return work_native.data();
+  }
+
+  void check_valid() const {
+    if (!valid) throw std::logic_error("CholeskyFactor: solve without a valid factorization");
   }
   ~Impl() {
     for (SolveWork& w : work) {
@@ -262,7 +318,7 @@ struct CholeskyFactor::Impl {
     return work.back();
   }
 
-  double* buffer(std::vector<double>& w, int nrhs) const {
+  double* buffer(detail::AlignedVector& w, int nrhs) const {
     const std::size_t size = static_cast<std::size_t>(n()) * static_cast<std::size_t>(nrhs);
     if (w.size() < size) w.resize(size);
     return w.data();
@@ -305,11 +361,20 @@ bool CholeskyFactor::factorize(const SymCsc& a) {
   const CholeskySymbolic& s = *m.symbolic;
   if (!a.pattern || a.pattern->n != s.permuted.n || a.pattern->nnz() != s.scatter.size())
     throw std::invalid_argument("CholeskyFactor::factorize: pattern differs from the analysed one");
+  m.valid = false;
+  m.failed = -1;
+  if (m.native) {
+    const int32_t minor = detail::supernodal_factorize(s.plan, a.values, m.lx.data(), m.work_native.data());
+    if (minor >= 0) {
+      m.failed = s.perm[minor];
+      return false;
+    }
+    m.valid = true;
+    return true;
+  }
   const std::size_t nnz = s.scatter.size();
   for (std::size_t p = 0; p < nnz; ++p) m.values[s.scatter[p]] = a.values[p];
   cholmod_sparse av = sparse_view(s.permuted, m.values.data(), s.stype);
-  m.valid = false;
-  m.failed = -1;
   const int ok = cholmod_factorize(&av, m.factor, &m.common.c);
   if (m.common.c.status == CHOLMOD_NOT_POSDEF) {
     const auto minor = static_cast<int32_t>(m.factor->minor);
@@ -325,13 +390,29 @@ bool CholeskyFactor::factorize(const SymCsc& a) {
 int32_t CholeskyFactor::failed_column() const { return impl_->failed; }
 bool CholeskyFactor::valid() const { return impl_->valid; }
 double CholeskyFactor::rcond() const {
-  return impl_->valid ? cholmod_rcond(impl_->factor, const_cast<cholmod_common*>(&impl_->common.c)) : 0.0;
+  const Impl& m = *impl_;
+  if (!m.valid) return 0.0;
+  if (m.native) {  // CHOLMOD's estimate for an LL^T factor: (min/max of diag(L))^2
+    double lo = 0, hi = 0;
+    detail::supernodal_diagonal_range(m.symbolic->plan, m.lx.data(), lo, hi);
+    return hi > 0 ? (lo / hi) * (lo / hi) : 0.0;
+  }
+  return cholmod_rcond(m.factor, const_cast<cholmod_common*>(&m.common.c));
 }
 
 void CholeskyFactor::solve(const double* b, double* x, int nrhs) const {
   const Impl& m = *impl_;
   if (nrhs <= 0 || m.n() == 0) return;
   double* pb = m.buffer(m.w1, nrhs);
+  if (m.native) {
+    m.check_valid();
+    m.permute(b, pb, nrhs);
+    double* work = m.native_work(nrhs);
+    detail::supernodal_forward(m.symbolic->plan, m.lx.data(), pb, nrhs, work);
+    detail::supernodal_backward(m.symbolic->plan, m.lx.data(), pb, nrhs, work);
+    m.unpermute(pb, x, nrhs);
+    return;
+  }
   double* px = m.buffer(m.w2, nrhs);
   m.permute(b, pb, nrhs);
   m.cholmod_solve_permuted(CHOLMOD_A, pb, px, nrhs);
@@ -343,6 +424,12 @@ void CholeskyFactor::solve_forward(const double* b, double* y, int nrhs) const {
   if (nrhs <= 0 || m.n() == 0) return;
   double* pb = m.buffer(m.w1, nrhs);
   m.permute(b, pb, nrhs);
+  if (m.native) {
+    m.check_valid();
+    detail::supernodal_forward(m.symbolic->plan, m.lx.data(), pb, nrhs, m.native_work(nrhs));
+    std::copy(pb, pb + static_cast<std::size_t>(m.n()) * static_cast<std::size_t>(nrhs), y);
+    return;
+  }
   m.cholmod_solve_permuted(CHOLMOD_L, pb, y, nrhs);
 }
 
@@ -350,13 +437,20 @@ void CholeskyFactor::solve_backward(const double* y, double* x, int nrhs) const 
   const Impl& m = *impl_;
   if (nrhs <= 0 || m.n() == 0) return;
   double* px = m.buffer(m.w2, nrhs);
+  if (m.native) {
+    m.check_valid();
+    std::copy(y, y + static_cast<std::size_t>(m.n()) * static_cast<std::size_t>(nrhs), px);
+    detail::supernodal_backward(m.symbolic->plan, m.lx.data(), px, nrhs, m.native_work(nrhs));
+    m.unpermute(px, x, nrhs);
+    return;
+  }
   m.cholmod_solve_permuted(CHOLMOD_Lt, y, px, nrhs);
   m.unpermute(px, x, nrhs);
 }
 
 int32_t CholeskyFactor::n() const { return impl_->n(); }
 const CholeskySymbolic& CholeskyFactor::symbolic() const { return *impl_->symbolic; }
-std::size_t CholeskyFactor::cholmod_allocations() const { return impl_->common.c.malloc_count; }
+std::size_t CholeskyFactor::cholmod_allocations() const { return impl_->native ? 0 : impl_->common.c.malloc_count; }
 
 std::string blas_description() {
   std::string out;

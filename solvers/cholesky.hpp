@@ -18,7 +18,10 @@
 
 namespace tendril::solvers {
 
-enum class FactorKind { Auto, Supernodal, Simplicial };
+/// Supernodal and Simplicial are CHOLMOD's; Native is Tendril's own supernodal LL^T over the same
+/// symbolic structure with dense Eigen block kernels (solvers/supernodal.hpp): no BLAS calls, so
+/// it is fast on robot-sized tangents and scales across TBB workers.
+enum class FactorKind { Auto, Supernodal, Simplicial, Native };
 enum class Ordering { Auto, Amd, Metis, Natural };
 
 struct CholeskyOptions {
@@ -29,8 +32,13 @@ struct CholeskyOptions {
   Ordering ordering = Ordering::Auto;
 };
 
-/// The calibrated deterministic rule (bench/bench_cholesky.cpp) choosing simplicial vs
-/// supernodal from the pattern (runs an AMD analysis of it).
+/// "auto", "supernodal", "simplicial" or "native".
+const char* factor_kind_name(FactorKind kind);
+/// The kind named by factor_kind_name (std::invalid_argument otherwise).
+FactorKind parse_factor_kind(const std::string& name);
+
+/// The calibrated deterministic rule (bench/bench_cholesky.cpp) choosing the factorization kind
+/// from the pattern (runs an AMD analysis of it).
 FactorKind choose_factor_kind(const CscPattern& pattern);
 /// The same rule from the statistics of an ordering: flops and nnz(L) of its LL^T.
 FactorKind choose_factor_kind(double flops, double nnz_factor);

@@ -56,7 +56,7 @@ TEST_P(CholeskyKinds, SolvesLikeEigenLdlt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllKindsAndOrderings, CholeskyKinds,
-                         ::testing::Combine(::testing::Values(FactorKind::Supernodal, FactorKind::Simplicial),
+                         ::testing::Combine(::testing::Values(FactorKind::Supernodal, FactorKind::Simplicial, FactorKind::Native),
                                             ::testing::Values(Ordering::Auto, Ordering::Amd, Ordering::Metis,
                                                               Ordering::Natural)));
 
@@ -146,7 +146,47 @@ TEST_P(CholeskyKind, MovedFactorStillSolves) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BothKinds, CholeskyKind,
-                         ::testing::Values(FactorKind::Supernodal, FactorKind::Simplicial));
+                         ::testing::Values(FactorKind::Supernodal, FactorKind::Simplicial, FactorKind::Native));
+
+// Tendril's own supernodal factor (Native) against Eigen's SimplicialLDLT on a 3-DOF grid big
+// enough for wide supernodes, both update paths (contiguous and scattered) and the blocked
+// diagonal factorization (supernodes of more than 32 columns), with AMD and METIS orderings.
+TEST(Cholesky, NativeMatchesEigenOnLargerGrid) {
+  const TestMatrix a = grid_spd(9, 8, 7, 21);
+  for (Ordering ordering : {Ordering::Amd, Ordering::Metis}) {
+    CholeskyFactor f(analyze_cholesky(a.pattern, {FactorKind::Native, ordering}));
+    ASSERT_TRUE(f.factorize(a.view()));
+    const Eigen::MatrixXd b = random_rhs(a.pattern.n, 7, 22);
+    EXPECT_LT(rel_error(solve(f, b), eigen_solve(a, b)), kSolveTolerance);
+    EXPECT_GT(f.rcond(), 1e-8);
+    EXPECT_LE(f.rcond(), 1.0);
+  }
+}
+
+// Sparse right-hand sides (a few nonzeros each, like the constraint rows H^T): the forward
+// solve skips supernodes whose block is still zero; Y^T Y must still equal B^T A^-1 B (Eigen).
+TEST(Cholesky, NativeSparseRightHandSides) {
+  const TestMatrix a = grid_spd(8, 6, 5, 23);
+  CholeskyFactor f(analyze_cholesky(a.pattern, {FactorKind::Native, Ordering::Auto}));
+  ASSERT_TRUE(f.factorize(a.view()));
+  const int32_t n = a.pattern.n;
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
+  b(5, 0) = 1.0, b(6, 0) = -0.5, b(n / 2, 1) = 2.0, b(n - 1, 2) = 1.0, b(0, 2) = 0.25;
+  Eigen::MatrixXd y(n, 3);
+  f.solve_forward(b.data(), y.data(), 3);
+  const Eigen::MatrixXd ref = b.transpose() * eigen_solve(a, b);
+  EXPECT_LT((y.transpose() * y - ref).norm() / ref.norm(), kSolveTolerance);
+}
+
+// A NaN in the matrix is reported as a failed factorization, never a silent NaN factor.
+TEST(Cholesky, NativeRejectsNonFiniteValues) {
+  TestMatrix a = grid_spd(4, 4, 4, 24);
+  a.values[a.pattern.colptr[11]] = std::nan("");
+  CholeskyFactor f(analyze_cholesky(a.pattern, {FactorKind::Native, Ordering::Amd}));
+  EXPECT_FALSE(f.factorize(a.view()));
+  EXPECT_FALSE(f.valid());
+  EXPECT_GE(f.failed_column(), 0);
+}
 
 TEST(Cholesky, SolveBeforeFactorizeThrows) {
   const TestMatrix a = grid_spd(3, 3, 3);
@@ -169,19 +209,20 @@ TEST(Cholesky, RejectsMalformedPattern) {
   EXPECT_THROW(analyze_cholesky(p), std::invalid_argument);
 }
 
-// The rule (threshold in cholesky.cpp): narrow fronts (a 2 x 2-node beam, flops/nnz(L) ~ 20)
-// stay simplicial, a cube (flops/nnz(L) > 100) goes supernodal.
+// The rule (thresholds in cholesky.cpp): robot-sized patterns go to Tendril's own supernodal
+// factor; above 2e9 flops narrow fronts (flops/nnz(L) < 40) go to CHOLMOD simplicial, wide ones
+// to CHOLMOD supernodal.
 TEST(Cholesky, FactorKindRule) {
   const TestMatrix beam = grid_spd(60, 2, 2);
   const FactorStats beam_stats = factor_stats(*analyze_cholesky(beam.pattern));
   EXPECT_LT(beam_stats.flops, 30 * beam_stats.nnz_factor);
-  EXPECT_EQ(choose_factor_kind(beam.pattern), FactorKind::Simplicial);
-  EXPECT_EQ(beam_stats.kind, FactorKind::Simplicial);
+  EXPECT_EQ(choose_factor_kind(beam.pattern), FactorKind::Native);
+  EXPECT_EQ(beam_stats.kind, FactorKind::Native);
   const CscPattern cube = test::grid_pattern(10, 10, 10);
-  EXPECT_EQ(choose_factor_kind(cube), FactorKind::Supernodal);
-  EXPECT_EQ(factor_stats(*analyze_cholesky(cube)).kind, FactorKind::Supernodal);
-  EXPECT_EQ(choose_factor_kind(1e6, 1e4), FactorKind::Supernodal);
-  EXPECT_EQ(choose_factor_kind(1e6, 1e5), FactorKind::Simplicial);
+  EXPECT_EQ(choose_factor_kind(cube), FactorKind::Native);
+  EXPECT_EQ(choose_factor_kind(1e10, 1e8), FactorKind::Supernodal);
+  EXPECT_EQ(choose_factor_kind(1e10, 1e9), FactorKind::Simplicial);
+  EXPECT_EQ(choose_factor_kind(1e9, 1e8), FactorKind::Native);
 }
 
 TEST(Cholesky, OpenMpToggleKeepsResults) {
