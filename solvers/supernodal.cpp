@@ -187,13 +187,69 @@ int32_t supernodal_factorize(const SupernodalPlan& p, const double* a, double* l
   return -1;
 }
 
+namespace {
+
+using ConstVec = Eigen::Map<const Eigen::VectorXd>;
+
+// One right-hand side through narrow supernode t (forward): ys := L11^-1 ys, then the rows
+// below get -= L21 ys (t = work, nb entries).
+inline void forward_column(const double* x, int32_t nsrow, int32_t nscol, const int32_t* rows, double* yc,
+                           double* ys, double* tmp) {
+  for (int32_t j = 0; j < nscol; ++j) {
+    const double* lj = x + int64_t(j) * nsrow;
+    const double v = ys[j] / lj[j];
+    ys[j] = v;
+    for (int32_t i = j + 1; i < nscol; ++i) ys[i] -= lj[i] * v;
+  }
+  const int32_t nb = nsrow - nscol;
+  if (nb == 0) return;
+  for (int32_t i = 0; i < nb; ++i) tmp[i] = 0;
+  for (int32_t j = 0; j < nscol; ++j) {
+    const double* lj = x + int64_t(j) * nsrow + nscol;
+    const double v = ys[j];
+    for (int32_t i = 0; i < nb; ++i) tmp[i] += lj[i] * v;
+  }
+  for (int32_t i = 0; i < nb; ++i) yc[rows[i]] -= tmp[i];
+}
+
+// One right-hand side through narrow supernode t (backward): ys -= L21^T y(rows), then
+// ys := L11^-T ys (g = work, nb entries).
+inline void backward_column(const double* x, int32_t nsrow, int32_t nscol, const int32_t* rows, const double* yc,
+                            double* ys, double* g) {
+  const int32_t nb = nsrow - nscol;
+  if (nb > 0) {
+    for (int32_t i = 0; i < nb; ++i) g[i] = yc[rows[i]];
+    const ConstVec gv(g, nb);
+    for (int32_t j = 0; j < nscol; ++j) ys[j] -= ConstVec(x + int64_t(j) * nsrow + nscol, nb).dot(gv);
+  }
+  for (int32_t j = nscol - 1; j >= 0; --j) {
+    const double* lj = x + int64_t(j) * nsrow;
+    double v = ys[j];
+    for (int32_t i = j + 1; i < nscol; ++i) v -= lj[i] * ys[i];
+    ys[j] = v / lj[j];
+  }
+}
+
+}  // namespace
+
 void supernodal_forward(const SupernodalPlan& p, const double* lx, double* y, int nrhs, double* work) {
   const int32_t n = p.n;
   for (int32_t t = 0; t < p.nsuper; ++t) {
     const int32_t k1 = p.super[t], nscol = p.super[t + 1] - k1, nsrow = p.rowptr[t + 1] - p.rowptr[t];
+    const double* x = lx + p.xptr[t];
+    const int32_t* rows = p.rows.data() + p.rowptr[t] + nscol;
+    if (nscol <= kColumnSweepMaxWidth) {  // per right-hand side; zero blocks skipped column by column
+      for (int c = 0; c < nrhs; ++c) {
+        double* yc = y + int64_t(c) * n;
+        double* ys = yc + k1;
+        bool zero = true;
+        for (int32_t j = 0; j < nscol && zero; ++j) zero = ys[j] == 0.0;
+        if (!zero) forward_column(x, nsrow, nscol, rows, yc, ys, work);
+      }
+      continue;
+    }
     Panel ys(y + k1, nscol, nrhs, Eigen::OuterStride<>(n));
     if (ys.isZero(0.0)) continue;
-    const double* x = lx + p.xptr[t];
     const ConstPanel diag(x, nscol, nscol, Eigen::OuterStride<>(nsrow));
     diag.triangularView<Eigen::Lower>().solveInPlace(ys);
     const int32_t nb = nsrow - nscol;
@@ -201,7 +257,6 @@ void supernodal_forward(const SupernodalPlan& p, const double* lx, double* y, in
     const ConstPanel below(x + nscol, nb, nscol, Eigen::OuterStride<>(nsrow));
     Eigen::Map<Eigen::MatrixXd> tmp(work, nb, nrhs);
     tmp.noalias() = below * ys;
-    const int32_t* rows = p.rows.data() + p.rowptr[t] + nscol;
     for (int c = 0; c < nrhs; ++c) {
       double* yc = y + int64_t(c) * n;
       const double* tc = work + int64_t(c) * nb;
@@ -215,10 +270,17 @@ void supernodal_backward(const SupernodalPlan& p, const double* lx, double* y, i
   for (int32_t t = p.nsuper - 1; t >= 0; --t) {
     const int32_t k1 = p.super[t], nscol = p.super[t + 1] - k1, nsrow = p.rowptr[t + 1] - p.rowptr[t];
     const double* x = lx + p.xptr[t];
+    const int32_t* rows = p.rows.data() + p.rowptr[t] + nscol;
+    if (nscol <= kColumnSweepMaxWidth) {
+      for (int c = 0; c < nrhs; ++c) {
+        double* yc = y + int64_t(c) * n;
+        backward_column(x, nsrow, nscol, rows, yc, yc + k1, work);
+      }
+      continue;
+    }
     Panel ys(y + k1, nscol, nrhs, Eigen::OuterStride<>(n));
     const int32_t nb = nsrow - nscol;
     if (nb > 0) {
-      const int32_t* rows = p.rows.data() + p.rowptr[t] + nscol;
       for (int c = 0; c < nrhs; ++c) {
         const double* yc = y + int64_t(c) * n;
         double* gc = work + int64_t(c) * nb;
