@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
   tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
 
   // Boxes: 10x9x9 cells = 3,000 free DOFs, 21^3 = 30,492, 46^3 = 304,842 (x = 0 face clamped).
-  const std::vector<std::string> meshes = {"finger", "trunk", "diamond", "box10x9x9", "box21x21x21", "box46x46x46"};
+  const std::vector<std::string> meshes = {"finger", "finger-fine", "trunk", "diamond", "box10x9x9", "box21x21x21", "box46x46x46"};
   for (const std::string& mesh : meshes) {
     const bool huge = mesh == "box46x46x46", large = mesh == "box21x21x21";
     for (const char* factor : {"native", "supernodal", "simplicial"})

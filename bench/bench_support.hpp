@@ -54,7 +54,7 @@ struct RobotCase {
   std::array<double, 6> fixed_box{};  ///< xmin ymin zmin xmax ymax zmax, placed frame
 };
 
-/// "finger" | "trunk" | "diamond" (SoftRobots meshes and fixed boxes) or "box<nx>x<ny>x<nz>"
+/// "finger" | "finger-fine" | "trunk" | "diamond" (SoftRobots meshes and fixed boxes) or "box<nx>x<ny>x<nz>"
 /// (unit cells, clamped at x = 0: nx (ny+1)(nz+1) free nodes).
 inline RobotCase robot_case(const std::string& name) {
   RobotCase c;
@@ -62,6 +62,9 @@ inline RobotCase robot_case(const std::string& name) {
   const std::string dir = std::string(TENDRIL_SOURCE_DIR) + "/scenes/";
   if (name == "finger") {  // SCENE.md: box x[-15,5] y[0,10] z[0,15], 22 nodes
     c.mesh = read_tet_mesh(dir + "finger/finger.vtk");
+    c.fixed_box = {-15, 0, 0, 5, 10, 15};
+  } else if (name == "finger-fine") {  // the Finger remeshed from its STL (scenes/finger/finger-fine.geo)
+    c.mesh = read_tet_mesh(dir + "finger/finger-fine.msh");
     c.fixed_box = {-15, 0, 0, 5, 10, 15};
   } else if (name == "trunk") {  // SCENE.md: box x[-20,20] y[-20,20] z[0,20], 86 nodes
     c.mesh = read_tet_mesh(dir + "trunk/trunk.vtk");
