@@ -23,6 +23,28 @@ double polyline_length(const double* p, int k, double* grad) {
   return length;
 }
 
+void segment_length_hessian(const double* pa, const double* pb, const double* wa, const double* wb, double scale,
+                            double* out) {
+  std::fill(out, out + 24 * 24, 0.0);
+  const double r[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+  const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  if (l == 0) return;
+  double s[3][3];
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) s[a][b] = scale * ((a == b) - r[a] * r[b] / (l * l)) / l;
+  double c[8];
+  for (int k = 0; k < 4; ++k) c[k] = -wa[k], c[4 + k] = wb[k];
+  for (int i = 0; i < 8; ++i) {
+    if (c[i] == 0) continue;
+    for (int j = 0; j < 8; ++j) {
+      const double cij = c[i] * c[j];
+      if (cij == 0) continue;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) out[(3 * i + a) * 24 + 3 * j + b] = cij * s[a][b];
+    }
+  }
+}
+
 double surface_volume(const double* v, int n_vertices, const int32_t* tri, int n_triangles, double* grad) {
   std::fill(grad, grad + 3 * n_vertices, 0.0);
   double vol = 0;

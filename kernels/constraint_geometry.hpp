@@ -10,6 +10,15 @@ namespace tendril::kernels {
 /// t_{j-1} - t_j with t_j the unit direction of segment j (zero-length segments contribute 0).
 double polyline_length(const double* points, int k, double* grad);
 
+/// Second derivative of one segment's length |p_b - p_a| where each end is a barycentric map
+/// p_a = sum_k wa[k] y_k, p_b = sum_k wb[k] y_{4+k} of eight nodes y_0..y_7 (a fixed end has
+/// weights 0): out (24 x 24, row-major, rows and columns node-major xyz) = scale (c c^T) (x) S with
+/// c = (-wa, wb) and S = d2|r|/dr2 = (I - t t^T) / |r|, r = p_b - p_a, t = r / |r|. Positive
+/// semi-definite for scale >= 0; zero when |r| = 0. A cable's lambda d2L/dx2 is the sum over its
+/// segments with scale = lambda.
+void segment_length_hessian(const double* pa, const double* pb, const double* wa, const double* wb, double scale,
+                            double* out);
+
 /// Enclosed volume V = 1/6 sum_t p_a . (p_b x p_c) of a closed triangle surface (signed: positive
 /// when the triangles are ordered counter-clockwise seen from outside); grad (n_vertices x 3)
 /// receives dV/dp_i = 1/6 sum over the triangles at i of the cross product of the other two.
