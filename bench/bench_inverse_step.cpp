@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_support.hpp"
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
@@ -30,7 +31,7 @@
 #endif
 
 using namespace tendril;
-using Clock = std::chrono::steady_clock;
+using Clock = tendril::bench::ThreadCpuClock;  // one thread: its CPU time (the machine is shared)
 
 namespace {
 
@@ -56,14 +57,16 @@ const std::vector<StepCase>& step_cases() {
 
 std::string scene_path(const StepCase& c) { return std::string(TENDRIL_SOURCE_DIR) + "/scenes/" + c.file; }
 
-// Models cached per scene (and steps per goal): load, switch to mode steps, build once.
-std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal) {
+// Models cached per scene (and steps per goal, real-time drift): load, switch to mode steps,
+// build once.
+std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal, double refactor_drift = 0) {
   static std::map<std::string, std::shared_ptr<const Model>> cache;
-  auto& m = cache[c.name + "/" + std::to_string(steps_per_goal)];
+  auto& m = cache[c.name + "/" + std::to_string(steps_per_goal) + "/" + std::to_string(refactor_drift)];
   if (!m) {
     SceneDef s = load_scene(scene_path(c));
     s.mode = StaticMode::Steps;
     s.steps_per_goal = steps_per_goal;
+    s.solver.refactor_drift = refactor_drift;
     m = build_model(s);
   }
   return m;
@@ -91,6 +94,22 @@ void model_counters(benchmark::State& bs, const Model& m) {
     bs.counters["nnz_K"] = double(m.pattern.rowind.size());
     bs.counters["MFLOP_fact"] = fs.flops * 1e-6;
   }
+}
+
+// ms per step of each stage (State::times, wall time) and the rest of the step.
+void stage_counters(benchmark::State& bs, const step::StageTimes& t, double n, double seconds) {
+  const double ms = 1e3 / n;
+  bs.counters["rot"] = t.rotations * ms;
+  bs.counters["int_forces"] = t.internal_forces * ms;
+  bs.counters["factorize"] = t.factorize * ms;
+  bs.counters["free_motion"] = t.free_motion * ms;
+  bs.counters["constraints"] = t.constraints * ms;
+  bs.counters["compliance"] = t.compliance * ms;
+  bs.counters["qp"] = t.qp * ms;
+  bs.counters["correction"] = t.correction * ms;
+  const double staged = t.rotations + t.internal_forces + t.factorize + t.free_motion + t.constraints + t.compliance +
+                        t.qp + t.correction;
+  bs.counters["other"] = (seconds - staged) * ms;  // row evaluation in evaluate/sample, bookkeeping
 }
 
 // The full step: solve_constrained in mode steps, from rest, per iteration.
@@ -121,19 +140,9 @@ void BM_Step(benchmark::State& bs, StepCase c) {
   const double n = double(total_steps);
   const step::StageTimes& t = st.times;
   const double ms = 1e3 / n;
-  bs.counters["steps_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  bs.counters["steps_per_s"] = n / seconds;  // of the thread's CPU time (the stage times are wall time)
   bs.counters["ms_step"] = seconds * ms;
-  bs.counters["rot"] = t.rotations * ms;
-  bs.counters["int_forces"] = t.internal_forces * ms;
-  bs.counters["factorize"] = t.factorize * ms;
-  bs.counters["free_motion"] = t.free_motion * ms;
-  bs.counters["constraints"] = t.constraints * ms;
-  bs.counters["compliance"] = t.compliance * ms;
-  bs.counters["qp"] = t.qp * ms;
-  bs.counters["correction"] = t.correction * ms;
-  const double staged = t.rotations + t.internal_forces + t.factorize + t.free_motion + t.constraints + t.compliance +
-                        t.qp + t.correction;
-  bs.counters["other"] = (seconds - staged) * ms;  // row evaluation in evaluate/sample, bookkeeping
+  stage_counters(bs, t, n, seconds);
   if (m.symbolic && t.factorize > 0)
     bs.counters["fact_GFLOPs"] = solvers::factor_stats(*m.symbolic).flops * double(t.n_factorize) / t.factorize * 1e-9;
   bs.counters["evals_step"] = double(t.n_internal_forces) / n;  // assemblies per step
@@ -177,6 +186,61 @@ void BM_ComplianceVsSolve(benchmark::State& bs, StepCase c) {
   bs.SetLabel(m.symbolic ? kind_name(solvers::factor_stats(*m.symbolic).kind) : "");
 }
 
+// The real-time mode (solver.refactorDrift): the same trajectory as BM_Step, refactoring only
+// when an element rotated more than `drift` radians since the last factorization. Reports the
+// steps/s, the factorizations per step and the effector error against the exact mode (refactor
+// every step), as the largest distance over the steps relative to the effector's travel.
+void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
+  const auto exact_model = step_model(c, c.steps_per_goal);
+  const auto model = step_model(c, c.steps_per_goal, drift);
+  State exact_state = exact_model->make_state();
+  reset(exact_state);
+  const ConstrainedResult exact = tendril::solve_constrained(*exact_model, exact_state);
+  const Model& m = *model;
+  State st = m.make_state();
+  reset(st);
+  ConstrainedResult r = tendril::solve_constrained(m, st);  // warm-up
+  double error = 0, travel = 0;
+  for (std::size_t k = 0; k < r.samples.size() && k < exact.samples.size(); ++k)
+    for (std::size_t e = 0; e < r.samples[k].effector.size(); ++e) {
+      double d = 0, t = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double x = exact.samples[k].effector[e][a];
+        d += std::pow(r.samples[k].effector[e][a] - x, 2);
+        t += std::pow(x - exact.samples.front().effector[e][a], 2);
+      }
+      error = std::max(error, std::sqrt(d));
+      travel = std::max(travel, std::sqrt(t));
+    }
+  st.times = {};
+  st.refactorizations = 0;
+  int64_t total_steps = 0;
+  double seconds = 0;
+  for (auto _ : bs) {
+    bs.PauseTiming();
+    reset(st);
+    bs.ResumeTiming();
+    const auto t0 = Clock::now();
+    r = tendril::solve_constrained(m, st);
+    seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    total_steps += r.iterations;
+    if (!r.completed) {
+      bs.SkipWithError(("run did not complete: " + r.status).c_str());
+      break;
+    }
+  }
+  if (total_steps == 0) return;
+  const double n = double(total_steps);
+  bs.counters["steps_per_s"] = n / seconds;
+  bs.counters["ms_step"] = 1e3 * seconds / n;
+  bs.counters["refactor_per_step"] = double(st.refactorizations) / n;
+  stage_counters(bs, st.times, n, seconds);
+  bs.counters["effector_error"] = error;
+  bs.counters["error_of_travel"] = travel > 0 ? error / travel : 0;
+  if (c.sofa_steps_per_s > 0) bs.counters["x_SOFA"] = n / seconds / c.sofa_steps_per_s;
+  bs.SetLabel(c.file + ", refactorDrift " + std::to_string(drift) + " rad");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -197,6 +261,16 @@ int main(int argc, char** argv) {
         ->UseRealTime();
   }
   for (const StepCase& c : step_cases()) {
+    if (c.name != "diamond" && c.name != "finger_inverse" && c.name != "cbha") continue;
+    if (!std::filesystem::exists(scene_path(c))) continue;
+    for (double drift : {0.01, 0.03, 0.1})
+      benchmark::RegisterBenchmark(("BM_RealTime/" + c.name + "/drift" + std::to_string(drift)).c_str(), BM_RealTime,
+                                   c, drift)
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(1.0)
+          ->UseRealTime();
+  }
+  for (const StepCase& c : step_cases()) {
     if (c.name == "finger") continue;  // forward, one displacement-controlled row: the others cover it
     if (!std::filesystem::exists(scene_path(c))) continue;
     benchmark::RegisterBenchmark(("BM_ComplianceVsSolve/" + c.name).c_str(), BM_ComplianceVsSolve, c)
@@ -214,8 +288,10 @@ int main(int argc, char** argv) {
       "inverse-test.yaml vs 548, diamond.yaml vs 67)");
   benchmark::AddCustomContext("stage columns", "ms per step from State::times; other = wall - stages; "
                                                "evals_step = internal_forces calls per step");
-  benchmark::AddCustomContext("targets", "Diamond >= 250 steps/s with refactorization every step; Finger >= 5,000 "
-                                         "steps/s; compliance / full solve <= 1 + k/4");
+  benchmark::AddCustomContext("targets", "Diamond >= 250 steps/s with refactorization every step, >= 1,000 in the "
+                                         "real-time mode (BM_RealTime); Finger >= 5,000 steps/s; compliance / full "
+                                         "solve <= 1 + k/4");
+  benchmark::AddCustomContext("timing", "steps_per_s and ms_step from the thread's CPU time");
   if (!skipped.empty()) benchmark::AddCustomContext("skipped (missing)", skipped);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

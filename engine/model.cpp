@@ -1,6 +1,7 @@
 #include "engine/model.hpp"
 
 #include <Eigen/Geometry>
+#include <atomic>
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -8,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "engine/error.hpp"
+#include "engine/mesh_gen/generate.hpp"
 #include "engine/mesh_io/read_mesh.hpp"
 #include "engine/select.hpp"
 #include "engine/state.hpp"
@@ -16,6 +18,8 @@
 namespace tendril {
 
 namespace {
+
+std::atomic<long> g_symbolic_analyses{0};
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -141,7 +145,26 @@ void build_dofs(Model& m, const SceneDef& s) {
   if (m.n_free == 0) throw InputError(s.path + ": fixed: every node is fixed; nothing to solve");
 }
 
-// Upper-triangle CSC pattern over the free DOFs and the element scatter map.
+// The 8 nodes of cable segment j's two ends (a fixed pull point: its tetrahedron's nodes with
+// weight 0, here -1), in the order of kernels::segment_length_hessian.
+std::array<int32_t, 8> segment_nodes(const Model& m, const ActuatorModel& a, int j) {
+  std::array<int32_t, 8> n;
+  n.fill(-1);
+  const int first = a.def.has_pull_point ? 1 : 0;  // path point p is a.points[p - first]
+  for (int end = 0; end < 2; ++end) {
+    const int p = j + end - first;
+    if (p < 0) continue;
+    for (int k = 0; k < 4; ++k) n[4 * end + k] = m.tets[4 * a.points[p].tet + k];
+  }
+  return n;
+}
+
+int n_segments(const ActuatorModel& a) {
+  return a.def.type == ActuatorType::Cable ? int(a.points.size()) + (a.def.has_pull_point ? 1 : 0) - 1 : 0;
+}
+
+// Upper-triangle CSC pattern over the free DOFs and the element scatter map; with the cable
+// curvature also the node pairs of consecutive cable points and their slots.
 void build_pattern(Model& m) {
   std::vector<uint64_t> pairs;
   pairs.reserve(16 * std::size_t(m.n_tets));
@@ -149,6 +172,14 @@ void build_pattern(Model& m) {
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
         pairs.push_back(uint64_t(m.tets[4 * e + i]) << 32 | uint32_t(m.tets[4 * e + j]));
+  if (m.cable_stiffness)
+    for (const ActuatorModel& a : m.constraints.actuators)
+      for (int j = 0; j < n_segments(a); ++j) {
+        const std::array<int32_t, 8> n = segment_nodes(m, a, j);
+        for (int32_t p : n)
+          for (int32_t q : n)
+            if (p >= 0 && q >= 0) pairs.push_back(uint64_t(p) << 32 | uint32_t(q));
+      }
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   std::vector<int64_t> adj_ptr(m.n_nodes + 1, 0);  // pairs are (q, p) sorted by q then p
@@ -189,6 +220,24 @@ void build_pattern(Model& m) {
     }
   m.diag_slot.resize(m.n_free);
   for (int32_t c = 0; c < m.n_free; ++c) m.diag_slot[c] = slot_of(c, c);
+
+  if (!m.cable_stiffness) return;
+  const std::vector<ActuatorModel>& acts = m.constraints.actuators;
+  m.cable_segment_begin.assign(acts.size() + 1, 0);
+  for (std::size_t i = 0; i < acts.size(); ++i) m.cable_segment_begin[i + 1] = m.cable_segment_begin[i] + n_segments(acts[i]);
+  m.cable_slots.assign(std::size_t(24 * 24) * m.cable_segment_begin.back(), -1);
+  for (std::size_t i = 0; i < acts.size(); ++i)
+    for (int j = 0; j < n_segments(acts[i]); ++j) {
+      const std::array<int32_t, 8> n = segment_nodes(m, acts[i], j);
+      int32_t* slots = &m.cable_slots[std::size_t(24 * 24) * (m.cable_segment_begin[i] + j)];
+      for (int r = 0; r < 24; ++r)
+        for (int c = 0; c < 24; ++c) {
+          if (n[r / 3] < 0 || n[c / 3] < 0) continue;
+          const int32_t fr = m.free_index[3 * n[r / 3] + r % 3], fc = m.free_index[3 * n[c / 3] + c % 3];
+          // each unordered pair once: the block is symmetric, its mirror entry adds the other half
+          if (fr >= 0 && fc >= 0 && fr <= fc) slots[24 * r + c] = slot_of(fr, fc);
+        }
+    }
 }
 
 void build_loads(Model& m, const SceneDef& s) {
@@ -215,9 +264,7 @@ void build_loads(Model& m, const SceneDef& s) {
 
 solvers::CholeskyOptions cholesky_options(const SolverDef& s) {
   solvers::CholeskyOptions o;
-  o.kind = s.factor == "supernodal"   ? solvers::FactorKind::Supernodal
-           : s.factor == "simplicial" ? solvers::FactorKind::Simplicial
-                                      : solvers::FactorKind::Auto;
+  o.kind = solvers::parse_factor_kind(s.factor.empty() ? "auto" : s.factor);
   o.ordering = s.ordering == "amd"       ? solvers::Ordering::Amd
                : s.ordering == "metis"   ? solvers::Ordering::Metis
                : s.ordering == "natural" ? solvers::Ordering::Natural
@@ -251,7 +298,10 @@ bool Model::uses_cholesky() const {
          scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
 }
 
-std::shared_ptr<const Model> build_model(const SceneDef& scene) { return build_model(scene, read_tet_mesh(scene.mesh_path)); }
+std::shared_ptr<const Model> build_model(const SceneDef& scene) {
+  if (!scene.generator.kind.empty()) return build_model(scene, generate_mesh(scene.generator).mesh);
+  return build_model(scene, read_tet_mesh(scene.mesh_path));
+}
 
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   auto m = std::make_shared<Model>();
@@ -265,6 +315,8 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   m->rest = std::move(mesh.nodes);
   m->tets = std::move(mesh.tets);
   m->region = mesh.region.empty() ? std::vector<int32_t>(m->n_tets, 0) : std::move(mesh.region);
+  MeshSurfaceGroups surfaces{std::move(mesh.triangles), std::move(mesh.triangle_region),
+                             std::move(mesh.surface_groups), mesh.source};
   Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>> p(m->rest.data(), 3, m->n_nodes);
   m->length_scale = (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).norm();
 
@@ -276,8 +328,10 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   build_loads(*m, scene);
   const bool matrix_free = scene.solver.linear == LinearSolverKind::Pcg &&
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
+  // the constraints first: the cable curvature adds pattern entries between their points' nodes
+  m->constraints = build_constraints(*m, scene, surfaces);
+  m->cable_stiffness = !matrix_free && scene.solver.cable_stiffness.value_or(false);
   if (!matrix_free) build_pattern(*m);
-  m->constraints = build_constraints(*m, scene);
   if (scene.task == TaskKind::Inverse) {
     int used = 0, free_actuators = 0;
     for (const auto& e : scene.effectors) used += e.use[0] + e.use[1] + e.use[2];
@@ -294,9 +348,20 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
       solvers::set_blas_threads(1);
     });
   }
+  if (m->uses_cholesky()) ++g_symbolic_analyses;
   if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, cholesky_options(scene.solver));
   return m;
 }
+
+std::shared_ptr<const Model> with_material(const Model& base, const MaterialDef& material) {
+  auto m = std::make_shared<Model>(base);
+  m->scene.material = material;
+  assign_materials(*m, m->scene);
+  build_loads(*m, m->scene);
+  return m;
+}
+
+long symbolic_analysis_count() { return g_symbolic_analyses.load(); }
 
 State Model::make_state() const {
   State s;

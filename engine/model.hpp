@@ -57,6 +57,12 @@ struct Model {
   std::vector<int32_t> scatter;      ///< n_tets x 78 slots into the values (-1: fixed DOF)
   std::vector<int32_t> diag_slot;    ///< n_free, slot of each diagonal entry
   std::shared_ptr<const solvers::CholeskySymbolic> symbolic;  ///< null unless needed
+  // cable tension curvature lambda d2L/dx2 in the tangent (solver.cableStiffness); the pattern then
+  // also couples the nodes of consecutive cable points
+  bool cable_stiffness = false;
+  std::vector<int32_t> cable_segment_begin;  ///< n_actuators + 1: first segment of each actuator (cavities: none)
+  std::vector<int32_t> cable_slots;          ///< n_segments x 24 x 24: value slot of each entry of the segment's
+                                             ///< block over its two points' 8 nodes (-1: fixed DOF or lower triangle)
 
   // ---- loads ----
   std::vector<double> node_mass;     ///< n_nodes
@@ -85,5 +91,14 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene);
 /// Builds a Model from an in-memory mesh (for tests, generators and embedding).
 struct TetMesh;
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh);
+
+/// A Model equal to `base` but for the base material (youngModulus, poissonRatio, massDensity
+/// or totalMass): Lame parameters, masses and weights are recomputed; the mesh, DOF map,
+/// pattern, scatter map and constraints are copied and the symbolic factorization is shared
+/// (the same pointer: no new analysis). For design sweeps over material only.
+std::shared_ptr<const Model> with_material(const Model& base, const MaterialDef& material);
+
+/// How many symbolic Cholesky analyses build_model has run in this process (for tests).
+long symbolic_analysis_count();
 
 }  // namespace tendril

@@ -1,6 +1,7 @@
 #include "engine/run.hpp"
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -61,7 +62,13 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
                                                             : "forward";
     add_constrained_json(j, *model, st, cr);
     write_trajectory_csv((dir / "trajectory.csv").string(), *model, cr);
-    if (!cr.goals_reached || !cr.qp_feasible) spdlog::warn("{}: {}", scene_path, cr.status);
+    // a flagged answer is not an error (exit 0), but says so on stderr
+    if (cr.diverged)
+      std::fprintf(stderr, "warning: %s: diverged at %s %d (load fraction %.6g reached): %s; the results are the "
+                   "last good state\n", scene_path.c_str(), scene.mode == StaticMode::Steps ? "step" : "goal",
+                   cr.diverged_goal, cr.load_fraction, cr.divergence.c_str());
+    else if (!cr.goals_reached || !cr.qp_feasible)
+      std::fprintf(stderr, "warning: %s: %s\n", scene_path.c_str(), cr.status.c_str());
   }
   j["timings_seconds"]["model_build"] = t_build;
   j["blas"] = solvers::blas_description();

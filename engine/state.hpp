@@ -29,6 +29,11 @@ struct State {
 
   std::unique_ptr<solvers::CholeskyFactor> factor;  ///< numeric factor (null when unused)
   bool factor_valid = false;
+  // real-time mode (solver.refactorDrift > 0)
+  std::vector<double> rot_factored;  ///< n_tets x 9, the rotations the factor was computed at
+  bool refactor_due = true;          ///< the next factorize stage refactors (set by rotations)
+  bool factor_fresh = false;         ///< the last factorize stage refactored
+  int64_t refactorizations = 0;      ///< factorizations done by the factorize stage
 
   // scratch, n_free each unless noted
   std::vector<double> residual;   ///< F_ext - F(x) on the free DOFs
@@ -60,6 +65,7 @@ struct State {
   std::vector<double> sensor_targets;        ///< n_sensors, measured lengths (NaN: none)
   std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
   std::vector<double> imposed_override;  ///< na, a batch's imposed values (NaN: the scene's)
+  std::vector<std::array<double, 3>> goal_override;  ///< n_effectors or empty: a batch's goals (NaN: the scene's)
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
     std::vector<int> vars;          ///< actuator index of each QP variable

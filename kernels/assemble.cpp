@@ -173,4 +173,17 @@ void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, co
   });
 }
 
+double max_rotation_drift(const double* rot, const double* rot_ref, int64_t n_tets) {
+  // tr(R_ref^T R) = sum of the entrywise products = 1 + 2 cos(angle); the smallest wins.
+  double min_trace = 3.0;
+  for (int64_t e = 0; e < n_tets; ++e) {
+    const double* a = rot + 9 * e;
+    const double* b = rot_ref + 9 * e;
+    double t = 0;
+    for (int k = 0; k < 9; ++k) t += a[k] * b[k];
+    min_trace = std::min(min_trace, t);
+  }
+  return std::acos(std::clamp(0.5 * (min_trace - 1.0), -1.0, 1.0));
+}
+
 }  // namespace tendril::kernels

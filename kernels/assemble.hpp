@@ -30,6 +30,11 @@ struct ScatterMap {
   const int32_t* slot = nullptr;  ///< n_tets x 78
 };
 
+/// The largest rotation angle (radians) between rot and rot_ref (n_tets x 9 each, row-major)
+/// over the elements: the angle of R_ref^T R, from its trace (max drift of the corotational
+/// frames since rot_ref was taken).
+double max_rotation_drift(const double* rot, const double* rot_ref, int64_t n_tets);
+
 /// Stage `internal_forces`: force = F(X + u) (n_nodes x 3, all nodes, overwritten) and, when
 /// values is not null, the tangent values (nnz, overwritten). rot may be null (R = I).
 /// Parallel over the elements of each color; the result is independent of the thread count.

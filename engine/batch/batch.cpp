@@ -28,9 +28,28 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
     std::fill(st.u.begin(), st.u.end(), 0.0);
     std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
     std::vector<BatchResult>& out = per_chain[c];
+    const ConstraintSet& cs = m.constraints;
+    auto not_run = [&cs](BatchResult& b) {  // a full row of NaN keeps results.csv rectangular
+      b.converged = false;
+      b.residual = NAN;
+      b.energy = NAN;
+      b.last.effector.assign(cs.effectors.size(), {NAN, NAN, NAN});
+      b.last.lambda.assign(cs.n_actuators(), NAN);
+      b.last.delta = b.last.measure = b.last.lambda;
+      b.last.sensor.assign(cs.sensors.size(), NAN);
+    };
+    bool failed = false;
     for (int s : req.chains[c]) {
+      if (failed && req.stop_chain_on_failure) {
+        BatchResult b;
+        b.id = s;
+        not_run(b);
+        out.push_back(std::move(b));
+        continue;
+      }
       std::fill(st.imposed_override.begin(), st.imposed_override.end(), NAN);
       for (std::size_t k = 0; k < req.actuators.size(); ++k) st.imposed_override[req.actuators[k]] = req.values[s][k];
+      if (!req.goals.empty()) st.goal_override = req.goals[s];
       BatchResult b;
       b.id = s;
       try {
@@ -40,18 +59,15 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
         b.residual = r.residual;
         b.energy = r.energy;
         b.last = r.samples.back();
+        b.goals_reached = r.goals_reached;
+        if (req.observe) req.observe(m, st, b);
       } catch (const SolveError&) {
         // one bad instance never sinks a batch: record it, restart the chain from rest
-        b.converged = false;
-        b.residual = NAN;
-        const ConstraintSet& cs = m.constraints;  // a full row of NaN keeps results.csv rectangular
-        b.last.effector.assign(cs.effectors.size(), {NAN, NAN, NAN});
-        b.last.lambda.assign(cs.n_actuators(), NAN);
-        b.last.delta = b.last.measure = b.last.lambda;
-        b.last.sensor.assign(cs.sensors.size(), NAN);
+        not_run(b);
         std::fill(st.u.begin(), st.u.end(), 0.0);
         std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
       }
+      failed |= !b.converged;
       out.push_back(std::move(b));
     }
     if (on_chain) {

@@ -3,6 +3,7 @@
 // into chains fixed by the caller (never by the thread count); a chain runs in order, each
 // sample warm-started from the previous one's equilibrium, and chains run in parallel with TBB,
 // each worker thread reusing one State. Results do not depend on the thread count.
+#include <array>
 #include <functional>
 #include <vector>
 
@@ -11,6 +12,7 @@
 namespace tendril {
 
 struct Model;
+struct State;
 
 /// What one sample ended with (the forward or inverse task's last sample).
 struct BatchResult {
@@ -19,7 +21,9 @@ struct BatchResult {
   int iterations = 0;
   double residual = 0;
   double energy = 0;
+  bool goals_reached = true;  ///< inverse: every goal reached (ConstrainedResult::goals_reached)
   ConstraintSample last;  ///< effector positions, actuator lambda/delta/measure, sensor lengths
+  std::vector<double> extra;  ///< whatever BatchRequest::observe recorded
 };
 
 /// A batch: imposed values values[s][k] for actuator `actuators[k]` of sample s, and chains of
@@ -28,6 +32,13 @@ struct BatchRequest {
   std::vector<int> actuators;                 ///< actuator indices whose value is imposed
   std::vector<std::vector<double>> values;    ///< n_samples x actuators.size()
   std::vector<std::vector<int>> chains;       ///< each a list of sample indices
+  /// optional goals per sample: goals[s][e] for effector e (empty: the scene's goals)
+  std::vector<std::vector<std::array<double, 3>>> goals;
+  /// optional: called on the worker after each sample with its equilibrium State (fills extra)
+  std::function<void(const Model&, const State&, BatchResult&)> observe;
+  /// when a sample fails to converge, record the rest of its chain as not run (NaN, 0
+  /// iterations) instead of solving them (a load ramp past the point where the model fails)
+  bool stop_chain_on_failure = false;
 };
 
 /// Runs the chains not in `skip` (chain indices). Returns the results of all samples run.

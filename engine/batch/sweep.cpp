@@ -12,15 +12,23 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
+#include <Eigen/Eigenvalues>
+#include <mutex>
 #include <numeric>
 #include <random>
 #include <sstream>
 
 #include "engine/batch/batch.hpp"
+#include "engine/batch/sobol.hpp"
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/output/svg_plot.hpp"
 #include "engine/output/write_results.hpp"
+#include "engine/mesh_gen/generate.hpp"
+#include "engine/state.hpp"
+#include "engine/step/constraint_stages.hpp"
+#include "engine/constraints/point_map.hpp"
 
 namespace tendril {
 
@@ -57,7 +65,11 @@ std::vector<std::vector<double>> sweep_samples(const SweepDef& w) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const int n = w.samples;
   out.assign(n, std::vector<double>(d));
-  if (w.sampling == "random") {
+  if (w.sampling == "sobol") {
+    const std::vector<double> u = sobol_points(n, int(d), w.scramble, w.seed);
+    for (int s = 0; s < n; ++s)
+      for (std::size_t k = 0; k < d; ++k) out[s][k] = w.inputs[k].lo + (w.inputs[k].hi - w.inputs[k].lo) * u[s * d + k];
+  } else if (w.sampling == "random") {
     for (int s = 0; s < n; ++s)
       for (std::size_t k = 0; k < d; ++k) out[s][k] = w.inputs[k].lo + (w.inputs[k].hi - w.inputs[k].lo) * unit(rng);
   } else {  // lhs: one sample per stratum and input, strata shuffled per input
@@ -95,35 +107,46 @@ std::vector<std::vector<int>> sweep_chains(const SweepDef& w, const std::vector<
 
 namespace {
 
-std::string header(const Model& m, const SweepDef& w) {
-  const ConstraintSet& c = m.constraints;
-  std::string h = "sample";
-  for (const auto& in : w.inputs) h += "," + in.actuator + ".input";
-  for (const auto& e : c.effectors) h += "," + e.def.name + ".x," + e.def.name + ".y," + e.def.name + ".z";
-  for (const auto& a : c.actuators)
-    h += "," + a.def.name + ".lambda," + a.def.name + ".delta," + a.def.name +
-         (a.def.type == ActuatorType::Cable ? ".length" : ".volume");
-  for (const auto& s : c.sensors) h += "," + s.def.name + ".length";
-  return h + ",energy,converged,iterations,residual";
+using Row = std::string;
+using Sink = std::function<void(int chain, const std::vector<Row>& rows)>;
+
+// What a sweep kind hands the shared driver (resume, ranks, durable appends, merge).
+struct Plan {
+  std::string header;
+  int n_samples = 0;
+  std::vector<std::vector<int>> chains;
+  /// runs every chain c with !skip[c]; sink(c, rows) is called serialized, once per chain
+  std::function<void(const std::vector<char>& skip, const Sink& sink)> run;
+  /// runs each sample alone from rest (the cold-start check): iterations and convergence
+  std::function<std::vector<std::pair<int, bool>>(const std::vector<int>& samples)> run_cold;
+  nlohmann::json info;  ///< kind-specific entries of sweep.json
+};
+
+std::string fmt_num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
 }
 
-std::string row(const BatchResult& r, const std::vector<double>& inputs) {
-  std::string s = std::to_string(r.id);
-  char buf[40];
-  auto num = [&](double v) {
-    std::snprintf(buf, sizeof buf, ",%.17g", v);
-    s += buf;
-  };
-  for (double v : inputs) num(v);
-  const ConstraintSample& last = r.last;
+std::string constraint_columns(const SceneDef& s) {
+  std::string h;
+  for (const auto& e : s.effectors) h += "," + e.name + ".x," + e.name + ".y," + e.name + ".z";
+  for (const auto& a : s.actuators)
+    h += "," + a.name + ".lambda," + a.name + ".delta," + a.name + (a.type == ActuatorType::Cable ? ".length" : ".volume");
+  for (const auto& d : s.sensors) h += "," + d.name + ".length";
+  return h;
+}
+
+void add_constraint_values(std::string& s, const ConstraintSample& last) {
   for (const auto& e : last.effector)
-    for (double v : e) num(v);
-  for (std::size_t i = 0; i < last.lambda.size(); ++i) num(last.lambda[i]), num(last.delta[i]), num(last.measure[i]);
-  for (double v : last.sensor) num(v);
-  num(r.energy);
-  s += std::string(",") + (r.converged ? "1" : "0") + "," + std::to_string(r.iterations);
-  num(r.residual);
-  return s;
+    for (double v : e) s += "," + fmt_num(v);
+  for (std::size_t i = 0; i < last.lambda.size(); ++i)
+    s += "," + fmt_num(last.lambda[i]) + "," + fmt_num(last.delta[i]) + "," + fmt_num(last.measure[i]);
+  for (double v : last.sensor) s += "," + fmt_num(v);
+}
+
+void add_tail(std::string& s, const BatchResult& r) {
+  s += "," + fmt_num(r.energy) + (r.converged ? ",1," : ",0,") + std::to_string(r.iterations) + "," + fmt_num(r.residual);
 }
 
 std::string read_text(const fs::path& p) {
@@ -131,6 +154,13 @@ std::string read_text(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> cols;
+  std::stringstream ls(line);
+  for (std::string col; std::getline(ls, col, ',');) cols.push_back(col);
+  return cols;
 }
 
 // Appends complete lines and makes them durable before returning.
@@ -150,6 +180,485 @@ void append_durable(const fs::path& p, const std::string& lines) {
   ::close(fd);
 }
 
+// Up to n samples for the cold-start check, fixed by the chains alone: the middle sample of
+// evenly spaced chains that have at least two samples (so the sample itself was warm-started).
+std::vector<int> cold_samples(const std::vector<std::vector<int>>& chains, int n) {
+  std::vector<int> eligible;
+  for (std::size_t c = 0; c < chains.size(); ++c)
+    if (chains[c].size() >= 2) eligible.push_back(int(c));
+  std::vector<int> out;
+  const int k = std::min<int>(n, int(eligible.size()));
+  for (int i = 0; i < k; ++i) {
+    const auto& ch = chains[eligible[std::size_t(i) * eligible.size() / k]];
+    out.push_back(ch[ch.size() / 2]);
+  }
+  return out;
+}
+
+std::vector<std::pair<int, bool>> cold_runs(const Model& m, const BatchRequest& base, const std::vector<int>& samples) {
+  BatchRequest req = base;
+  req.observe = nullptr;
+  req.chains.clear();
+  for (int s : samples) req.chains.push_back({s});
+  const auto rs = run_batch(m, req);
+  std::map<int, std::pair<int, bool>> by_id;
+  for (const auto& r : rs) by_id[r.id] = {r.iterations, r.converged};
+  std::vector<std::pair<int, bool>> out;
+  for (int s : samples) out.push_back(by_id.at(s));
+  return out;
+}
+
+// ---- workspace: forward equilibria over imposed actuator values ----
+Plan workspace_plan(const SceneDef& scene) {
+  auto model = build_model(scene);
+  auto samples = std::make_shared<std::vector<std::vector<double>>>(sweep_samples(scene.sweep));
+  Plan p;
+  p.n_samples = int(samples->size());
+  p.chains = sweep_chains(scene.sweep, *samples);
+  p.header = "sample";
+  for (const auto& in : scene.sweep.inputs) p.header += "," + in.actuator + ".input";
+  p.header += constraint_columns(scene) + ",energy,converged,iterations,residual";
+  auto req = std::make_shared<BatchRequest>();
+  for (const auto& in : scene.sweep.inputs)
+    for (int i = 0; i < model->constraints.n_actuators(); ++i)
+      if (model->constraints.actuators[i].def.name == in.actuator) req->actuators.push_back(i);
+  req->values = *samples;
+  req->chains = p.chains;
+  p.run = [model, samples, req](const std::vector<char>& skip, const Sink& sink) {
+    run_batch(*model, *req, skip, [&](int c, const std::vector<BatchResult>& rs) {
+      std::vector<Row> rows;
+      for (const BatchResult& r : rs) {
+        std::string s = std::to_string(r.id);
+        for (double v : (*samples)[r.id]) s += "," + fmt_num(v);
+        add_constraint_values(s, r.last);
+        add_tail(s, r);
+        rows.push_back(std::move(s));
+      }
+      sink(c, rows);
+    });
+  };
+  p.run_cold = [model, req](const std::vector<int>& ids) { return cold_runs(*model, *req, ids); };
+  return p;
+}
+
+// Which limit bounds actuator i's answer: 0 none, -1/+1 force (tension, pressure) at its
+// minimum/maximum, -2/+2 displacement (stroke, volume growth) at its minimum/maximum.
+int active_code(const ActuatorModel& a, double lambda, double delta) {
+  const ActuatorDef& d = a.def;
+  if (!std::isfinite(lambda) || !std::isfinite(delta)) return 0;
+  const double td = 1e-6 * std::max(a.rest_measure, 1e-300);
+  if (std::isfinite(d.max_delta) && delta >= d.max_delta - td) return 2;
+  if (std::isfinite(d.min_delta) && delta <= d.min_delta + td) return -2;
+  const double tf = 1e-7 * std::max({1.0, std::abs(d.min_force), std::abs(d.max_force) < INFINITY ? std::abs(d.max_force) : 0.0});
+  if (std::isfinite(d.max_force) && lambda >= d.max_force - tf) return 1;
+  if (std::isfinite(d.min_force) && lambda <= d.min_force + tf) return -1;
+  return 0;
+}
+
+// ---- reachability: inverse solves over effector targets ----
+Plan reachability_plan(const SceneDef& scene) {
+  auto model = build_model(scene);
+  auto samples = std::make_shared<std::vector<std::vector<double>>>(sweep_samples(scene.sweep));
+  const ConstraintSet& cs = model->constraints;
+  Plan p;
+  p.n_samples = int(samples->size());
+  p.chains = sweep_chains(scene.sweep, *samples);
+  p.header = "sample";
+  for (const auto& in : scene.sweep.inputs) p.header += "," + in.name + ".target";
+  p.header += constraint_columns(scene);
+  for (const auto& e : scene.effectors) p.header += "," + e.name + ".error";
+  for (const auto& a : scene.actuators) p.header += "," + a.name + ".active";
+  p.header += ",reached,energy,converged,iterations,residual";
+  auto req = std::make_shared<BatchRequest>();
+  req->chains = p.chains;
+  req->values.assign(samples->size(), {});
+  for (std::size_t s = 0; s < samples->size(); ++s) {
+    std::vector<std::array<double, 3>> g;
+    for (const auto& e : cs.effectors) g.push_back(e.def.goal);
+    for (std::size_t k = 0; k < scene.sweep.inputs.size(); ++k)
+      g[scene.sweep.inputs[k].effector][scene.sweep.inputs[k].axis] = (*samples)[s][k];
+    req->goals.push_back(g);
+  }
+  p.run = [model, samples, req](const std::vector<char>& skip, const Sink& sink) {
+    const ConstraintSet& c = model->constraints;
+    run_batch(*model, *req, skip, [&](int ch, const std::vector<BatchResult>& rs) {
+      std::vector<Row> rows;
+      for (const BatchResult& r : rs) {
+        std::string s = std::to_string(r.id);
+        for (double v : (*samples)[r.id]) s += "," + fmt_num(v);
+        add_constraint_values(s, r.last);
+        for (std::size_t e = 0; e < c.effectors.size(); ++e) {
+          double d2 = 0;
+          for (int a = 0; a < 3; ++a)
+            if (c.effectors[e].def.use[a]) d2 += std::pow(r.last.effector[e][a] - req->goals[r.id][e][a], 2);
+          s += "," + fmt_num(std::sqrt(d2));
+        }
+        for (int i = 0; i < c.n_actuators(); ++i)
+          s += "," + std::to_string(step::actuator_is_unknown(*model, i) ? active_code(c.actuators[i], r.last.lambda[i], r.last.delta[i]) : 0);
+        s += r.goals_reached && r.converged ? ",1" : ",0";
+        add_tail(s, r);
+        rows.push_back(std::move(s));
+      }
+      sink(ch, rows);
+    });
+  };
+  p.run_cold = [model, req](const std::vector<int>& ids) { return cold_runs(*model, *req, ids); };
+  p.info["active_codes"] = "0 free, -1/+1 force (tension, pressure) at its min/max, -2/+2 displacement (stroke, volume growth) at its min/max";
+  p.info["error"] = "distance from the effector to its target over the controlled directions (useDirections)";
+  return p;
+}
+
+// ---- design: a grid of model parameters, a load sweep per design ----
+struct DesignGrid {
+  std::vector<std::vector<double>> values;  ///< per input, its values
+  std::vector<std::vector<double>> designs; ///< n_designs x n_inputs (first input fastest)
+  std::vector<int> geometry;                ///< design -> geometry group
+  std::vector<std::size_t> geo_inputs, mat_inputs;
+};
+
+DesignGrid design_grid(const SweepDef& w) {
+  DesignGrid g;
+  for (std::size_t i = 0; i < w.inputs.size(); ++i) {
+    const auto& in = w.inputs[i];
+    std::vector<double> v = in.values;
+    if (v.empty())
+      for (int k = 0; k < in.count; ++k) v.push_back(in.count == 1 ? 0.5 * (in.lo + in.hi) : in.lo + (in.hi - in.lo) * k / double(in.count - 1));
+    g.values.push_back(v);
+    (in.name.rfind("mesh.", 0) == 0 ? g.geo_inputs : g.mat_inputs).push_back(i);
+  }
+  std::size_t total = 1;
+  for (const auto& v : g.values) total *= v.size();
+  if (total > 100000) throw InputError(w.where + ": more than 100,000 designs");
+  std::vector<std::size_t> idx(g.values.size(), 0);
+  std::map<std::vector<std::size_t>, int> geo_id;
+  for (std::size_t d = 0; d < total; ++d) {
+    std::vector<double> x;
+    for (std::size_t i = 0; i < idx.size(); ++i) x.push_back(g.values[i][idx[i]]);
+    g.designs.push_back(x);
+    std::vector<std::size_t> key;
+    for (std::size_t i : g.geo_inputs) key.push_back(idx[i]);
+    g.geometry.push_back(geo_id.emplace(key, int(geo_id.size())).first->second);
+    for (std::size_t i = 0; i < idx.size(); ++i) {
+      if (++idx[i] < g.values[i].size()) break;
+      idx[i] = 0;
+    }
+  }
+  return g;
+}
+
+// Largest principal strain over the elements.
+double peak_principal_strain(const Model& m, const State& st) {
+  std::vector<double> stress, strain;
+  element_stress_strain(m, st, stress, strain);
+  double peak = -INFINITY;
+  for (int32_t e = 0; e < m.n_tets; ++e) {
+    const double* s = &strain[6 * std::size_t(e)];
+    Eigen::Matrix3d eps;
+    eps << s[0], s[3], s[5], s[3], s[1], s[4], s[5], s[4], s[2];
+    peak = std::max(peak, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(eps, Eigen::EigenvaluesOnly).eigenvalues()[2]);
+  }
+  return peak;
+}
+
+Plan design_plan(const SceneDef& scene) {
+  const SweepDef& w = scene.sweep;
+  auto grid = std::make_shared<DesignGrid>(design_grid(w));
+  const int nd = int(grid->designs.size()), nl = int(w.loads.size());
+  Plan p;
+  p.n_samples = nd * nl;
+  for (int d = 0; d < nd; ++d) {
+    std::vector<int> c;
+    for (int k = 0; k < nl; ++k) c.push_back(d * nl + k);
+    p.chains.push_back(c);
+  }
+  p.header = "sample,design";
+  for (const auto& in : w.inputs) p.header += "," + in.name;
+  p.header += "," + w.load_actuator + ".input" + constraint_columns(scene) +
+              ",tip.dx,tip.dy,tip.dz,elongation,peak_strain,energy,converged,iterations,residual";
+  int load_index = 0;
+  for (std::size_t i = 0; i < scene.actuators.size(); ++i)
+    if (scene.actuators[i].name == w.load_actuator) load_index = int(i);
+
+  // one Model per geometry, built on first use and kept for the cold-start check; material
+  // variants share its pattern and symbolic factorization (with_material)
+  struct Geometry {
+    std::shared_ptr<const Model> model;
+    std::vector<int32_t> tip_nodes;  ///< generator's tip face (empty: the first effector)
+    double length = 0;
+  };
+  auto cache = std::make_shared<std::map<int, Geometry>>();
+  auto scene_copy = std::make_shared<SceneDef>(scene);
+  auto geometry = [grid, cache, scene_copy](int d) -> Geometry& {
+    const int g = grid->geometry[d];
+    auto it = cache->find(g);
+    if (it != cache->end()) return it->second;
+    Geometry geo;
+    const SceneDef& s = *scene_copy;
+    if (!s.generator.kind.empty()) {
+      std::vector<std::pair<std::string, double>> over;
+      for (std::size_t i : grid->geo_inputs) over.emplace_back(s.sweep.inputs[i].name.substr(5), grid->designs[d][i]);
+      GeneratedMesh gm = generate_mesh(s.generator, over);
+      geo.tip_nodes = gm.tip_nodes;
+      geo.length = gm.length;
+      geo.model = build_model(s, std::move(gm.mesh));
+    } else {
+      geo.model = build_model(s);
+      double lo = INFINITY, hi = -INFINITY;
+      for (int32_t n = 0; n < geo.model->n_nodes; ++n) lo = std::min(lo, geo.model->rest[3 * n + 2]), hi = std::max(hi, geo.model->rest[3 * n + 2]);
+      geo.length = hi - lo;
+    }
+    return cache->emplace(g, std::move(geo)).first->second;
+  };
+  auto design_model = [grid, scene_copy](const Geometry& geo, int d) {
+    if (grid->mat_inputs.empty()) return geo.model;
+    MaterialDef mat = scene_copy->material;
+    for (std::size_t i : grid->mat_inputs) {
+      const std::string& n = scene_copy->sweep.inputs[i].name;
+      const double v = grid->designs[d][i];
+      if (n == "material.youngModulus") mat.young = v;
+      else if (n == "material.poissonRatio") mat.poisson = v;
+      else mat.mass_density = v;
+    }
+    return with_material(*geo.model, mat);
+  };
+  auto request = [nl, load_index, scene_copy](int d, const Geometry& geo) {
+    BatchRequest req;
+    req.actuators = {load_index};
+    req.values.assign(std::size_t(d + 1) * nl, {0.0});
+    std::vector<int> chain;
+    for (int k = 0; k < nl; ++k) {
+      req.values[std::size_t(d) * nl + k] = {scene_copy->sweep.loads[k]};
+      chain.push_back(d * nl + k);
+    }
+    req.chains = {chain};
+    req.stop_chain_on_failure = true;  // a design that fails at a load is not pushed further
+    const std::vector<int32_t> tip = geo.tip_nodes;
+    const double length = geo.length;
+    req.observe = [tip, length](const Model& m, const State& st, BatchResult& b) {
+      std::array<double, 3> du{0, 0, 0};
+      if (!tip.empty()) {
+        for (int32_t n : tip)
+          for (int a = 0; a < 3; ++a) du[a] += st.u[3 * n + a] / double(tip.size());
+      } else {
+        const auto x = mapped_position(m, m.constraints.effectors[0].point, st.u.data());
+        const auto x0 = m.constraints.effectors[0].def.point;
+        for (int a = 0; a < 3; ++a) du[a] = x[a] - x0[a];
+      }
+      b.extra = {du[0], du[1], du[2], du[2] / length, peak_principal_strain(m, st)};
+    };
+    return req;
+  };
+  p.run = [=](const std::vector<char>& skip, const Sink& sink) {
+    std::mutex report;
+    std::vector<int> order(nd);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return grid->geometry[a] < grid->geometry[b]; });
+    for (std::size_t i = 0; i < order.size();) {
+      std::vector<int> group;  // the pending designs of one geometry
+      const int g = grid->geometry[order[i]];
+      for (; i < order.size() && grid->geometry[order[i]] == g; ++i)
+        if (skip.empty() || !skip[order[i]]) group.push_back(order[i]);
+      if (group.empty()) continue;
+      const Geometry& geo = geometry(group[0]);  // meshing and analysis: serial (gmsh is not thread safe)
+      tbb::parallel_for(std::size_t(0), group.size(), [&](std::size_t k) {
+        const int d = group[k];
+        const auto model = design_model(geo, d);
+        const BatchRequest req = request(d, geo);
+        run_batch(*model, req, {}, [&](int, const std::vector<BatchResult>& rs) {
+          std::vector<Row> rows;
+          for (const BatchResult& r : rs) {
+            std::string s = std::to_string(r.id) + "," + std::to_string(d);
+            for (double v : grid->designs[d]) s += "," + fmt_num(v);
+            s += "," + fmt_num(scene_copy->sweep.loads[r.id % nl]);
+            add_constraint_values(s, r.last);
+            for (std::size_t e = 0; e < 5; ++e) s += "," + fmt_num(e < r.extra.size() ? r.extra[e] : NAN);
+            add_tail(s, r);
+            rows.push_back(std::move(s));
+          }
+          std::lock_guard<std::mutex> lock(report);
+          sink(d, rows);
+        });
+      });
+    }
+  };
+  p.run_cold = [=](const std::vector<int>& ids) {
+    std::vector<std::pair<int, bool>> out;
+    for (int s : ids) {
+      const int d = s / nl;
+      const Geometry& geo = geometry(d);
+      const auto model = design_model(geo, d);
+      BatchRequest req = request(d, geo);
+      out.push_back(cold_runs(*model, req, {s})[0]);
+    }
+    return out;
+  };
+  p.info["designs"] = nd;
+  p.info["loads"] = w.loads;
+  p.info["load_actuator"] = w.load_actuator;
+  p.info["geometries"] = *std::max_element(grid->geometry.begin(), grid->geometry.end()) + 1;
+  p.info["metrics"] = {
+      {"tip", "mean displacement of the generator's tip face (or of the first effector), tip.dx/dy/dz"},
+      {"elongation", "tip.dz / rest length along z (the generator's length, or the mesh's z extent)"},
+      {"peak_strain", "largest principal strain over the elements (corotated small strain)"},
+      {"tip_compliance", "designs.csv: secant slope |tip displacement| / load between the first two loads"},
+      {"workspace_extent", "designs.csv: diagonal of the bounding box of the tip positions over the load sweep"}};
+  return p;
+}
+
+// Column index by name in a CSV header (-1 when absent).
+int column(const std::vector<std::string>& header, const std::string& name) {
+  const auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : int(it - header.begin());
+}
+
+// designs.csv, the design curves and the design goal, from the merged rows.
+void design_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
+                    const std::map<int, std::string>& rows, nlohmann::json& j) {
+  const SweepDef& w = scene.sweep;
+  const std::vector<std::string> h = split(header);
+  const int c_design = column(h, "design"), c_load = column(h, w.load_actuator + ".input"), c_dx = column(h, "tip.dx"),
+            c_el = column(h, "elongation"), c_strain = column(h, "peak_strain"), c_conv = column(h, "converged");
+  struct Curve {
+    std::vector<double> params, load, elong, disp, strain;
+    std::vector<std::array<double, 3>> tip;
+    bool converged = true;
+  };
+  std::map<int, Curve> curves;
+  for (const auto& [id, line] : rows) {
+    const std::vector<std::string> c = split(line);
+    if (int(c.size()) != int(h.size())) continue;
+    Curve& cv = curves[std::atoi(c[c_design].c_str())];
+    if (cv.params.empty())
+      for (std::size_t i = 0; i < w.inputs.size(); ++i) cv.params.push_back(std::strtod(c[c_design + 1 + i].c_str(), nullptr));
+    const double dx = std::strtod(c[c_dx].c_str(), nullptr), dy = std::strtod(c[c_dx + 1].c_str(), nullptr),
+                 dz = std::strtod(c[c_dx + 2].c_str(), nullptr);
+    cv.load.push_back(std::strtod(c[c_load].c_str(), nullptr));
+    cv.tip.push_back({dx, dy, dz});
+    cv.disp.push_back(std::sqrt(dx * dx + dy * dy + dz * dz));
+    cv.elong.push_back(std::strtod(c[c_el].c_str(), nullptr));
+    cv.strain.push_back(std::strtod(c[c_strain].c_str(), nullptr));
+    cv.converged &= c[c_conv] == "1";
+  }
+  auto at_load = [](const std::vector<double>& x, const std::vector<double>& y, double t) {
+    for (std::size_t k = 0; k + 1 < x.size(); ++k)
+      if ((x[k] - t) * (x[k + 1] - t) <= 0 && x[k] != x[k + 1]) return y[k] + (y[k + 1] - y[k]) * (t - x[k]) / (x[k + 1] - x[k]);
+    for (std::size_t k = 0; k < x.size(); ++k)
+      if (x[k] == t) return y[k];
+    return double(NAN);
+  };
+  std::string csv = "design";
+  for (const auto& in : w.inputs) csv += "," + in.name;
+  csv += ",converged,max_load,elongation_at_max_load,tip_displacement_at_max_load,tip_compliance,tip_stiffness,workspace_extent,peak_strain";
+  if (w.has_target) csv += "," + w.target_metric + "_at_target_load,target_error,best";
+  csv += "\n";
+  int best = -1;
+  double best_err = INFINITY;
+  std::map<int, double> at_target;
+  for (auto& [d, cv] : curves) {
+    if (!w.has_target) continue;
+    const double v = at_load(cv.load, w.target_metric == "elongation" ? cv.elong : cv.disp, w.target_load);
+    at_target[d] = v;
+    if (cv.converged && std::isfinite(v) && std::abs(v - w.target_value) < best_err) best_err = std::abs(v - w.target_value), best = d;
+  }
+  for (auto& [d, cv] : curves) {
+    csv += std::to_string(d);
+    for (double v : cv.params) csv += "," + fmt_num(v);
+    std::size_t imax = std::max_element(cv.load.begin(), cv.load.end()) - cv.load.begin();
+    const double compliance = cv.load.size() >= 2 && cv.load[1] != cv.load[0] ? (cv.disp[1] - cv.disp[0]) / (cv.load[1] - cv.load[0]) : NAN;
+    std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+    for (const auto& t : cv.tip)
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], t[a]), hi[a] = std::max(hi[a], t[a]);
+    const double extent = std::sqrt(std::pow(hi[0] - lo[0], 2) + std::pow(hi[1] - lo[1], 2) + std::pow(hi[2] - lo[2], 2));
+    csv += std::string(cv.converged ? ",1," : ",0,") + fmt_num(cv.load[imax]) + "," + fmt_num(cv.elong[imax]) + "," +
+           fmt_num(cv.disp[imax]) + "," + fmt_num(compliance) + "," + fmt_num(1 / compliance) + "," + fmt_num(extent) + "," +
+           fmt_num(*std::max_element(cv.strain.begin(), cv.strain.end()));
+    if (w.has_target)
+      csv += "," + fmt_num(at_target[d]) + "," + fmt_num(std::abs(at_target[d] - w.target_value)) + (d == best ? ",1" : ",0");
+    csv += "\n";
+  }
+  write_file_atomic((dir / "designs.csv").string(), csv);
+  if (w.has_target) {
+    nlohmann::json t = {{"metric", w.target_metric}, {"value", w.target_value}, {"load", w.target_load},
+                        {"rule", "the converged design whose metric at the target load (interpolated linearly between loads) is closest to the value"}};
+    if (best >= 0) {
+      t["best_design"] = best;
+      nlohmann::json params;
+      for (std::size_t i = 0; i < w.inputs.size(); ++i) params[w.inputs[i].name] = curves[best].params[i];
+      t["best_parameters"] = params;
+      t["best_value"] = at_target[best];
+      t["best_error"] = best_err;
+    } else {
+      t["best_design"] = nullptr;
+    }
+    j["design_target"] = t;
+  }
+  // curves: one per design, labelled by its parameters
+  auto label = [&](const Curve& cv) {
+    std::string l;
+    for (std::size_t i = 0; i < w.inputs.size(); ++i) {
+      const std::string& n = w.inputs[i].name;
+      char b[64];
+      std::snprintf(b, sizeof b, "%s=%g", n.substr(n.find('.') + 1).c_str(), cv.params[i]);
+      l += (l.empty() ? "" : " ") + std::string(b);
+    }
+    return l;
+  };
+  const struct {
+    const char* file;
+    const char* y;
+    std::vector<double> Curve::*field;
+  } plots[] = {{"design_elongation.svg", "elongation (tip dz / rest length)", &Curve::elong},
+               {"design_tip_displacement.svg", "tip displacement", &Curve::disp},
+               {"design_peak_strain.svg", "peak principal strain", &Curve::strain}};
+  for (const auto& pl : plots) {
+    CurvePlot cp;
+    cp.title = std::string(pl.y) + " against " + w.load_actuator + " (" + std::to_string(curves.size()) + " designs)";
+    cp.x_label = w.load_actuator + " load (its valueType)";
+    cp.y_label = pl.y;
+    for (const auto& [d, cv] : curves) cp.series.push_back({label(cv), cv.load, cv.*pl.field});
+    if (w.has_target && ((w.target_metric == "elongation" && pl.field == &Curve::elong) ||
+                         (w.target_metric == "tipDisplacement" && pl.field == &Curve::disp))) {
+      cp.has_target = true;
+      cp.target_x = w.target_load;
+      cp.target_y = w.target_value;
+      cp.target_label = "target";
+    }
+    write_curves_svg((dir / pl.file).string(), cp);
+  }
+}
+
+// Scatter plots of the first effector's positions in three projections.
+void scatter_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
+                     const std::map<int, std::string>& rows, const std::string& prefix, const std::string& color_column,
+                     const std::string& color_label, const std::string& what) {
+  if (scene.effectors.empty()) return;
+  const std::string name = scene.effectors[0].name;
+  const std::vector<std::string> h = split(header);
+  const int e0 = column(h, name + ".x"), cc = column(h, color_column);
+  std::vector<double> px, py, pz, color;
+  for (const auto& [id, line] : rows) {
+    const std::vector<std::string> c = split(line);
+    if (c.size() != h.size() || e0 < 0) continue;
+    px.push_back(std::strtod(c[e0].c_str(), nullptr));
+    py.push_back(std::strtod(c[e0 + 1].c_str(), nullptr));
+    pz.push_back(std::strtod(c[e0 + 2].c_str(), nullptr));
+    color.push_back(cc >= 0 ? std::strtod(c[cc].c_str(), nullptr) : NAN);
+  }
+  const char* axes[3][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}};
+  const std::vector<double>* data[3][2] = {{&px, &py}, {&px, &pz}, {&py, &pz}};
+  for (int k = 0; k < 3; ++k) {
+    ScatterPlot p;
+    p.title = what + " of " + name + " (" + std::to_string(px.size()) + " equilibria), " + axes[k][0] + "-" + axes[k][1];
+    p.x_label = name + "." + axes[k][0];
+    p.y_label = name + "." + axes[k][1];
+    p.color_label = color_label;
+    p.x = *data[k][0];
+    p.y = *data[k][1];
+    p.color = color;
+    write_scatter_svg((dir / (prefix + "_" + std::string(axes[k][0]) + axes[k][1] + ".svg")).string(), p);
+  }
+}
+
 }  // namespace
 
 SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir, bool progress, const SweepRanks& ranks) {
@@ -160,7 +669,7 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   const auto t0 = std::chrono::steady_clock::now();
   const SceneDef scene = load_scene(scene_path);
   if (!scene.sweep.present) throw InputError(scene_path + ": the scene has no `sweep:` section");
-  if (scene.task != TaskKind::Forward) throw InputError(scene_path + ": task: a workspace sweep runs the forward task");
+  const SweepKind kind = scene.sweep.kind;
   const std::string definition = read_text(scene_path);
   const std::size_t fingerprint = std::hash<std::string>{}(definition);
   const fs::path dir(out_dir), csv = dir / "results.csv", meta = dir / "sweep.json";
@@ -175,31 +684,35 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     if (old.value("fingerprint", std::string()) != std::to_string(fingerprint))
       throw InputError(out_dir + " holds a different sweep (" + old.value("scene", std::string("?")) +
                        "); choose another --out folder or remove it");
-  } else if (fs::exists(csv)) {
-    throw InputError(csv.string() + " exists but " + meta.string() + " does not: refusing to overwrite it");
+  } else {
+    for (const char* f : {"results.csv", "designs.csv"})
+      if (fs::exists(dir / f))
+        throw InputError((dir / f).string() + " exists but " + meta.string() + " does not: refusing to overwrite it");
   }
 
-  auto model = build_model(scene);
-  const auto samples = sweep_samples(scene.sweep);
-  const auto chains = sweep_chains(scene.sweep, samples);
-  BatchRequest req;
-  for (const auto& in : scene.sweep.inputs)
-    for (int i = 0; i < model->constraints.n_actuators(); ++i)
-      if (model->constraints.actuators[i].def.name == in.actuator) req.actuators.push_back(i);
-  req.values = samples;
-  req.chains = chains;
+  Plan plan = kind == SweepKind::Reachability ? reachability_plan(scene)
+              : kind == SweepKind::Design     ? design_plan(scene)
+                                              : workspace_plan(scene);
+  const auto& chains = plan.chains;
+  const int total = plan.n_samples;
 
   nlohmann::json j;
   j["scene"] = fs::absolute(scene_path).string();
   j["fingerprint"] = std::to_string(fingerprint);
+  j["kind"] = kind == SweepKind::Reachability ? "reachability" : kind == SweepKind::Design ? "design" : "workspace";
   j["sampling"] = scene.sweep.sampling;
   j["seed"] = scene.sweep.seed;
-  j["samples"] = samples.size();
+  if (scene.sweep.sampling == "sobol") j["scramble"] = scene.sweep.scramble;
+  j["samples"] = total;
   j["chains"] = chains.size();
-  j["chain_length"] = scene.sweep.chain_length;
+  j["chain_length"] = kind == SweepKind::Design ? int(scene.sweep.loads.size()) : scene.sweep.chain_length;
   j["inputs"] = nlohmann::json::array();
-  for (const auto& in : scene.sweep.inputs)
-    j["inputs"].push_back({{"actuator", in.actuator}, {"range", {in.lo, in.hi}}, {"count", in.count}});
+  for (const auto& in : scene.sweep.inputs) {
+    nlohmann::json e = {{"name", in.name}, {"range", {in.lo, in.hi}}, {"count", in.count}};
+    if (!in.values.empty()) e["values"] = in.values;
+    j["inputs"].push_back(e);
+  }
+  for (auto& [k, v] : plan.info.items()) j[k] = v;
   j["tolerances"] = {{"residual", scene.solver.tolerance}, {"lambda", scene.lambda_tolerance},
                      {"effector", scene.effector_tolerance}, {"maxIterations", scene.solver.max_iterations}};
   j["residual_definition"] = "||F_ext - F(x) + H^T lambda|| over the free DOFs / max(||F_ext||, ||F(x)||, ||H^T lambda||)";
@@ -225,21 +738,27 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
       const std::size_t comma = line.find(',');
       if (comma == std::string::npos) continue;
       try {
-        done[std::stoi(line.substr(0, comma))] = line;
+        const int id = std::stoi(line.substr(0, comma));
+        if (id >= 0 && id < total) done[id] = line;
       } catch (const std::exception&) {
       }
     }
   };
   read_rows(csv, true);
-  std::vector<fs::path> parts;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") parts.push_back(e.path());
-  std::sort(parts.begin(), parts.end());
+  auto part_files = [&] {
+    std::vector<fs::path> parts;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") parts.push_back(e.path());
+    std::sort(parts.begin(), parts.end());
+    return parts;
+  };
+  const std::vector<fs::path> parts = part_files();
   for (const auto& p : parts) read_rows(p, false);
+  auto chain_done = [&](std::size_t c) { return std::all_of(chains[c].begin(), chains[c].end(), [&](int s) { return done.count(s) > 0; }); };
   std::vector<char> skip(chains.size(), 0);
   int resumed = 0;
   for (std::size_t c = 0; c < chains.size(); ++c) {
-    skip[c] = std::all_of(chains[c].begin(), chains[c].end(), [&](int s) { return done.count(s) > 0; });
+    skip[c] = chain_done(c);
     if (skip[c]) resumed += int(chains[c].size());
     if (int(c) % ranks.size != ranks.rank) skip[c] = 1;  // another rank's chain
   }
@@ -248,9 +767,9 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   // each rank then appends its chains to its own part file
   const fs::path appends = parallel ? dir / ("results.rank" + std::to_string(ranks.rank) + ".part") : csv;
   if (ranks.rank == 0) {
-    std::string text = header(*model, scene.sweep) + "\n";
+    std::string text = plan.header + "\n";
     for (std::size_t c = 0; c < chains.size(); ++c)
-      if (std::all_of(chains[c].begin(), chains[c].end(), [&](int s) { return done.count(s) > 0; }))
+      if (chain_done(c))
         for (int s : chains[c]) text += done[s] + "\n";
     write_file_atomic(csv.string(), text);
     for (const auto& p : parts) fs::remove(p);
@@ -259,15 +778,15 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
 
   const bool tty = isatty(STDERR_FILENO);
   progress = progress && ranks.rank == 0;  // rank 0 reports its own share
-  int finished = resumed;
+  int finished = resumed, computed = 0;
   auto last_print = std::chrono::steady_clock::now();
   const auto start = last_print;
-  const int total = int(samples.size());
-  const auto results = run_batch(*model, req, skip, [&](int c, const std::vector<BatchResult>& rs) {
+  plan.run(skip, [&](int, const std::vector<Row>& rows) {
     std::string lines;
-    for (const BatchResult& r : rs) lines += row(r, samples[r.id]) + "\n";
+    for (const Row& r : rows) lines += r + "\n";
     append_durable(appends, lines);
-    finished += int(rs.size());
+    finished += int(rows.size());
+    computed += int(rows.size());
     // test hook: die like kill -9 after this many chains of this run (no cleanup at all)
     static const char* stop = std::getenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
     static int chains_this_run = 0;
@@ -280,10 +799,10 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
       const double eta = rate > 0 ? (total - finished) / rate : 0;
       const int width = 30, filled = int(width * double(finished) / total);
       if (tty)
-        std::fprintf(stderr, "\r[%s%s] %d/%d samples, %.0f/s, ETA %.1f s ", std::string(filled, '#').c_str(),
+        std::fprintf(stderr, "\r[%s%s] %d/%d samples, %.1f/s, ETA %.1f s ", std::string(filled, '#').c_str(),
                      std::string(width - filled, '.').c_str(), finished, total, rate, eta);
       else
-        std::fprintf(stderr, "sweep: %d/%d samples (%.0f%%), %.0f samples/s, ETA %.1f s\n", finished, total,
+        std::fprintf(stderr, "sweep: %d/%d samples (%.0f%%), %.1f samples/s, ETA %.1f s\n", finished, total,
                      100.0 * finished / total, rate, eta);
     }
   });
@@ -292,66 +811,103 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   SweepOutcome out;
   if (ranks.rank != 0) {
     out.samples = total;
-    out.computed = int(results.size());
+    out.computed = computed;
     return out;
   }
 
   // the final file: every row, sorted by sample
   std::map<int, std::string> rows = done;
-  for (const BatchResult& r : results) rows[r.id] = row(r, samples[r.id]);
-  if (parallel) {
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") {
-        done.clear();
-        read_rows(e.path(), false);
-        for (auto& [id, line] : done) rows[id] = line;
-        out.computed += int(done.size());
-      }
+  if (!parallel) {
+    done.clear();
+    read_rows(csv, true);
+    for (auto& [id, line] : done) rows[id] = line;
+    out.computed = computed;
+  } else {
+    for (const auto& p : part_files()) {
+      done.clear();
+      read_rows(p, false);
+      for (auto& [id, line] : done) rows[id] = line;
+      out.computed += int(done.size());
+    }
   }
-  std::string text = header(*model, scene.sweep) + "\n";
+  std::string text = plan.header + "\n";
   std::map<int, int> histogram;
+  std::map<int, int> iterations;
+  std::map<int, bool> converged;
   for (const auto& [id, line] : rows) {
     text += line + "\n";
-    std::vector<std::string> cols;
-    std::stringstream ls(line);
-    for (std::string col; std::getline(ls, col, ',');) cols.push_back(col);
+    const std::vector<std::string> cols = split(line);
     const bool conv = cols.size() >= 3 && cols[cols.size() - 3] == "1";
     out.converged += conv;
-    if (cols.size() >= 2) ++histogram[std::atoi(cols[cols.size() - 2].c_str())];
+    converged[id] = conv;
+    if (cols.size() >= 2) {
+      iterations[id] = std::atoi(cols[cols.size() - 2].c_str());
+      ++histogram[iterations[id]];
+    }
   }
   write_file_atomic(csv.string(), text);
   if (parallel)
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().filename().string().rfind("results.rank", 0) == 0 && e.path().extension() == ".part") fs::remove(e.path());
+    for (const auto& p : part_files()) fs::remove(p);
   j["ranks"] = ranks.size;
 
-  // pictures: the first effector's workspace in three projections, colored by the first input
-  if (!model->constraints.effectors.empty()) {
-    const std::string name = model->constraints.effectors[0].def.name;
-    std::vector<double> px, py, pz, color;
+  // continuation: chain starts are cold (from rest), the others warm; and a fixed subset of
+  // warm samples re-run cold, sample for sample
+  {
+    long cold_it = 0, warm_it = 0;
+    int n_cold = 0, n_warm = 0;
+    for (const auto& ch : chains)
+      for (std::size_t k = 0; k < ch.size(); ++k) {
+        if (!iterations.count(ch[k])) continue;
+        (k == 0 ? cold_it : warm_it) += iterations[ch[k]];
+        ++(k == 0 ? n_cold : n_warm);
+      }
+    nlohmann::json c;
+    c["chain_starts"] = {{"samples", n_cold}, {"mean_iterations", n_cold ? double(cold_it) / n_cold : 0.0},
+                         {"note", "the first sample of each chain starts from rest (cold)"}};
+    c["warm_started"] = {{"samples", n_warm}, {"mean_iterations", n_warm ? double(warm_it) / n_warm : 0.0},
+                         {"note", "every other sample starts from the previous sample's equilibrium"}};
+    const int n_check = scene.sweep.cold_check >= 0 ? scene.sweep.cold_check : kind == SweepKind::Design ? 1 : 16;
+    const std::vector<int> ids = cold_samples(chains, n_check);
+    if (!ids.empty()) {
+      const auto cold = plan.run_cold(ids);
+      long w = 0, k = 0;
+      int both = 0;
+      nlohmann::json list = nlohmann::json::array();
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        list.push_back({{"sample", ids[i]}, {"warm_iterations", iterations[ids[i]]}, {"cold_iterations", cold[i].first},
+                        {"warm_converged", converged[ids[i]]}, {"cold_converged", cold[i].second}});
+        if (converged[ids[i]] && cold[i].second) w += iterations[ids[i]], k += cold[i].first, ++both;
+      }
+      nlohmann::json check = {{"method", "the middle sample of evenly spaced chains (fixed by the definition) solved again "
+                                         "from rest; its warm iterations come from results.csv"},
+                              {"samples", list}, {"both_converged", both}, {"warm_iterations", w}, {"cold_iterations", k},
+                              {"saved_iterations", k - w}};
+      if (both > 0) {
+        check["saved_per_sample"] = double(k - w) / both;
+        check["saved_fraction"] = k > 0 ? double(k - w) / double(k) : 0.0;
+        check["estimated_saved_iterations_whole_sweep"] = double(k - w) / both * n_warm;
+      }
+      c["cold_check"] = check;
+    }
+    j["continuation"] = c;
+  }
+
+  if (kind == SweepKind::Workspace) {
+    scatter_outputs(scene, dir, plan.header, rows, "workspace", scene.sweep.inputs[0].actuator + ".input",
+                    scene.sweep.inputs[0].actuator + " input", "workspace");
+  } else if (kind == SweepKind::Reachability) {
+    scatter_outputs(scene, dir, plan.header, rows, "reachability", scene.effectors[0].name + ".error",
+                    scene.effectors[0].name + " error", "reached positions");
+    int reached = 0;
+    const std::vector<std::string> h = split(plan.header);
+    const int cr = column(h, "reached");
     for (const auto& [id, line] : rows) {
-      std::vector<double> cols;
-      std::stringstream ls(line);
-      for (std::string col; std::getline(ls, col, ',');) cols.push_back(std::strtod(col.c_str(), nullptr));
-      const std::size_t e0 = 1 + scene.sweep.inputs.size();
-      if (cols.size() < e0 + 3) continue;
-      color.push_back(cols[1]);
-      px.push_back(cols[e0]), py.push_back(cols[e0 + 1]), pz.push_back(cols[e0 + 2]);
+      const auto c = split(line);
+      reached += cr >= 0 && int(c.size()) > cr && c[cr] == "1";
     }
-    const std::string clabel = scene.sweep.inputs[0].actuator + " input";
-    const char* axes[3][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}};
-    const std::vector<double>* data[3][2] = {{&px, &py}, {&px, &pz}, {&py, &pz}};
-    for (int k = 0; k < 3; ++k) {
-      ScatterPlot p;
-      p.title = "workspace of " + name + " (" + std::to_string(px.size()) + " equilibria), " + axes[k][0] + "-" + axes[k][1];
-      p.x_label = name + "." + axes[k][0];
-      p.y_label = name + "." + axes[k][1];
-      p.color_label = clabel;
-      p.x = *data[k][0];
-      p.y = *data[k][1];
-      p.color = color;
-      write_scatter_svg((dir / ("workspace_" + std::string(axes[k][0]) + axes[k][1] + ".svg")).string(), p);
-    }
+    j["reached"] = reached;
+  } else {
+    design_outputs(scene, dir, plan.header, rows, j);
   }
   nlohmann::json hist = nlohmann::json::object();
   for (const auto& [k, v] : histogram) hist[std::to_string(k)] = v;
@@ -359,7 +915,6 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   j["converged"] = out.converged;
   j["complete"] = true;
   out.samples = total;
-  if (!parallel) out.computed = int(results.size());
   out.resumed = resumed;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   j["seconds_last_run"] = out.seconds;

@@ -1,6 +1,9 @@
 #pragma once
-// `tendril sweep`: a workspace sweep of forward equilibria over actuator values, written to
-// DIR/results.csv (one row per sample, sorted by `sample`) and DIR/sweep.json. Finished chains
+// `tendril sweep`: a workspace sweep (forward equilibria over actuator values), a reachability
+// sweep (inverse solves over effector targets) or a design sweep (a grid of material and
+// generator parameters, a warm-started load sweep per design; material variants share the
+// symbolic factorization), written to DIR/results.csv (one row per sample, sorted by `sample`)
+// and DIR/sweep.json (design: also DIR/designs.csv and SVG curves). Finished chains
 // are appended as they complete, so a run killed at any moment and restarted with the same
 // command recomputes nothing finished and loses nothing.
 #include <functional>
@@ -11,12 +14,13 @@
 
 namespace tendril {
 
-/// Sample inputs (n_samples x n_inputs) of a sweep definition: a grid (cartesian product,
-/// serpentine order), random (uniform, seeded) or a Latin hypercube (seeded).
+/// Sample inputs (n_samples x n_inputs) of a workspace or reachability sweep: a grid (cartesian
+/// product, serpentine order), random (uniform, seeded), a Latin hypercube (seeded) or Sobol'
+/// points (optionally digitally shifted, seeded).
 std::vector<std::vector<double>> sweep_samples(const SweepDef& sweep);
 
 /// Chains of consecutive neighbouring samples (chain_length each), fixed by the definition:
-/// grid samples in serpentine order, random and lhs ones along a Morton curve of the inputs.
+/// grid samples in serpentine order, random, lhs and sobol ones along a Morton curve of the inputs.
 std::vector<std::vector<int>> sweep_chains(const SweepDef& sweep, const std::vector<std::vector<double>>& samples);
 
 struct SweepOutcome {

@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
   run->add_option("scene", scene, "scene file (YAML, see docs/scene-format.md)")->required();
   run->add_option("-o,--out", out_dir, "output folder: result.json, displacements.csv, deformed.vtu")->required();
 
-  CLI::App* sweep = app.add_subcommand("sweep", "Run the scene's `sweep:` (workspace of forward equilibria) into DIR/results.csv and DIR/sweep.json; restarting resumes");
+  CLI::App* sweep = app.add_subcommand("sweep", "Run the scene's `sweep:` (workspace, reachability or design) into DIR/results.csv and DIR/sweep.json; restarting resumes");
   sweep->fallthrough();
   std::string sweep_scene, sweep_out;
   bool quiet = false;

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <unordered_map>
 
 #include "engine/error.hpp"
 #include "engine/mesh_io/read_mesh.hpp"
@@ -42,9 +44,89 @@ int gather_path(const Model& m, const ActuatorModel* cable, const std::vector<Ma
 
 constexpr int kMaxPathPoints = 256;
 
+// A cavity's surface before mapping: STL vertices (in the mesh file's frame), or mesh nodes.
+struct CavitySurface {
+  std::vector<std::array<double, 3>> points;  ///< STL: vertex positions (mesh file frame)
+  std::vector<int32_t> nodes;                 ///< surfaceRegion: the mesh node of each vertex
+  std::vector<int32_t> triangles;             ///< n x 3, local vertex indices
+  std::string what;                           ///< "cavity surface FILE" for messages
+};
+
+std::string describe_groups(const std::vector<SurfaceGroup>& groups) {
+  if (groups.empty()) return "the mesh has no physical surface groups";
+  std::string out = "its physical surface groups:";
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    out += (i ? ", " : " ") + std::to_string(groups[i].tag);
+    if (!groups[i].name.empty()) out += " '" + groups[i].name + "'";
+  }
+  return out;
+}
+
+// The triangles of the physical surface group `d.surface_region` (a tag, or else a name).
+CavitySurface region_surface(const ActuatorDef& d, const MeshSurfaceGroups& mesh) {
+  const std::string& key = d.surface_region;
+  const SurfaceGroup* group = nullptr;
+  char* end = nullptr;
+  const long tag = std::strtol(key.c_str(), &end, 10);
+  const bool numeric = end != key.c_str() && *end == '\0';
+  for (const SurfaceGroup& g : mesh.groups)
+    if ((numeric && g.tag == tag) || (!group && !g.name.empty() && g.name == key)) group = &g;
+  const std::string file = mesh.source.empty() ? std::string("the mesh") : "mesh " + mesh.source;
+  if (!group)
+    throw InputError(d.surface_region_where + ": " + file + " has no physical surface group " +
+                     (numeric ? key : "named '" + key + "'") + " (" + describe_groups(mesh.groups) +
+                     "; surfaceRegion needs a Gmsh .msh whose cavity wall is a physical group of triangles)");
+  CavitySurface s;
+  s.what = "cavity surface (physical group " + std::to_string(group->tag) +
+           (group->name.empty() ? std::string() : " '" + group->name + "'") + " of " + file + ")";
+  std::unordered_map<int32_t, int32_t> local;  // mesh node -> vertex
+  for (std::size_t t = 0; t < mesh.triangle_region.size(); ++t) {
+    if (mesh.triangle_region[t] != group->tag) continue;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t n = mesh.triangles[3 * t + k];
+      const auto [it, added] = local.emplace(n, int32_t(s.nodes.size()));
+      if (added) s.nodes.push_back(n);
+      s.triangles.push_back(it->second);
+    }
+  }
+  if (s.triangles.empty())
+    throw InputError(d.surface_region_where + ": " + s.what + " has no 3-node triangles");
+  return s;
+}
+
+CavitySurface stl_surface(const ActuatorDef& d) {
+  const TriSurface surf = read_stl(d.surface_path);
+  CavitySurface s;
+  s.what = "cavity surface " + d.surface_path;
+  s.points.resize(surf.n_vertices());
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    s.points[i] = {surf.vertices[3 * i], surf.vertices[3 * i + 1], surf.vertices[3 * i + 2]};
+  s.triangles = surf.triangles;
+  return s;
+}
+
+// Maps mesh nodes exactly: a tetrahedron that holds the node, weight 1 on it.
+std::vector<MappedPoint> map_nodes(const Model& m, const std::vector<int32_t>& nodes, const std::string& where) {
+  std::vector<int32_t> tet_of(m.n_nodes, -1);
+  for (int32_t e = m.n_tets - 1; e >= 0; --e)
+    for (int k = 0; k < 4; ++k) tet_of[m.tets[4 * e + k]] = e;
+  std::vector<MappedPoint> out(nodes.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const int32_t n = nodes[i];
+    if (n < 0 || n >= m.n_nodes || tet_of[n] < 0)
+      throw InputError(where + ": vertex " + std::to_string(i) + " (node " + std::to_string(n) +
+                       ") is not a node of any tetrahedron");
+    MappedPoint& p = out[i];
+    p.tet = tet_of[n];
+    for (int k = 0; k < 4; ++k) p.w[k] = m.tets[4 * p.tet + k] == n ? 1.0 : 0.0;
+    p.min_weight = 0;
+  }
+  return out;
+}
+
 }  // namespace
 
-ConstraintSet build_constraints(const Model& m, const SceneDef& s) {
+ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSurfaceGroups& surfaces) {
   ConstraintSet c;
   const double tol = s.barycentric_tolerance;
   for (const EffectorDef& d : s.effectors) {
@@ -65,30 +147,28 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s) {
       a.rest_measure = kernels::polyline_length(buf, k, grad);
       if (!(a.rest_measure > 0)) throw InputError(d.where + ": the cable has zero length");
     } else {
-      const TriSurface surf = read_stl(d.surface_path);
-      const std::string closed = kernels::check_closed_surface(surf.triangles.data(), int(surf.n_triangles()),
-                                                                int(surf.n_vertices()));
-      if (!closed.empty()) throw InputError(d.where + ": cavity surface " + d.surface_path + ": " + closed);
-      std::vector<std::array<double, 3>> verts(surf.n_vertices());
-      for (std::size_t i = 0; i < verts.size(); ++i)
-        verts[i] = {surf.vertices[3 * i], surf.vertices[3 * i + 1], surf.vertices[3 * i + 2]};
-      // the surface is given in the mesh file's frame: place it like the mesh
-      a.vertices = map_points(m, m.place(verts), tol, d.where);
+      const bool by_region = !d.surface_region.empty();
+      const CavitySurface surf = by_region ? region_surface(d, surfaces) : stl_surface(d);
+      const std::string& where = by_region ? d.surface_region_where : d.where;
+      const int nv = int(by_region ? surf.nodes.size() : surf.points.size()), nt = int(surf.triangles.size() / 3);
+      const std::string closed = kernels::check_closed_surface(surf.triangles.data(), nt, nv);
+      if (!closed.empty()) throw InputError(where + ": " + surf.what + ": " + closed);
+      // an STL is given in the mesh file's frame: placed like the mesh, then mapped; mesh nodes map exactly
+      a.vertices = by_region ? map_nodes(m, surf.nodes, where) : map_points(m, m.place(surf.points), tol, d.where);
       a.triangles = surf.triangles;
-      std::vector<double> pos(3 * verts.size()), grad(3 * verts.size());
-      for (std::size_t i = 0; i < verts.size(); ++i) {
+      std::vector<double> pos(3 * std::size_t(nv)), grad(3 * std::size_t(nv));
+      for (int i = 0; i < nv; ++i) {
         const auto x = mapped_position(m, a.vertices[i], zero.data());
         std::copy_n(x.data(), 3, &pos[3 * i]);
       }
-      double v = kernels::surface_volume(pos.data(), int(verts.size()), a.triangles.data(), int(surf.n_triangles()),
-                                         grad.data());
+      double v = kernels::surface_volume(pos.data(), nv, a.triangles.data(), nt, grad.data());
       const bool flip = d.flip_normal_given ? d.flip_normal : v < 0;
       if (flip) {
-        for (std::size_t t = 0; t < surf.n_triangles(); ++t) std::swap(a.triangles[3 * t + 1], a.triangles[3 * t + 2]);
+        for (int t = 0; t < nt; ++t) std::swap(a.triangles[3 * t + 1], a.triangles[3 * t + 2]);
         v = -v;
       }
       if (!(v > 0))
-        throw InputError(d.where + ": the cavity encloses no volume with this orientation (flipNormal?)");
+        throw InputError(where + ": the cavity encloses no volume with this orientation (flipNormal?)");
       a.rest_measure = v;
     }
     c.actuators.push_back(std::move(a));
@@ -159,6 +239,28 @@ void evaluate_constraints(const Model& m, const double* u, double* delta, double
     const int row = c.sensor_row(int(i));
     measure[row] = delta[row] = l;
     for (std::size_t j = 0; j < s.points.size(); ++j) scatter_gradient(m, s.points[j], grad + 3 * j, ht + nf * row);
+  }
+}
+
+void add_cable_curvature(const Model& m, const double* u, const double* lambda, double* values) {
+  const ConstraintSet& c = m.constraints;
+  TENDRIL_CHECK(m.cable_stiffness && m.cable_segment_begin.size() == c.actuators.size() + 1,
+                "the cable curvature needs the pattern built with it");
+  double buf[3 * kMaxPathPoints], block[24 * 24];
+  const double no_weights[4] = {0, 0, 0, 0};
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    const ActuatorModel& a = c.actuators[i];
+    if (a.def.type != ActuatorType::Cable || !(lambda[i] > 0)) continue;
+    const int k = gather_path(m, &a, a.points, u, buf);
+    const int first = a.def.has_pull_point ? 1 : 0;
+    for (int j = 0; j + 1 < k; ++j) {
+      const double* wa = j - first >= 0 ? a.points[j - first].w.data() : no_weights;
+      const double* wb = a.points[j + 1 - first].w.data();
+      kernels::segment_length_hessian(buf + 3 * j, buf + 3 * j + 3, wa, wb, lambda[i], block);
+      const int32_t* slots = &m.cable_slots[std::size_t(24 * 24) * (m.cable_segment_begin[i] + j)];
+      for (int e = 0; e < 24 * 24; ++e)
+        if (slots[e] >= 0) values[slots[e]] += block[e];
+    }
   }
 }
 

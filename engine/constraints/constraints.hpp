@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/constraints/point_map.hpp"
+#include "engine/mesh_io/mesh.hpp"
 #include "engine/scene/scene_def.hpp"
 
 namespace tendril {
@@ -51,13 +52,30 @@ struct ConstraintSet {
   bool empty() const { return n_rows() == 0; }
 };
 
+/// The volume mesh file's physical surface groups (TetMesh::triangles and the rest; node
+/// indices are the Model's), for cavities given by `surfaceRegion`.
+struct MeshSurfaceGroups {
+  std::vector<int32_t> triangles;        ///< n_triangles x 3
+  std::vector<int32_t> triangle_region;  ///< n_triangles, physical tag
+  std::vector<SurfaceGroup> groups;
+  std::string source;                    ///< the mesh file, for messages
+};
+
 /// Maps every constraint point into the model (InputError naming the constraint when a point
-/// is too far outside, a cavity surface is not closed, ...). The model's mesh must be final.
-ConstraintSet build_constraints(const Model& m, const SceneDef& s);
+/// is too far outside, a cavity surface is not closed, a surface group is missing, ...). The
+/// model's mesh must be final. A cavity given by `surfaceRegion` takes its triangles from
+/// `surfaces`; its vertices are mesh nodes, mapped exactly (weight 1 on the node).
+ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSurfaceGroups& surfaces = {});
 
 /// Values and gradients at displacement u (n_nodes x 3): delta (n_rows), measure (n_rows: the
 /// position coordinate, length L or volume V) and H^T restricted to the free DOFs, dense
 /// column-major n_free x n_rows (overwritten). Allocation-free.
 void evaluate_constraints(const Model& m, const double* u, double* delta, double* measure, double* ht);
+
+/// Adds the cables' tension curvature sum_i max(lambda_i, 0) d2L_i/dx2 at displacement u to the
+/// tangent values (the Model's pattern, Model::cable_slots; needs Model::cable_stiffness).
+/// lambda: n_actuators. Allocation-free. This is -d(H^T lambda)/dx for the cables (H = -dL/dx),
+/// positive semi-definite; a pushing cable (lambda < 0) is left out so the tangent stays definite.
+void add_cable_curvature(const Model& m, const double* u, const double* lambda, double* values);
 
 }  // namespace tendril

@@ -93,6 +93,8 @@ class LineTokens {
   bool empty();
   std::int64_t next_int(const char* what);
   double next_double(const char* what);
+  /// What is left of the line, without leading and trailing blanks.
+  std::string_view rest();
   std::size_t pos() const { return base_; }
   [[noreturn]] void fail(const std::string& msg) const { c_.fail_at(base_, msg); }
 

@@ -6,6 +6,12 @@
 
 namespace tendril {
 
+/// A physical group of surface elements named in the mesh file (Gmsh).
+struct SurfaceGroup {
+  int32_t tag = 0;
+  std::string name;  ///< "" when the file gives none
+};
+
 /// A linear tetrahedral volume mesh as read from a file (0-based, file order).
 struct TetMesh {
   std::vector<double> nodes;    ///< n_nodes x 3, xyz per node
@@ -13,8 +19,14 @@ struct TetMesh {
   std::vector<int32_t> region;  ///< n_tets, region tag (Gmsh physical group, VTK cell data); 0 if none
   std::string source;           ///< the file it came from, for messages
 
+  // Gmsh only: the 3-node triangles of physical surface groups (cavity walls given by tag).
+  std::vector<int32_t> triangles;        ///< n_triangles x 3, node indices, file order
+  std::vector<int32_t> triangle_region;  ///< n_triangles, physical tag (a triangle in k groups is listed k times)
+  std::vector<SurfaceGroup> surface_groups;  ///< every physical group of dimension 2, by tag (with or without triangles)
+
   std::size_t n_nodes() const { return nodes.size() / 3; }
   std::size_t n_tets() const { return tets.size() / 4; }
+  std::size_t n_triangles() const { return triangles.size() / 3; }
 };
 
 /// A triangle surface (STL or a mesh boundary).

@@ -1,5 +1,9 @@
-// Gmsh .msh 2.2 and 4.1, ASCII and binary. Keeps 4-node tetrahedra (element type 4).
+// Gmsh .msh 2.2 and 4.1, ASCII and binary. Keeps 4-node tetrahedra (element type 4) and the
+// 3-node triangles (type 2) that belong to a physical surface group, with the groups' names
+// ($PhysicalNames): cavity walls can be named by their group. Triangles outside any physical
+// group are stepped over like every other element type.
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -11,6 +15,7 @@ namespace tendril::mesh_io_detail {
 namespace {
 
 constexpr int kTet4 = 4;
+constexpr int kTri3 = 2;
 constexpr std::int64_t kMaxCount = std::numeric_limits<std::int32_t>::max();
 
 // Nodes per Gmsh element type (0: unknown). Needed to step over binary element blocks.
@@ -32,9 +37,13 @@ struct MshReader {
   bool have_nodes = false;
   bool have_elements = false;
   std::unordered_map<std::int32_t, std::int32_t> volume_physical;  // msh 4.1 $Entities
+  std::unordered_map<std::int32_t, std::vector<std::int32_t>> surface_physical;  // msh 4.1: surface entity -> groups
+  std::map<std::int32_t, std::string> surface_groups;  // physical tag -> name ("" until $PhysicalNames names it)
   IdMap ids;
   std::vector<std::int64_t> tet_ids;  // raw node ids, resolved after $Nodes (may come later)
   std::vector<std::size_t> tet_pos;   // where each tet was read, for messages
+  std::vector<std::int64_t> tri_ids;  // raw node ids of the kept triangles
+  std::vector<std::size_t> tri_pos;
   TetMesh mesh;
 
   MshReader(std::string_view data, const std::string& path) : c(data, path) {}
@@ -75,6 +84,8 @@ struct MshReader {
       if (binary && version == 4 && (name == "Entities" || name == "Nodes" || name == "Elements")) c.skip_line();
       if (name == "MeshFormat") {
         mesh_format(sec_pos);
+      } else if (name == "PhysicalNames") {
+        physical_names();
       } else if (name == "Entities") {
         if (version == 4) entities(sec_pos); else skip_section(name);
         continue;
@@ -103,6 +114,40 @@ struct MshReader {
       }
       mesh.tets[k] = idx;
     }
+    mesh.triangles.resize(tri_ids.size());
+    for (std::size_t k = 0; k < tri_ids.size(); ++k) {
+      std::int32_t idx = ids.find(tri_ids[k]);
+      if (idx < 0) {
+        c.fail_at(tri_pos[k / 3], "triangle " + std::to_string(k / 3) + " references node " +
+                                      std::to_string(tri_ids[k]) + ", which is not in $Nodes");
+      }
+      mesh.triangles[k] = idx;
+    }
+    for (std::int32_t tag : mesh.triangle_region) surface_groups.emplace(tag, "");
+    for (const auto& [tag, name] : surface_groups) mesh.surface_groups.push_back({tag, name});
+  }
+
+  // $PhysicalNames (text in every variant): `dim tag "name"` per line; keeps dimension 2.
+  void physical_names() {
+    std::int64_t n = c.read_int("number of physical names", 0, kMaxCount);
+    c.skip_line();
+    for (std::int64_t i = 0; i < n; ++i) {
+      c.skip_space();
+      if (c.at_end()) c.fail_at(c.pos(), "unexpected end of file in $PhysicalNames");
+      LineTokens ln = line_tokens(c);
+      std::int64_t dim = ln.next_int("physical dimension");
+      std::int64_t tag = ln.next_int("physical tag");
+      if (tag < INT32_MIN || tag > INT32_MAX) ln.fail("physical tag out of range");
+      std::string name(ln.rest());
+      if (name.size() >= 2 && name.front() == '"' && name.back() == '"') name = name.substr(1, name.size() - 2);
+      if (dim == 2) surface_groups[static_cast<std::int32_t>(tag)] = name;
+    }
+  }
+
+  void add_triangle(const std::int64_t* node_ids, std::int32_t physical, std::size_t pos) {
+    tri_ids.insert(tri_ids.end(), node_ids, node_ids + 3);
+    tri_pos.push_back(pos);
+    mesh.triangle_region.push_back(physical);
   }
 
   void end_section(const std::string& name, std::size_t sec_pos) {
@@ -158,6 +203,7 @@ struct MshReader {
         std::int32_t tag;
         std::int64_t nphys;
         std::int32_t first_phys = 0;
+        std::vector<std::int32_t>* groups = nullptr;  // surfaces keep every group they belong to
         int ncoords = dim == 0 ? 3 : 6;
         if (binary) {
           tag = bin_int(S, sec_pos);
@@ -165,6 +211,10 @@ struct MshReader {
           nphys = count("number of physical tags", S, sec_pos);
           const char* p = c.take_bytes(4 * static_cast<std::size_t>(nphys), S, sec_pos);
           if (nphys > 0) first_phys = bin<std::int32_t>(p);
+          if (dim == 2 && nphys > 0) {
+            groups = &surface_physical[tag];
+            for (std::int64_t k = 0; k < nphys; ++k) groups->push_back(bin<std::int32_t>(p + 4 * k));
+          }
           if (dim > 0) {
             std::int64_t nb = count("number of bounding entities", S, sec_pos);
             c.take_bytes(4 * static_cast<std::size_t>(nb), S, sec_pos);
@@ -173,9 +223,11 @@ struct MshReader {
           tag = static_cast<std::int32_t>(c.read_int("entity tag", INT32_MIN, INT32_MAX));
           for (int k = 0; k < ncoords; ++k) c.read_double("entity bounding box");
           nphys = c.read_int("number of physical tags", 0, kMaxCount);
+          if (dim == 2 && nphys > 0) groups = &surface_physical[tag];
           for (std::int64_t k = 0; k < nphys; ++k) {
             auto ph = static_cast<std::int32_t>(c.read_int("physical tag", INT32_MIN, INT32_MAX));
             if (k == 0) first_phys = ph;
+            if (groups) groups->push_back(ph);
           }
           if (dim > 0) {
             std::int64_t nb = c.read_int("number of bounding entities", 0, kMaxCount);
@@ -183,6 +235,8 @@ struct MshReader {
           }
         }
         if (dim == 3) volume_physical[tag] = nphys > 0 ? first_phys : 0;
+        if (groups)
+          for (std::int32_t g : *groups) surface_groups.emplace(g, "");
       }
     }
     end_section("Entities", sec_pos);
@@ -248,6 +302,13 @@ struct MshReader {
           std::int64_t tag = ln.next_int("element tag");
           if (k == 0) region = static_cast<std::int32_t>(tag);
         }
+        if (type == kTri3 && region != 0) {  // msh 2: the first tag is the physical group (0: none)
+          std::int64_t v[3];
+          for (auto& x : v) x = ln.next_int("triangle node id");
+          if (!ln.empty()) ln.fail("a 3-node triangle line has extra values");
+          add_triangle(v, region, ln.pos());
+          continue;
+        }
         if (type != kTet4) continue;
         std::int64_t v[4];
         for (auto& x : v) x = ln.next_int("tetrahedron node id");
@@ -269,6 +330,13 @@ struct MshReader {
       std::size_t per = 4 * (1 + static_cast<std::size_t>(ntags) + static_cast<std::size_t>(nn));
       for (std::int32_t e = 0; e < nfollow; ++e) {
         const char* p = c.take_bytes(per, S, sec_pos);
+        if (type == kTri3 && ntags > 0 && bin<std::int32_t>(p + 4) != 0) {
+          const char* q = p + 4 * (1 + ntags);
+          std::int64_t v[3];
+          for (int k = 0; k < 3; ++k) v[k] = bin<std::int32_t>(q + 4 * k);
+          add_triangle(v, bin<std::int32_t>(p + 4), sec_pos);
+          continue;
+        }
         if (type != kTet4) continue;
         std::int32_t region = ntags > 0 ? bin<std::int32_t>(p + 4) : 0;
         const char* q = p + 4 * (1 + ntags);
@@ -363,12 +431,27 @@ struct MshReader {
         auto it = volume_physical.find(static_cast<std::int32_t>(tag));
         if (it != volume_physical.end()) region = it->second;
       }
+      // the triangles of a surface in physical groups are kept, once per group
+      const std::vector<std::int32_t>* groups = nullptr;
+      if (dim == 2 && type == kTri3) {
+        auto it = surface_physical.find(static_cast<std::int32_t>(tag));
+        if (it != surface_physical.end()) groups = &it->second;
+      }
       if (binary) {
         int nn = gmsh_nodes_per_element(type);
         if (nn == 0) c.fail_binary(sec_pos, S, block_pos, "unsupported element type " + std::to_string(type));
         std::size_t per = static_cast<std::size_t>(size_t_bytes) * (1 + nn);
         for (std::int64_t e = 0; e < nb; ++e) {
           const char* p = c.take_bytes(per, S, sec_pos);
+          if (groups) {
+            std::int64_t v[3];
+            for (int k = 0; k < 3; ++k) {
+              const char* q = p + size_t_bytes * (1 + k);
+              v[k] = size_t_bytes == 8 ? static_cast<std::int64_t>(bin<std::uint64_t>(q)) : bin<std::uint32_t>(q);
+            }
+            for (std::int32_t g : *groups) add_triangle(v, g, sec_pos);
+            continue;
+          }
           if (type != kTet4) continue;
           std::int64_t v[4];
           for (int k = 0; k < 4; ++k) {
@@ -382,6 +465,15 @@ struct MshReader {
         for (std::int64_t e = 0; e < nb; ++e) {
           c.skip_space();
           if (c.at_end()) c.fail_at(c.pos(), "unexpected end of file in $Elements");
+          if (groups) {
+            LineTokens ln = line_tokens(c);
+            ln.next_int("element tag");
+            std::int64_t v[3];
+            for (auto& x : v) x = ln.next_int("triangle node tag");
+            if (!ln.empty()) ln.fail("a 3-node triangle line has extra values");
+            for (std::int32_t g : *groups) add_triangle(v, g, ln.pos());
+            continue;
+          }
           if (type != kTet4) {
             c.skip_line();
             continue;

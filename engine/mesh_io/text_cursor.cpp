@@ -156,6 +156,14 @@ std::string_view LineTokens::next() {
   return line_.substr(start, i_ - start);
 }
 
+std::string_view LineTokens::rest() {
+  empty();  // skips the blanks
+  std::string_view r = line_.substr(i_);
+  while (!r.empty() && is_space(r.back())) r.remove_suffix(1);
+  i_ = line_.size();
+  return r;
+}
+
 bool LineTokens::empty() {
   while (i_ < line_.size() && is_space(line_[i_])) ++i_;
   return i_ >= line_.size();

@@ -111,4 +111,87 @@ void write_scatter_svg(const std::string& path, const ScatterPlot& p) {
   write_file_atomic(path, s);
 }
 
+namespace {
+
+// A categorical palette (distinct hues, readable on white) for the series of a curve plot.
+std::string series_color(std::size_t i) {
+  static const char* c[10] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
+                              "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
+  return c[i % 10];
+}
+
+}  // namespace
+
+void write_curves_svg(const std::string& path, const CurvePlot& p) {
+  const double W = 720, H = 480, left = 80, right = 200, top = 50, bottom = 60;
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (const auto& se : p.series)
+    for (std::size_t i = 0; i < se.x.size() && i < se.y.size(); ++i)
+      if (std::isfinite(se.x[i]) && std::isfinite(se.y[i]))
+        x0 = std::min(x0, se.x[i]), x1 = std::max(x1, se.x[i]), y0 = std::min(y0, se.y[i]), y1 = std::max(y1, se.y[i]);
+  if (p.has_target) x0 = std::min(x0, p.target_x), x1 = std::max(x1, p.target_x), y0 = std::min(y0, p.target_y), y1 = std::max(y1, p.target_y);
+  if (!std::isfinite(x0)) x0 = y0 = 0, x1 = y1 = 1;
+  if (!(x1 > x0)) x0 -= 0.5, x1 += 0.5;
+  if (!(y1 > y0)) y0 -= 0.5, y1 += 0.5;
+  const double pad = 0.05 * (y1 - y0);
+  y0 -= pad, y1 += pad;
+  const std::vector<double> xt = nice_ticks(x0, x1), yt = nice_ticks(y0, y1);
+  if (!xt.empty()) x0 = std::min(x0, xt.front()), x1 = std::max(x1, xt.back());
+  if (!yt.empty()) y0 = std::min(y0, yt.front()), y1 = std::max(y1, yt.back());
+  const double pw = W - left - right, ph = H - top - bottom;
+  auto X = [&](double v) { return left + (v - x0) / (x1 - x0) * pw; };
+  auto Y = [&](double v) { return top + ph - (v - y0) / (y1 - y0) * ph; };
+  std::string s = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fmt(W) +
+                  "\" height=\"" + fmt(H) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  s += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  s += "<text x=\"" + fmt(left + pw / 2) + "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" + escape(p.title) + "</text>\n";
+  s += "<rect x=\"" + fmt(left) + "\" y=\"" + fmt(top) + "\" width=\"" + fmt(pw) + "\" height=\"" + fmt(ph) +
+       "\" fill=\"none\" stroke=\"black\"/>\n";
+  for (double t : xt)
+    s += "<line x1=\"" + fmt(X(t)) + "\" y1=\"" + fmt(top + ph) + "\" x2=\"" + fmt(X(t)) + "\" y2=\"" + fmt(top + ph + 5) +
+         "\" stroke=\"black\"/><text x=\"" + fmt(X(t)) + "\" y=\"" + fmt(top + ph + 19) + "\" text-anchor=\"middle\">" +
+         fmt(t) + "</text>\n";
+  for (double t : yt)
+    s += "<line x1=\"" + fmt(left - 5) + "\" y1=\"" + fmt(Y(t)) + "\" x2=\"" + fmt(left) + "\" y2=\"" + fmt(Y(t)) +
+         "\" stroke=\"black\"/><line x1=\"" + fmt(left) + "\" y1=\"" + fmt(Y(t)) + "\" x2=\"" + fmt(left + pw) + "\" y2=\"" +
+         fmt(Y(t)) + "\" stroke=\"#e0e0e0\"/><text x=\"" + fmt(left - 8) + "\" y=\"" + fmt(Y(t) + 4) +
+         "\" text-anchor=\"end\">" + fmt(t) + "</text>\n";
+  s += "<text x=\"" + fmt(left + pw / 2) + "\" y=\"" + fmt(H - 18) + "\" text-anchor=\"middle\">" + escape(p.x_label) + "</text>\n";
+  s += "<text transform=\"translate(22," + fmt(top + ph / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + escape(p.y_label) +
+       "</text>\n";
+  if (p.has_target) {
+    s += "<line x1=\"" + fmt(left) + "\" y1=\"" + fmt(Y(p.target_y)) + "\" x2=\"" + fmt(left + pw) + "\" y2=\"" +
+         fmt(Y(p.target_y)) + "\" stroke=\"black\" stroke-dasharray=\"6,4\"/>\n";
+    s += "<circle class=\"target\" cx=\"" + fmt(X(p.target_x)) + "\" cy=\"" + fmt(Y(p.target_y)) +
+         "\" r=\"5\" fill=\"none\" stroke=\"black\" stroke-width=\"2\"/>\n";
+  }
+  for (std::size_t k = 0; k < p.series.size(); ++k) {
+    const auto& se = p.series[k];
+    std::string d;
+    bool pen = false;
+    for (std::size_t i = 0; i < se.x.size() && i < se.y.size(); ++i) {
+      if (!std::isfinite(se.x[i]) || !std::isfinite(se.y[i])) {
+        pen = false;
+        continue;
+      }
+      d += (pen ? " L" : " M") + fmt(X(se.x[i])) + "," + fmt(Y(se.y[i]));
+      pen = true;
+    }
+    s += "<path class=\"series\" d=\"" + d + "\" fill=\"none\" stroke=\"" + series_color(k) + "\" stroke-width=\"1.8\"/>\n";
+    // legend entry
+    const double ly = top + 10 + 18 * double(k);
+    s += "<line x1=\"" + fmt(W - right + 15) + "\" y1=\"" + fmt(ly) + "\" x2=\"" + fmt(W - right + 40) + "\" y2=\"" + fmt(ly) +
+         "\" stroke=\"" + series_color(k) + "\" stroke-width=\"2\"/><text x=\"" + fmt(W - right + 46) + "\" y=\"" + fmt(ly + 4) +
+         "\">" + escape(se.label) + "</text>\n";
+  }
+  if (p.has_target) {
+    const double ly = top + 10 + 18 * double(p.series.size());
+    s += "<line x1=\"" + fmt(W - right + 15) + "\" y1=\"" + fmt(ly) + "\" x2=\"" + fmt(W - right + 40) + "\" y2=\"" + fmt(ly) +
+         "\" stroke=\"black\" stroke-dasharray=\"6,4\"/><text x=\"" + fmt(W - right + 46) + "\" y=\"" + fmt(ly + 4) + "\">" +
+         escape(p.target_label) + "</text>\n";
+  }
+  s += "</svg>\n";
+  write_file_atomic(path, s);
+}
+
 }  // namespace tendril

@@ -14,6 +14,22 @@ struct ScatterPlot {
 /// Writes the plot as an SVG file (atomically). Equal x/y scales, so shapes are not distorted.
 void write_scatter_svg(const std::string& path, const ScatterPlot& plot);
 
+/// Curves y(x), one per series (a design's metric against its load), with a legend.
+struct CurvePlot {
+  std::string title, x_label, y_label;
+  struct Series {
+    std::string label;
+    std::vector<double> x, y;  ///< same length; non-finite points break the line
+  };
+  std::vector<Series> series;
+  bool has_target = false;     ///< a horizontal dashed line at target_y, a marker at (target_x, target_y)
+  double target_x = 0, target_y = 0;
+  std::string target_label;
+};
+
+/// Writes the curves as an SVG file (atomically): axes, ticks, labels, a legend.
+void write_curves_svg(const std::string& path, const CurvePlot& plot);
+
 /// "Nice" tick values covering [lo, hi] (about `target` of them, steps of 1, 2 or 5 x 10^k).
 std::vector<double> nice_ticks(double lo, double hi, int target = 6);
 

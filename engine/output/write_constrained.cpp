@@ -85,6 +85,18 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                    {"effector_change", std::isfinite(it.effector_change) ? json(it.effector_change) : json()}});
     j["history"] = h;
   }
+  j["diverged"] = r.diverged;
+  j["load_fraction"] = r.load_fraction;
+  if (r.diverged)
+    j["divergence"] = {{m.scene.mode == StaticMode::Steps ? "step" : "goal", r.diverged_goal},
+                       {"load_fraction", r.load_fraction},
+                       {"reason", r.divergence},
+                       {"note", m.scene.mode == StaticMode::Steps
+                                    ? "the step failed: the results are those of the last step that held"
+                                    : "the goal could not be followed even in increments of 1/1024 of it: the "
+                                      "results are the last good state, at load_fraction of the way from the "
+                                      "previous goal (or the start) to this one"}};
+  j["load_increments"] = r.load_increments;
   j["goals_reached"] = r.goals_reached;
   j["qp_feasible"] = r.qp_feasible;
   j["epsilon"] = m.scene.epsilon;

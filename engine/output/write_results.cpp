@@ -75,7 +75,7 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                  {"colors", m.coloring.n_colors()}};
   if (m.symbolic) {
     const solvers::FactorStats fs = solvers::factor_stats(*m.symbolic);
-    j["factorization"] = {{"kind", fs.kind == solvers::FactorKind::Supernodal ? "supernodal" : "simplicial"},
+    j["factorization"] = {{"kind", solvers::factor_kind_name(fs.kind)},
                           {"nnz_factor", fs.nnz_factor}, {"flops", fs.flops}};
   }
   const step::StageTimes& t = st.times;

@@ -7,6 +7,8 @@
 #include <string>
 
 #include "engine/error.hpp"
+#include "engine/mesh_gen/generate.hpp"
+#include "engine/scene/load_generator.hpp"
 #include "engine/scene/scene_def.hpp"
 
 namespace tendril {
@@ -156,7 +158,8 @@ std::array<bool, 3> parse_axes(const Field& f) {
 
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
-               "pcgTolerance", "pcgMaxIterations", "factorization", "ordering"});
+               "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
+               "refactorPcgTolerance"});
   if (f.has("linear")) s.linear = f["linear"].choice({"cholmod", "pcg"}) == "pcg" ? LinearSolverKind::Pcg : LinearSolverKind::Cholmod;
   if (f.has("tolerance")) s.tolerance = f["tolerance"].positive();
   if (f.has("incrementTolerance")) s.increment_tolerance = f["incrementTolerance"].positive();
@@ -177,8 +180,15 @@ void parse_solver(const Field& f, SolverDef& s) {
     s.pcg_max_iterations = f["pcgMaxIterations"].integer();
     if (s.pcg_max_iterations < 1) f["pcgMaxIterations"].fail("must be at least 1");
   }
-  if (f.has("factorization")) s.factor = f["factorization"].choice({"auto", "supernodal", "simplicial"});
+  if (f.has("factorization")) s.factor = f["factorization"].choice({"auto", "native", "supernodal", "simplicial"});
   if (f.has("ordering")) s.ordering = f["ordering"].choice({"auto", "amd", "metis", "natural"});
+  if (f.has("cableStiffness")) s.cable_stiffness = f["cableStiffness"].boolean();
+  if (f.has("refactorDrift")) {
+    s.refactor_drift = f["refactorDrift"].number();
+    if (!(s.refactor_drift >= 0 && s.refactor_drift < 3.2))
+      f["refactorDrift"].fail("must be an angle in radians between 0 and pi (0: refactor every step)");
+  }
+  if (f.has("refactorPcgTolerance")) s.refactor_pcg_tolerance = f["refactorPcgTolerance"].positive();
 }
 
 std::vector<std::array<double, 3>> point_list(const Field& f) {
@@ -250,13 +260,21 @@ void parse_actuators(const Field& list, SceneDef& s) {
       if (f.has("valueType"))
         a.value_type = f["valueType"].choice({"force", "displacement"}) == "force" ? ValueType::Force : ValueType::Displacement;
     } else {
-      f.only_keys({"name", "type", "surface", "flipNormal", "minPressure", "maxPressure", "maxVolumeGrowth",
-                   "minVolumeGrowth", "maxPressureVariation", "maxVolumeGrowthVariation", "valueType", "value",
-                   "trajectory"});
-      if (!f.has("surface")) f.fail("surface (a closed triangle surface file) is required");
-      const fs::path surf = f["surface"].text();
-      a.surface_path = (surf.is_absolute() ? surf : fs::path(s.path).parent_path() / surf).lexically_normal().string();
-      if (!fs::exists(a.surface_path)) fail(f["surface"], "surface file not found: " + a.surface_path);
+      f.only_keys({"name", "type", "surface", "surfaceRegion", "flipNormal", "minPressure", "maxPressure",
+                   "maxVolumeGrowth", "minVolumeGrowth", "maxPressureVariation", "maxVolumeGrowthVariation",
+                   "valueType", "value", "trajectory"});
+      if (f.has("surface") == f.has("surfaceRegion"))
+        f.fail("give exactly one of surface (a closed triangle surface file) and surfaceRegion (a physical "
+               "surface group of the mesh: its tag or name)");
+      if (f.has("surface")) {
+        const fs::path surf = f["surface"].text();
+        a.surface_path = (surf.is_absolute() ? surf : fs::path(s.path).parent_path() / surf).lexically_normal().string();
+        if (!fs::exists(a.surface_path)) fail(f["surface"], "surface file not found: " + a.surface_path);
+      } else {
+        a.surface_region = f["surfaceRegion"].text();
+        a.surface_region_where = f["surfaceRegion"].where() + " (actuator '" + a.name + "')";
+        if (a.surface_region.empty()) fail(f["surfaceRegion"], "expected a physical group tag or name");
+      }
       if (f.has("flipNormal")) a.flip_normal = f["flipNormal"].boolean(), a.flip_normal_given = true;
       if (f.has("minPressure")) a.min_force = f["minPressure"].number();
       if (f.has("maxPressure")) a.max_force = f["maxPressure"].number();
@@ -313,49 +331,191 @@ void parse_sensors(const Field& list, SceneDef& s) {
   }
 }
 
+// The values of a swept input: `values: [...]` (design) or `range: [lo, hi]` with `count` (grid).
+void parse_input_values(const Field& in, SweepDef& w, SweepInputDef& d, bool allow_values) {
+  if (allow_values && in.has("values")) {
+    if (in.has("range") || in.has("count")) in.fail("give values, or range with count, not both");
+    const Field v = in["values"];
+    if (!v.node.IsSequence() || v.node.size() == 0) v.fail("the list of values is empty");
+    for (std::size_t k = 0; k < v.node.size(); ++k) d.values.push_back(v.at(k).number());
+    d.lo = *std::min_element(d.values.begin(), d.values.end());
+    d.hi = *std::max_element(d.values.begin(), d.values.end());
+    d.count = int(d.values.size());
+    return;
+  }
+  if (!in.has("range")) in.fail(allow_values ? "an input needs values: [...] or range: [lo, hi]" : "an input needs range: [lo, hi]");
+  const auto r = in["range"].numbers<2>();
+  d.lo = r[0];
+  d.hi = r[1];
+  if (!(d.lo < d.hi)) in["range"].fail("the range is empty (lo must be below hi)");
+  if (w.sampling == "grid") {
+    if (!in.has("count")) in.fail("grid sampling needs count (grid points of this input)");
+    d.count = in["count"].integer();
+    if (d.count < 1) in["count"].fail("the sample count must be at least 1");
+  }
+}
+
+// The values a design input takes (its list, or its grid points).
+std::vector<double> design_values(const SweepInputDef& d) {
+  if (!d.values.empty()) return d.values;
+  std::vector<double> v;
+  for (int k = 0; k < d.count; ++k) v.push_back(d.count == 1 ? 0.5 * (d.lo + d.hi) : d.lo + (d.hi - d.lo) * k / double(d.count - 1));
+  return v;
+}
+
 void parse_sweep(const Field& f, SceneDef& s) {
-  f.only_keys({"type", "sampling", "samples", "seed", "chainLength", "inputs"});
+  f.only_keys({"type", "kind", "sampling", "samples", "seed", "scramble", "chainLength", "coldCheck", "inputs", "load", "target"});
   SweepDef& w = s.sweep;
   w.present = true;
   w.where = f.where();
-  if (f.has("type")) f["type"].choice({"workspace"});
-  if (f.has("sampling")) w.sampling = f["sampling"].choice({"grid", "random", "lhs"});
+  if (f.has("type") && f.has("kind")) f.fail("give kind (or its older name type), not both");
+  const Field kf = f.has("kind") ? f["kind"] : f["type"];
+  const std::string kind = f.has("kind") || f.has("type") ? kf.choice({"workspace", "reachability", "design"}) : "workspace";
+  w.kind = kind == "reachability" ? SweepKind::Reachability : kind == "design" ? SweepKind::Design : SweepKind::Workspace;
+  if (w.kind == SweepKind::Workspace && s.task != TaskKind::Forward)
+    (f.has("kind") || f.has("type") ? kf : f).fail("a workspace sweep runs the forward task (task: forward)");
+  if (w.kind == SweepKind::Design && s.task != TaskKind::Forward)
+    kf.fail("a design sweep runs the forward task (task: forward) with its load actuator imposed");
+  if (w.kind == SweepKind::Reachability && s.task != TaskKind::Inverse)
+    kf.fail("a reachability sweep runs the inverse task (task: inverse)");
+  if (f.has("sampling")) w.sampling = f["sampling"].choice({"grid", "random", "lhs", "sobol"});
+  if (w.kind == SweepKind::Design && w.sampling != "grid") f["sampling"].fail("a design sweep is a grid of designs (sampling: grid)");
   if (f.has("samples")) {
     w.samples = f["samples"].integer();
     if (w.samples < 1) f["samples"].fail("the sample count must be at least 1");
   }
-  if (w.sampling != "grid" && w.samples == 0) f.fail("random and lhs sampling need `samples`");
+  if (w.sampling != "grid" && w.samples == 0) f.fail("random, lhs and sobol sampling need `samples`");
   if (f.has("seed")) w.seed = uint64_t(f["seed"].integer());
+  if (f.has("scramble")) {
+    w.scramble = f["scramble"].boolean();
+    if (w.scramble && w.sampling != "sobol") f["scramble"].fail("scramble applies to sobol sampling");
+  }
   if (f.has("chainLength")) {
     w.chain_length = f["chainLength"].integer();
     if (w.chain_length < 1) f["chainLength"].fail("must be at least 1");
+    if (w.kind == SweepKind::Design) f["chainLength"].fail("a design sweep chains each design's load sweep; chainLength does not apply");
   }
-  if (!f.has("inputs")) f.fail("inputs (the swept actuators) are required");
+  if (f.has("coldCheck")) {
+    w.cold_check = f["coldCheck"].integer();
+    if (w.cold_check < 0) f["coldCheck"].fail("must not be negative (0 turns the cold-start check off)");
+  }
+  if (!f.has("inputs")) f.fail("inputs (the swept actuators, targets or parameters) are required");
   const Field list = f["inputs"];
   if (!list.node.IsSequence() || list.node.size() == 0) list.fail("expected a non-empty list of inputs");
   for (std::size_t i = 0; i < list.node.size(); ++i) {
     const Field in = list.at(i);
-    in.only_keys({"actuator", "range", "count"});
     SweepInputDef d;
     d.where = in.where();
-    if (!in.has("actuator") || !in.has("range")) in.fail("an input needs actuator and range: [lo, hi]");
-    d.actuator = in["actuator"].text();
-    const auto r = in["range"].numbers<2>();
-    d.lo = r[0];
-    d.hi = r[1];
-    if (!(d.lo < d.hi)) in["range"].fail("the range is empty (lo must be below hi)");
-    if (w.sampling == "grid") {
-      if (!in.has("count")) in.fail("grid sampling needs count (grid points of this input)");
-      d.count = in["count"].integer();
-      if (d.count < 1) in["count"].fail("the sample count must be at least 1");
+    if (w.kind == SweepKind::Workspace) {
+      in.only_keys({"actuator", "range", "count"});
+      if (!in.has("actuator") || !in.has("range")) in.fail("an input needs actuator and range: [lo, hi]");
+      d.actuator = d.name = in["actuator"].text();
+      parse_input_values(in, w, d, false);
+      const auto it = std::find_if(s.actuators.begin(), s.actuators.end(), [&](const ActuatorDef& a) { return a.name == d.actuator; });
+      if (it == s.actuators.end()) in["actuator"].fail("no actuator is named '" + d.actuator + "'");
+      if (it->value_type == ValueType::Free) in["actuator"].fail("a swept actuator needs a valueType (force/displacement or pressure/volumeGrowth)");
+      const bool force = it->value_type == ValueType::Force;
+      if (d.lo < (force ? it->min_force : it->min_delta) || d.hi > (force ? it->max_force : it->max_delta))
+        in["range"].fail("the range leaves the actuator's limits");
+    } else if (w.kind == SweepKind::Reachability) {
+      in.only_keys({"target", "range", "count"});
+      if (!in.has("target")) in.fail("an input needs target: <effector>.<x|y|z> and range: [lo, hi]");
+      d.name = in["target"].text();
+      const std::size_t dot = d.name.rfind('.');
+      const std::string eff = dot == std::string::npos ? d.name : d.name.substr(0, dot);
+      const std::string ax = dot == std::string::npos ? "" : d.name.substr(dot + 1);
+      if (ax != "x" && ax != "y" && ax != "z") in["target"].fail("expected <effector>.x, .y or .z, got '" + d.name + "'");
+      d.axis = ax[0] - 'x';
+      const auto it = std::find_if(s.effectors.begin(), s.effectors.end(), [&](const EffectorDef& e) { return e.name == eff; });
+      if (it == s.effectors.end()) in["target"].fail("no effector is named '" + eff + "'");
+      d.effector = int(it - s.effectors.begin());
+      if (!it->use[d.axis]) in["target"].fail("effector '" + eff + "' does not control " + ax + " (useDirections)");
+      if (!it->trajectory.empty()) in["target"].fail("effector '" + eff + "' has a trajectory; a reachability sweep sets its goals");
+      parse_input_values(in, w, d, false);
+    } else {
+      in.only_keys({"parameter", "range", "count", "values"});
+      if (!in.has("parameter")) in.fail("an input needs parameter: material.<key> or mesh.<generator parameter>");
+      d.name = in["parameter"].text();
+      parse_input_values(in, w, d, true);
+      const std::vector<double> vals = design_values(d);
+      if (d.name == "material.youngModulus" || d.name == "material.massDensity" || d.name == "material.density") {
+        for (double v : vals)
+          if (!(v > 0)) in.fail(d.name + " must be positive, got " + std::to_string(v));
+        if (d.name != "material.youngModulus" && s.material.total_mass)
+          in["parameter"].fail("the material gives totalMass; a density sweep needs massDensity");
+      } else if (d.name == "material.poissonRatio") {
+        for (double v : vals)
+          if (!(v > -1 && v < 0.5)) in.fail("material.poissonRatio must lie in (-1, 0.5), got " + std::to_string(v));
+      } else if (d.name.rfind("mesh.", 0) == 0) {
+        if (s.generator.kind.empty()) in["parameter"].fail("mesh parameters need a generated mesh (mesh: {generator: ...})");
+        for (double v : vals)
+          if (const std::string e = check_generator(s.generator, {{d.name.substr(5), v}}); !e.empty())
+            in.fail("mesh." + e);
+      } else {
+        in["parameter"].fail("'" + d.name + "' is not a design parameter (material.youngModulus, material.poissonRatio, "
+                             "material.massDensity or mesh.<generator parameter>)");
+      }
     }
-    const auto it = std::find_if(s.actuators.begin(), s.actuators.end(), [&](const ActuatorDef& a) { return a.name == d.actuator; });
-    if (it == s.actuators.end()) in["actuator"].fail("no actuator is named '" + d.actuator + "'");
-    if (it->value_type == ValueType::Free) in["actuator"].fail("a swept actuator needs a valueType (force/displacement or pressure/volumeGrowth)");
-    const bool force = it->value_type == ValueType::Force;
-    if (d.lo < (force ? it->min_force : it->min_delta) || d.hi > (force ? it->max_force : it->max_delta))
-      in["range"].fail("the range leaves the actuator's limits");
+    for (const auto& other : w.inputs)
+      if (other.name == d.name) in.fail("'" + d.name + "' is swept twice");
     w.inputs.push_back(d);
+  }
+  if (w.sampling == "sobol" && w.inputs.size() > 21) list.fail("sobol sampling supports at most 21 inputs");
+  if (w.kind == SweepKind::Design) {
+    // every combination of the geometry parameters must make a valid mesh
+    std::vector<std::size_t> geo;
+    for (std::size_t i = 0; i < w.inputs.size(); ++i)
+      if (w.inputs[i].name.rfind("mesh.", 0) == 0) geo.push_back(i);
+    std::vector<std::size_t> idx(geo.size(), 0);
+    for (bool more = !geo.empty(); more;) {
+      std::vector<std::pair<std::string, double>> over;
+      for (std::size_t k = 0; k < geo.size(); ++k) over.emplace_back(w.inputs[geo[k]].name.substr(5), design_values(w.inputs[geo[k]])[idx[k]]);
+      if (const std::string e = check_generator(s.generator, over); !e.empty()) {
+        std::string combo;
+        for (const auto& [k, v] : over) combo += (combo.empty() ? "" : ", ") + k + " = " + std::to_string(v);
+        const std::string name = "mesh." + e.substr(0, e.find(':'));
+        const auto at = std::find_if(geo.begin(), geo.end(), [&](std::size_t g) { return w.inputs[g].name == name; });
+        throw InputError((at != geo.end() ? w.inputs[*at].where : list.where()) + ": the design (" + combo + ") is invalid: mesh." + e);
+      }
+      more = false;
+      for (std::size_t k = 0; k < geo.size() && !more; ++k) {
+        if (++idx[k] < design_values(w.inputs[geo[k]]).size()) more = true;
+        else idx[k] = 0;
+      }
+    }
+    if (!f.has("load")) f.fail("a design sweep needs load: {actuator: NAME, values: [...]} (run on every design)");
+    const Field l = f["load"];
+    l.only_keys({"actuator", "values"});
+    if (!l.has("actuator") || !l.has("values")) l.fail("load needs actuator and values: [...]");
+    w.load_actuator = l["actuator"].text();
+    const auto it = std::find_if(s.actuators.begin(), s.actuators.end(), [&](const ActuatorDef& a) { return a.name == w.load_actuator; });
+    if (it == s.actuators.end()) l["actuator"].fail("no actuator is named '" + w.load_actuator + "'");
+    if (it->value_type == ValueType::Free) l["actuator"].fail("the load actuator needs a valueType (force/displacement or pressure/volumeGrowth)");
+    const Field v = l["values"];
+    if (!v.node.IsSequence() || v.node.size() == 0) v.fail("the list of load values is empty");
+    const bool force = it->value_type == ValueType::Force;
+    for (std::size_t k = 0; k < v.node.size(); ++k) {
+      const double x = v.at(k).number();
+      if (x < (force ? it->min_force : it->min_delta) || x > (force ? it->max_force : it->max_delta))
+        v.at(k).fail("the load leaves the actuator's limits");
+      w.loads.push_back(x);
+    }
+    if (s.effectors.empty() && s.generator.kind.empty())
+      f.fail("a design sweep measures a tip: give an effector (or use a generated mesh, whose tip face is known)");
+    if (f.has("target")) {
+      const Field t = f["target"];
+      t.only_keys({"metric", "value", "load"});
+      if (!t.has("value") || !t.has("load")) t.fail("target needs value and load (the design goal: metric = value at load)");
+      w.has_target = true;
+      if (t.has("metric")) w.target_metric = t["metric"].choice({"elongation", "tipDisplacement"});
+      w.target_value = t["value"].number();
+      w.target_load = t["load"].number();
+      const auto [lo, hi] = std::minmax_element(w.loads.begin(), w.loads.end());
+      if (w.target_load < *lo || w.target_load > *hi) t["load"].fail("the target load lies outside the load values");
+    }
+  } else {
+    if (f.has("load")) f["load"].fail("load applies to design sweeps");
+    if (f.has("target")) f["target"].fail("target applies to design sweeps");
   }
 }
 
@@ -380,7 +540,9 @@ SceneDef load_scene(const std::string& path) {
 
   if (top.has("units")) s.units = top["units"].text();
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
-  {
+  if (top["mesh"].node.IsMap()) {
+    s.generator = parse_mesh_generator(top["mesh"].node, s.path, "mesh");
+  } else {
     const fs::path mesh = top["mesh"].text();
     s.mesh_path = (mesh.is_absolute() ? mesh : fs::path(path).parent_path() / mesh).lexically_normal().string();
     if (!fs::exists(s.mesh_path)) top["mesh"].fail("mesh file not found: " + s.mesh_path);
@@ -500,6 +662,8 @@ SceneDef load_scene(const std::string& path) {
     s.steps = top["steps"].integer();
     if (s.steps < 1) top["steps"].fail("must be at least 1");
   }
+  if (s.solver.refactor_drift > 0 && (s.mode != StaticMode::Steps || s.solver.linear != LinearSolverKind::Cholmod))
+    top["solver"]["refactorDrift"].fail("the real-time mode needs mode: steps and solver.linear: cholmod");
   return s;
 }
 

@@ -97,8 +97,10 @@ struct ActuatorDef {
   bool has_pull_point = true;
   std::array<double, 3> pull_point{};
   std::vector<std::array<double, 3>> points;
-  // cavity
+  // cavity: a surface file, or a physical surface group of the volume mesh (Gmsh)
   std::string surface_path;
+  std::string surface_region;        ///< surfaceRegion as written: a physical tag or a group name ("" if unused)
+  std::string surface_region_where;  ///< "scene.yaml:14: actuators[1].surfaceRegion" for messages
   bool flip_normal = false;
   bool flip_normal_given = false;
   // limits (infinite where absent); min_force defaults to 0 (tension only / no vacuum)
@@ -131,33 +133,75 @@ struct SolverDef {
   PcgPreconditionerKind preconditioner = PcgPreconditionerKind::Jacobi;
   double pcg_tolerance = 1e-12;         ///< relative residual of each inner PCG solve
   int pcg_max_iterations = 20000;
-  std::string factor = "auto";          ///< auto | supernodal | simplicial
+  std::string factor = "auto";          ///< auto | native | supernodal | simplicial
   std::string ordering = "auto";        ///< auto | amd | metis | natural
+  /// cableStiffness: add the cable tension curvature lambda d2L/dx2 (positive semi-definite for
+  /// lambda >= 0) to the tangent of constrained tasks. Unset: the mode's default (build_model).
+  std::optional<bool> cable_stiffness;
+  /// Real-time mode (steps mode, direct solver): refactor the tangent only when some element
+  /// has rotated more than this many radians since the last factorization; in between the
+  /// stale factor solves the free motion and the correction and gives the compliance. 0: refactor
+  /// every step.
+  double refactor_drift = 0;
+  /// Real-time mode: when > 0, the free motion of a step with a stale factor is refined by PCG
+  /// on the current (matrix-free) tangent, preconditioned by the stale factor, to this relative
+  /// residual; 0: one solve with the stale factor.
+  double refactor_pcg_tolerance = 0;
 };
 
-/// One swept input: an actuator's imposed value (its valueType) over [lo, hi].
+/// One swept input over [lo, hi] (count grid points) or an explicit list of values.
+///   workspace:    an actuator's imposed value (its valueType), `actuator: NAME`
+///   reachability: a target coordinate of an effector, `target: <effector>.<x|y|z>`
+///   design:       a model parameter, `parameter: material.youngModulus | material.poissonRatio |
+///                 material.massDensity | mesh.<generator parameter>`
 struct SweepInputDef {
-  std::string actuator;
+  std::string actuator;  ///< workspace: the actuator
+  std::string name;      ///< the input's name: the actuator, "<effector>.<axis>" or the parameter
+  int effector = -1;     ///< reachability: effector index
+  int axis = -1;         ///< reachability: 0, 1, 2
   double lo = 0, hi = 0;
-  int count = 0;  ///< grid points (grid sampling)
+  int count = 0;               ///< grid points (grid sampling)
+  std::vector<double> values;  ///< design: explicit values (instead of range and count)
   std::string where;
 };
 
-/// The `sweep:` section: a workspace sweep of forward equilibria over actuator values.
+enum class SweepKind { Workspace, Reachability, Design };
+
+/// The `sweep:` section: workspace (forward equilibria over actuator values), reachability
+/// (inverse solves over effector targets) or design (parameter grid, a load sweep per design).
 struct SweepDef {
   bool present = false;
-  std::string sampling = "grid";  ///< grid | random | lhs
-  int samples = 0;                ///< random / lhs sample count
+  SweepKind kind = SweepKind::Workspace;
+  std::string sampling = "grid";  ///< grid | random | lhs | sobol
+  int samples = 0;                ///< random / lhs / sobol sample count
   uint64_t seed = 1;
+  bool scramble = false;          ///< sobol: a seeded random digital shift
   int chain_length = 32;          ///< samples per warm-start chain (fixed by the definition)
+  int cold_check = -1;            ///< samples re-run from rest to measure continuation (-1: default)
   std::vector<SweepInputDef> inputs;
+  // design: the load sweep run on every design (warm-started in order) and the design goal
+  std::string load_actuator;
+  std::vector<double> loads;
+  bool has_target = false;
+  std::string target_metric = "elongation";
+  double target_value = 0, target_load = 0;
   std::string where;
+};
+
+/// `mesh: {generator: NAME, ...}`: a parametric mesh generator (engine/mesh_gen/) instead of a
+/// mesh file; its parameters as given (validated by the generator).
+struct MeshGeneratorDef {
+  std::string kind;                               ///< "" (a mesh file) or "bellows"
+  std::vector<std::pair<std::string, double>> params;  ///< camelCase name, value
+  std::vector<std::string> param_where;           ///< "scene.yaml:3: mesh.folds" per parameter
+  std::string where;                              ///< "scene.yaml:3: mesh"
 };
 
 struct SceneDef {
   std::string path;        ///< the scene file
   std::string units = "SI";
-  std::string mesh_path;   ///< resolved relative to the scene file
+  std::string mesh_path;   ///< resolved relative to the scene file (empty with a generator)
+  MeshGeneratorDef generator;  ///< mesh: {generator: ...}
   TransformDef transform;
   MaterialDef material;
   std::vector<MaterialRegionDef> materials;

@@ -58,6 +58,13 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool
   return n;
 }
 
+void cable_curvature(const Model& m, State& st) {
+  if (!m.cable_stiffness) return;
+  int64_t calls = 0;  // timed as assembly, not counted as another internal_forces call
+  ScopedStageTimer t{st.times.internal_forces, calls};
+  add_cable_curvature(m, st.u.data(), st.lambda.data(), st.values.data());
+}
+
 void constraints(const Model& m, State& st) {
   ScopedStageTimer t{st.times.constraints, st.times.n_constraints};
   // x_free = x + dx, evaluated without touching st.u

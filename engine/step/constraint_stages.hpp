@@ -39,6 +39,12 @@ struct ConstraintForceNorms {
 /// lambda_a = 0. Call after internal_forces.
 ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown);
 
+/// Adds the cable tension curvature lambda d2L/dx2 at the current x to the assembled tangent
+/// (st.values), with the multipliers of the last evaluation: call after
+/// add_known_constraint_forces and before factorize, once per assembly. No-op unless
+/// Model::cable_stiffness.
+void cable_curvature(const Model& m, State& st);
+
 /// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
 void constraints(const Model& m, State& st);
 

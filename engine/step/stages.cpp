@@ -31,6 +31,10 @@ bool direct(const Model& m) { return m.scene.solver.linear == LinearSolverKind::
 bool stale_factor_pcg(const Model& m) {
   return !direct(m) && m.scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
 }
+// The real-time mode: steps, a direct solver, refactor only after rotations drifted.
+bool realtime(const Model& m) {
+  return m.scene.mode == StaticMode::Steps && direct(m) && m.scene.solver.refactor_drift > 0;
+}
 
 // The tangent restricted to the free DOFs, applied matrix-free from the element blocks.
 class ElementTangentOperator final : public solvers::LinearOperator {
@@ -89,15 +93,24 @@ void apply_prescribed(const Model& m, State& st, double s) {
 }
 
 void rotations(const Model& m, State& st) {
-  if (m.scene.formulation == Formulation::Linear) return;
+  if (m.scene.formulation == Formulation::Linear) {
+    st.refactor_due = st.refactor_due || !realtime(m) || !st.factor_valid;
+    return;
+  }
   ScopedTimer t{st.times.rotations, st.times.n_rotations};
   kernels::compute_rotations(m.elements(), m.scene.method, st.u.data(), st.rot.data());
+  // real-time mode: refactor once some element turned more than refactorDrift since the factor
+  // (or when a stale-factor PCG asked for it: refactor_due stays set until factorize runs)
+  st.refactor_due = st.refactor_due || !realtime(m) || !st.factor_valid || st.rot_factored.size() != st.rot.size() ||
+                    kernels::max_rotation_drift(st.rot.data(), st.rot_factored.data(), m.n_tets) >
+                        m.scene.solver.refactor_drift;
 }
 
 ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
   const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
-  const bool assemble = tangent && !m.pattern.colptr.empty();
+  // the real-time mode assembles the tangent only for the steps that refactor
+  const bool assemble = tangent && !m.pattern.colptr.empty() && st.refactor_due;
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
                                    int64_t(st.values.size()));
@@ -121,9 +134,17 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
 }
 
 void factorize(const Model& m, State& st) {
+  st.factor_fresh = false;
+  if (realtime(m) && !st.refactor_due && st.factor_valid) return;  // the stale factor serves
   ScopedTimer t{st.times.factorize, st.times.n_factorize};
   TENDRIL_CHECK(st.factor, "factorize called on a model without a Cholesky factor");
+  ++st.refactorizations;
   st.factor_valid = st.factor->factorize(solvers::SymCsc{&m.pattern, st.values.data()});
+  if (st.factor_valid && realtime(m)) {
+    st.rot_factored = st.rot;  // sized once, then copied in place
+    st.refactor_due = false;
+  }
+  st.factor_fresh = st.factor_valid;
   // Roundoff can let a semi-definite tangent (a body free to slide) factor with tiny pivots.
   constexpr double kSingularRcond = 1e-15;
   if (st.factor_valid && !(st.factor->rcond() > kSingularRcond)) {
@@ -144,6 +165,21 @@ void factorize(const Model& m, State& st) {
 }
 
 int free_motion(const Model& m, State& st) {
+  if (direct(m) && realtime(m) && !st.factor_fresh && m.scene.solver.refactor_pcg_tolerance > 0) {
+    // stale factor: PCG on the current matrix-free tangent, preconditioned by it
+    ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
+    solvers::PcgOptions opt;
+    opt.rel_tolerance = m.scene.solver.refactor_pcg_tolerance;
+    opt.max_iterations = m.scene.solver.pcg_max_iterations;
+    st.factor->solve(st.residual.data(), st.dx.data(), 1);  // the stale solve is the first guess
+    solvers::CholeskyPreconditioner pre(st.factor.get());
+    const solvers::PcgResult res =
+        solvers::pcg_solve(ElementTangentOperator(m, st), pre, st.residual.data(), st.dx.data(), opt, st.pcg);
+    st.last_pcg_iterations = res.iterations;
+    st.times.linear_iterations += res.iterations;
+    if (res.iterations > kStaleRefactorIterations) st.refactor_due = true;
+    return res.iterations;
+  }
   if (direct(m)) {
     ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
     st.factor->solve(st.residual.data(), st.dx.data(), 1);

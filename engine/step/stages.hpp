@@ -3,7 +3,9 @@
 // it updates; none allocates once the State is warmed up. Tasks (engine/tasks/) compose them.
 //   rotations        element rotations from x (polar or large; identity when linear)
 //   internal_forces  F(x), residual F_ext - F(x) on the free DOFs, and the tangent values
-//   factorize        numeric Cholesky of the tangent (the symbolic one lives in the Model)
+//   factorize        numeric Cholesky of the tangent (the symbolic one lives in the Model);
+//                    in the real-time mode (solver.refactorDrift) only once the element
+//                    rotations drifted that far from those of the last factorization
 //   free_motion      one linear solve dx = K^-1 (F_ext - F(x)) with lambda_a = 0
 // constraints, compliance, qp and correction join when actuators do (engine/constraints/).
 #include <cstdint>

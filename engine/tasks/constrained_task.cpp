@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "engine/constraints/constraints.hpp"
 #include "engine/error.hpp"
@@ -31,6 +32,7 @@ void set_goal(const Model& m, State& st, int g) {
   for (std::size_t e = 0; e < c.effectors.size(); ++e) {
     const auto& t = c.effectors[e].def.trajectory;
     st.goals[e] = t.empty() ? c.effectors[e].def.goal : t[std::min<std::size_t>(g, t.size() - 1)];
+    if (e < st.goal_override.size() && !std::isnan(st.goal_override[e][0])) st.goals[e] = st.goal_override[e];
   }
   for (int i = 0; i < c.n_actuators(); ++i) {
     const auto& t = c.actuators[i].def.trajectory;
@@ -76,6 +78,7 @@ Iterate refresh(const Model& m, State& st, bool keep_unknown) {
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
 step::QpOutcome linearized_step(const Model& m, State& st, bool steps) {
+  step::cable_curvature(m, st);
   step::factorize(m, st);
   step::free_motion(m, st);
   step::constraints(m, st);
@@ -145,6 +148,109 @@ bool goal_reached(const Model& m, const ConstraintSample& s) {
   return !s.limits_active && m.scene.epsilon > 0 && unknown >= used;
 }
 
+// The targets of one goal moved from where the run stands (fraction 0: the forces applied, the
+// cable deltas, effector positions and sensor lengths of the last good state) to the goal's own
+// (fraction 1): the load increments of a cut-back goal.
+struct GoalRamp {
+  std::vector<std::array<double, 3>> goal_from, goal_to;
+  std::vector<double> imposed_from, imposed_to, sensor_from, sensor_to;
+
+  // st holds the goal's targets (set_goal) and the last good state, with `applied` its
+  // force-controlled multipliers.
+  void capture(const Model& m, State& st, const std::vector<double>& applied) {
+    const ConstraintSet& c = m.constraints;
+    goal_to = st.goals;
+    imposed_to = st.imposed;
+    sensor_to = st.sensor_targets;
+    evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
+    effector_positions(m, st, goal_from);
+    imposed_from = imposed_to;
+    for (int i = 0; i < c.n_actuators(); ++i) {
+      const ValueType v = c.actuators[i].def.value_type;
+      if (v == ValueType::Force) imposed_from[i] = applied[i];
+      if (v == ValueType::Displacement) imposed_from[i] = st.delta[c.actuator_row(i)];
+    }
+    sensor_from = sensor_to;
+    for (std::size_t i = 0; i < c.sensors.size(); ++i)
+      if (!std::isnan(sensor_to[i])) sensor_from[i] = st.measure[c.sensor_row(int(i))];
+  }
+
+  void apply(State& st, double t) const {
+    auto lerp = [t](double a, double b) { return t >= 1 ? b : a + t * (b - a); };
+    for (std::size_t e = 0; e < goal_to.size(); ++e)
+      for (int k = 0; k < 3; ++k) st.goals[e][k] = lerp(goal_from[e][k], goal_to[e][k]);
+    for (std::size_t i = 0; i < imposed_to.size(); ++i) st.imposed[i] = lerp(imposed_from[i], imposed_to[i]);
+    for (std::size_t i = 0; i < sensor_to.size(); ++i) st.sensor_targets[i] = lerp(sensor_from[i], sensor_to[i]);
+  }
+};
+
+// The smallest load increment tried before a goal is declared out of reach (fraction of the goal).
+constexpr double kSmallestIncrement = 1.0 / 1024;
+
+// Where the converged iterations of one goal (or one load increment of it) ended.
+struct Attempt {
+  bool ok = false;
+  int iterations = 0;
+  Iterate it;
+  step::QpOutcome q;
+  double d_lambda = INFINITY, d_effector = INFINITY;
+  std::string failure;  ///< why not ok
+};
+
+// Converged mode: linearized steps at the current targets until the force residual, the change
+// of lambda and the effector motion settle. A failed solve (SolveError: a non-finite state, a
+// singular tangent) or no convergence within solver.maxIterations is returned as !ok.
+Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
+                 std::vector<std::array<double, 3>>& after) {
+  const SolverDef& sol = m.scene.solver;
+  Attempt a;
+  try {
+    for (int k = 0; k <= sol.max_iterations; ++k) {
+      a.it = evaluate(m, st, true);
+      r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
+      const double lambda_scale = std::max(norm(st.lambda), 1e-300);
+      if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
+          a.d_effector <= m.scene.effector_tolerance * m.length_scale) {
+        a.ok = true;
+        return a;
+      }
+      if (k == sol.max_iterations) break;
+      effector_positions(m, st, before);
+      st.lambda_prev = st.lambda;
+      a.q = linearized_step(m, st, false);
+      effector_positions(m, st, after);
+      double dl = 0;
+      for (std::size_t i = 0; i < st.lambda.size(); ++i) dl += std::pow(st.lambda[i] - st.lambda_prev[i], 2);
+      a.d_lambda = std::sqrt(dl);
+      a.d_effector = max_change(before, after);
+      ++a.iterations;
+      ++r.iterations;
+    }
+    char why[200];
+    std::snprintf(why, sizeof why,
+                  "did not converge in %d iterations (relative residual %.3g, lambda change %.3g, effector change "
+                  "%.3g)", sol.max_iterations, a.it.relative, a.d_lambda, a.d_effector);
+    a.failure = why;
+  } catch (const SolveError& e) {
+    a.failure = e.what();
+  }
+  return a;
+}
+
+// A copy of the state a failed attempt returns to.
+struct GoodState {
+  std::vector<double> u, lambda;
+  void save(const State& st) {
+    u = st.u;
+    lambda = st.lambda;
+  }
+  void restore(State& st) const {
+    st.u = u;
+    st.lambda = lambda;
+    st.qp_warm = false;
+  }
+};
+
 }  // namespace
 
 ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer) {
@@ -163,67 +269,94 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   if (m.scene.mode == StaticMode::Steps) {
     const int n_steps = goals * m.scene.steps_per_goal;
     Iterate it;
+    GoodState good;
     for (int k = 0; k < n_steps; ++k) {
       set_goal(m, st, k / m.scene.steps_per_goal);
-      // the evaluation that closed the previous step assembled this x already
-      it = k == 0 ? evaluate(m, st, false) : refresh(m, st, false);
-      for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
-      st.lambda_prev = st.lambda;
-      const step::QpOutcome q = linearized_step(m, st, true);
-      r.qp_feasible &= q.solved;
-      ++r.iterations;
-      const Iterate after_step = evaluate(m, st, false);
-      ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
-      r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
-      r.samples.push_back(std::move(s));
+      good.save(st);
+      try {
+        // the evaluation that closed the previous step assembled this x already
+        it = k == 0 ? evaluate(m, st, false) : refresh(m, st, false);
+        for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
+        st.lambda_prev = st.lambda;
+        const step::QpOutcome q = linearized_step(m, st, true);
+        r.qp_feasible &= q.solved;
+        ++r.iterations;
+        const Iterate after_step = evaluate(m, st, false);
+        ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
+        r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
+        r.samples.push_back(std::move(s));
+      } catch (const SolveError& e) {
+        // the step diverged: stop at the last step that held (with the forces it applied), flagged
+        good.restore(st);
+        for (int i = 0; i < c.n_actuators(); ++i)
+          if (c.actuators[i].def.value_type == ValueType::Force) st.imposed[i] = good.lambda[i];
+        const Iterate held = evaluate(m, st, false);
+        if (r.samples.empty()) r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
+        r.diverged = true;
+        r.diverged_goal = k;
+        r.load_fraction = double(k) / n_steps;
+        r.divergence = e.what();
+        break;
+      }
       if (observer) observer(k + 1, n_steps, st);
     }
     it = refresh(m, st, false);
     r.norms = it.norms;
     r.residual = it.relative;
-    r.converged = r.residual <= sol.tolerance;
+    r.converged = !r.diverged && r.residual <= sol.tolerance;
     r.completed = true;
   } else {
     r.converged = r.completed = true;
+    GoodState good;
+    GoalRamp ramp;
     for (int g = 0; g < goals; ++g) {
       set_goal(m, st, g);
-      bool done = false;
-      step::QpOutcome q;
-      double d_lambda = INFINITY, d_effector = INFINITY;
-      int iters = 0;
-      Iterate it;
-      for (int k = 0; k <= sol.max_iterations; ++k) {
-        it = evaluate(m, st, true);
-        r.iteration_history.push_back({g, k, it.relative, d_lambda, d_effector});
-        const double lambda_scale = std::max(norm(st.lambda), 1e-300);
-        if (k > 0 && it.relative <= sol.tolerance && d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
-            d_effector <= m.scene.effector_tolerance * m.length_scale) {
-          done = true;
-          break;
+      good.save(st);
+      Attempt a = converge(m, st, g, r, before, after);
+      int iters = a.iterations;
+      if (!a.ok) {
+        // Cut back: follow the goal in load increments from the last good state, halving the
+        // increment after a failure and doubling it after a success, down to kSmallestIncrement.
+        good.restore(st);
+        ramp.capture(m, st, good.lambda);
+        double reached = 0, inc = 0.5;
+        while (reached < 1) {
+          ramp.apply(st, reached + inc);
+          a = converge(m, st, g, r, before, after);
+          iters += a.iterations;
+          ++r.load_increments;
+          if (a.ok) {
+            reached += inc;
+            good.save(st);
+            inc = std::min(2 * inc, 1 - reached);
+            continue;
+          }
+          good.restore(st);
+          inc /= 2;
+          if (inc < kSmallestIncrement) break;
         }
-        if (k == sol.max_iterations) break;
-        effector_positions(m, st, before);
-        st.lambda_prev = st.lambda;
-        q = linearized_step(m, st, false);
-        effector_positions(m, st, after);
-        double dl = 0;
-        for (std::size_t i = 0; i < st.lambda.size(); ++i) dl += std::pow(st.lambda[i] - st.lambda_prev[i], 2);
-        d_lambda = std::sqrt(dl);
-        d_effector = max_change(before, after);
-        ++iters;
-        ++r.iterations;
+        if (reached < 1) {
+          // out of reach: the last good state, at the targets it holds, is the answer
+          ramp.apply(st, reached);
+          a.it = evaluate(m, st, true);
+          r.diverged = true;
+          r.diverged_goal = g;
+          r.load_fraction = reached;
+          r.divergence = a.failure;
+        }
       }
-      r.qp_feasible &= q.solved;
-      ConstraintSample s = sample(m, st, g, iters, it.relative, done, q);
+      r.qp_feasible &= a.q.solved;
+      ConstraintSample s = sample(m, st, g, iters, a.it.relative, a.ok, a.q);
+      if (r.diverged) {
+        s.goals = ramp.goal_to;
+        s.converged = a.it.relative <= sol.tolerance;
+      }
       r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
       r.samples.push_back(std::move(s));
-      r.norms = it.norms;
-      r.residual = it.relative;
-      if (!done) {
-        r.converged = r.completed = false;
-        r.status = "did not converge in " + std::to_string(sol.max_iterations) + " iterations for goal " +
-                   std::to_string(g) + " (relative residual " + std::to_string(it.relative) + ", lambda change " +
-                   std::to_string(d_lambda) + ", effector change " + std::to_string(d_effector) + ")";
+      r.norms = a.it.norms;
+      r.residual = a.it.relative;
+      if (r.diverged) {
+        r.converged = false;
         break;
       }
     }
@@ -231,7 +364,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
-  if (r.status.empty()) {
+  if (r.diverged) {
+    r.status = "diverged";
+  } else if (r.status.empty()) {
     r.status = m.scene.mode == StaticMode::Steps ? "steps completed" : "converged";
     if (!r.qp_feasible) r.status += "; a QP was infeasible: least-violation answer";
     if (!r.goals_reached) r.status += "; goal not reached: closest point within the actuator limits";

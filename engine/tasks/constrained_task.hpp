@@ -42,9 +42,20 @@ struct ConstrainedResult : StaticResult {
   };
   std::vector<IterationRecord> iteration_history;  ///< converged mode: one record per iteration
   std::vector<double> w;    ///< k x k compliance at the last step (column-major)
+  // A goal whose iterations fail (a SolveError, or no convergence in solver.maxIterations) is
+  // followed in load increments cut back down to 1/1024 of the goal; when even that fails the
+  // run stops at the last good state: diverged, status "diverged", completed (an answer exists),
+  // not converged. Steps mode stops at the step before the one that failed.
+  bool diverged = false;
+  int diverged_goal = -1;     ///< the goal (converged) or step (steps) that could not be followed
+  double load_fraction = 1;   ///< converged: the fraction of that goal's change of targets reached;
+                              ///< steps: the fraction of the steps taken
+  std::string divergence;     ///< why the last attempt failed
+  int load_increments = 0;    ///< converged: load increments tried after a goal's first attempt failed
 };
 
-/// Runs the scene's forward or inverse task from the State's current displacement.
+/// Runs the scene's forward or inverse task from the State's current displacement. A solve that
+/// fails on the way is not an exception: see ConstrainedResult::diverged.
 ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer = {});
 
 /// Kinematic Jacobian W_ea W_aa^-1 (3.21) from the last compliance: n_effector_rows x n_actuators,

@@ -99,7 +99,7 @@ void expect_no_allocation(const char* name, LinearSolverKind kind, PcgPreconditi
   step();  // warm up: first factorization and solve size their workspaces
   step();
   const Counts c = count_step(step);
-  std::printf("%s (%d tets): operator new %ld, malloc/calloc/realloc %ld (CHOLMOD, OpenBLAS, TBB)\n", name,
+  std::printf("%s (%d tets): operator new %ld, malloc/calloc/realloc %ld (libraries: Eigen GEMM blocks over 128 KiB, CHOLMOD, TBB)\n", name,
               m->n_tets, c.news, c.mallocs);
   ::testing::Test::RecordProperty(std::string(name) + "_library_mallocs", std::to_string(c.mallocs));
   EXPECT_EQ(c.news, 0) << name;

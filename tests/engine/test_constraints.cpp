@@ -207,6 +207,59 @@ TEST(Constraints, ComplianceMatchesDenseResponse) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(w).eigenvalues().minCoeff(), -1e-12 * w.norm());
 }
 
+// Reference: the cable tension curvature added to the tangent (solver.cableStiffness) is
+// -d(H^T lambda)/dx: central finite differences (h = 1e-6) of the cable's H^T column times
+// lambda, at a random deformed state, to 1e-6 relative; it is positive semi-definite, and its
+// entries between the nodes of consecutive cable points exist only with the option.
+TEST(Constraints, CableCurvatureMatchesFiniteDifferencesOfH) {
+  const auto dir = test::temp_dir("cable-curvature");
+  const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});
+  SceneDef s = full_scene(stl);
+  s.task = TaskKind::Forward;
+  const auto off = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
+  s.solver.cable_stiffness = true;
+  const auto m = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
+  EXPECT_GT(m->pattern.nnz(), off->pattern.nnz());
+  EXPECT_TRUE(off->cable_slots.empty());
+  State st = m->make_state();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> du(-0.02, 0.02);
+  for (int32_t i = 0; i < m->n_free; ++i) st.u[m->free_dofs[i]] = du(rng);
+  const double tension = 2.5;
+  std::vector<double> lambda(m->constraints.n_actuators(), 0.0);
+  lambda[0] = tension;
+  std::fill(st.values.begin(), st.values.end(), 0.0);
+  add_cable_curvature(*m, st.u.data(), lambda.data(), st.values.data());
+  const int n = m->n_free, k = m->constraints.n_rows(), row = m->constraints.actuator_row(0);
+  Eigen::MatrixXd kc = Eigen::MatrixXd::Zero(n, n);
+  for (int c = 0; c < n; ++c)
+    for (int p = m->pattern.colptr[c]; p < m->pattern.colptr[c + 1]; ++p)
+      kc(m->pattern.rowind[p], c) = kc(c, m->pattern.rowind[p]) = st.values[p];
+  std::vector<double> d(k), meas(k), hp(std::size_t(n) * k), hm(hp.size());
+  const double h = 1e-6;
+  double max_err = 0, max_ref = 0;
+  for (int j = 0; j < n; ++j) {
+    std::vector<double> up = st.u, um = st.u;
+    up[m->free_dofs[j]] += h;
+    um[m->free_dofs[j]] -= h;
+    evaluate_constraints(*m, up.data(), d.data(), meas.data(), hp.data());
+    evaluate_constraints(*m, um.data(), d.data(), meas.data(), hm.data());
+    for (int i = 0; i < n; ++i) {
+      const double fd = -tension * (hp[std::size_t(row) * n + i] - hm[std::size_t(row) * n + i]) / (2 * h);
+      max_err = std::max(max_err, std::abs(fd - kc(i, j)));
+      max_ref = std::max(max_ref, std::abs(fd));
+    }
+  }
+  EXPECT_GT(max_ref, 0);
+  EXPECT_LT(max_err, 1e-6 * max_ref);
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(kc).eigenvalues().minCoeff(), -1e-12 * kc.norm());
+  // a pushing cable is left out (the tangent stays definite)
+  lambda[0] = -1;
+  std::fill(st.values.begin(), st.values.end(), 0.0);
+  add_cable_curvature(*m, st.u.data(), lambda.data(), st.values.data());
+  EXPECT_TRUE(std::all_of(st.values.begin(), st.values.end(), [](double v) { return v == 0.0; }));
+}
+
 TEST(Constraints, BadConstraintsAreClearErrors) {
   const auto dir = test::temp_dir("cavity-bad");
   const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});

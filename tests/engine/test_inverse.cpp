@@ -176,3 +176,27 @@ TEST(Forward, LargeAgainstPolarOnTheFinger) {
   EXPECT_GT(diff, 1e-3 * travel);
   EXPECT_LT(diff, 0.10 * travel);
 }
+
+// solver.cableStiffness adds lambda d2L/dx2 to the tangent: it changes the path, not the answer.
+// Second method on the SoftRobots.Inverse Finger test: with and without it, every goal's
+// tension agrees to 1e-9 relative and the tip to 1e-9 mm (both converge to a relative residual
+// of 1e-10 and a tension change of 1e-10).
+TEST(Inverse, CableStiffnessChangesThePathNotTheAnswer) {
+  SceneDef s = finger_inverse();
+  s.solver.cable_stiffness = false;
+  const TaskRun without = run(s);
+  s.solver.cable_stiffness = true;
+  const TaskRun with = run(s);
+  ASSERT_TRUE(without.result.converged && with.result.converged) << with.result.status;
+  EXPECT_TRUE(with.model->cable_stiffness);
+  EXPECT_GT(with.model->pattern.nnz(), without.model->pattern.nnz());
+  ASSERT_EQ(with.result.samples.size(), without.result.samples.size());
+  for (std::size_t g = 0; g < with.result.samples.size(); ++g) {
+    const ConstraintSample& a = without.result.samples[g];
+    const ConstraintSample& b = with.result.samples[g];
+    EXPECT_NEAR(b.lambda[0], a.lambda[0], 1e-9 * a.lambda[0]) << "goal " << g;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.effector[0][k], a.effector[0][k], 1e-9) << "goal " << g;
+  }
+  RecordProperty("iterations_without", std::to_string(without.result.iterations));
+  RecordProperty("iterations_with", std::to_string(with.result.iterations));
+}

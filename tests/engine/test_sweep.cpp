@@ -184,3 +184,284 @@ TEST(Sweep, TwoMpiRanksWriteTheOneProcessFile) {
   EXPECT_EQ(read(two / "results.csv"), read(one / "results.csv"));
   for (const auto& e : fs::directory_iterator(two)) EXPECT_NE(e.path().extension(), ".part") << e.path();
 }
+
+namespace {
+
+// The Finger reachability scene with a smaller grid, next to its mesh.
+std::string reach_scene(const std::string& tag, const std::string& sweep) {
+  std::ifstream in(test::source_path("scenes/finger/reachability.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text = text.substr(0, text.find("sweep:")) + sweep;
+  const fs::path dir = test::temp_dir(tag);
+  fs::copy_file(test::source_path("scenes/finger/finger.vtk"), dir / "finger.vtk");
+  return test::write_text(dir / "scene.yaml", text);
+}
+
+std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
+  std::vector<std::vector<std::string>> out;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cols;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cols.push_back(c);
+    out.push_back(cols);
+  }
+  return out;
+}
+
+int col(const std::vector<std::string>& header, const std::string& name) {
+  const auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : int(it - header.begin());
+}
+
+const char* kReach = "sweep:\n  kind: reachability\n  chainLength: 4\n  inputs:\n    - {target: tip.y, range: [-10, 60], count: 8}\n";
+
+}  // namespace
+
+// Reachability through the inverse model. References: a reachable target is met to the goal
+// tolerance of the inverse task (1e-6 of the body size, about 1e-4 mm; asserted below 1e-5 mm
+// relative to the finger's ~110 mm), an unreachable one comes back flagged with the limit that
+// stops it, and every row equals a cold single inverse run with that goal (1e-6 mm, 1e-6 relative
+// on the tension).
+TEST(Reachability, TargetsThroughTheInverseModel) {
+  const std::string scene = reach_scene("reach", kReach);
+  const fs::path out = test::temp_dir("reach-out");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + out.string() + " -q"), 0);
+  const auto rows = csv_rows(out / "results.csv");
+  ASSERT_EQ(rows.size(), 9u);
+  const auto& h = rows[0];
+  const int target = col(h, "tip.y.target"), y = col(h, "tip.y"), err = col(h, "tip.error"), act = col(h, "cable.active"),
+            reached = col(h, "reached"), lambda = col(h, "cable.lambda"), delta = col(h, "cable.delta");
+  ASSERT_TRUE(target > 0 && y > 0 && err > 0 && act > 0 && reached > 0 && lambda > 0 && delta > 0);
+  const SceneDef s = load_scene(scene);
+  int n_reached = 0, n_slack = 0, n_stroke = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const double t = std::stod(r[target]), e = std::stod(r[err]);
+    EXPECT_NEAR(e, std::abs(std::stod(r[y]) - t), 1e-9);
+    if (r[reached] == "1") {
+      ++n_reached;
+      EXPECT_LT(e, 1e-5);
+      EXPECT_EQ(r[act], "0");
+    } else {
+      EXPECT_GT(e, 1e-3);
+      EXPECT_NE(r[act], "0");  // an active limit explains it
+      if (r[act] == "-1") {
+        ++n_slack;
+        EXPECT_EQ(std::stod(r[lambda]), 0.0);
+      }
+      if (r[act] == "2") {
+        ++n_stroke;
+        EXPECT_NEAR(std::stod(r[delta]), 15.0, 1e-5);
+      }
+    }
+    // second method: a single cold inverse run with this goal
+    SceneDef single = s;
+    single.sweep = {};
+    single.effectors[0].goal[1] = t;
+    auto m = build_model(single);
+    State st = m->make_state();
+    const ConstrainedResult cr = solve_constrained(*m, st);
+    EXPECT_NEAR(cr.samples.back().effector[0][1], std::stod(r[y]), 1e-6) << "target " << t;
+    EXPECT_NEAR(cr.samples.back().lambda[0], std::stod(r[lambda]), 1e-6 * std::max(1.0, std::abs(cr.samples.back().lambda[0])));
+  }
+  EXPECT_GE(n_reached, 2);
+  EXPECT_GE(n_slack, 1);   // targets below the sagging rest tip: the cable would have to push
+  EXPECT_GE(n_stroke, 1);  // targets above what 15 mm of stroke gives
+  const std::string meta = read(out / "sweep.json");
+  EXPECT_NE(meta.find("\"kind\": \"reachability\""), std::string::npos);
+  EXPECT_NE(meta.find("\"cold_check\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "reachability_xy.svg"));
+}
+
+TEST(Reachability, BadDefinitionsAreClearErrors) {
+  auto expect_error = [](const std::string& sweep, const std::string& message) {
+    try {
+      load_scene(reach_scene("reach-bad", sweep));
+      ADD_FAILURE() << "accepted: " << sweep;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("scene.yaml:"), std::string::npos) << e.what();
+    }
+  };
+  expect_error("sweep:\n  kind: reachability\n  inputs:\n    - {target: tip.x, range: [0, 1], count: 3}\n", "does not control x");
+  expect_error("sweep:\n  kind: reachability\n  inputs:\n    - {target: hand.y, range: [0, 1], count: 3}\n", "no effector is named 'hand'");
+  expect_error("sweep:\n  kind: reachability\n  inputs:\n    - {target: tip.y, range: [1, 1], count: 3}\n", "the range is empty");
+  expect_error("sweep:\n  kind: reachability\n  sampling: sobol\n  inputs:\n    - {target: tip.y, range: [0, 1]}\n", "need `samples`");
+  expect_error("sweep:\n  kind: workspace\n  inputs:\n    - {actuator: cable, range: [0, 1], count: 3}\n", "runs the forward task");
+}
+
+namespace {
+
+const char* kDesign =
+    "sweep:\n  kind: design\n  coldCheck: 0\n  inputs:\n    - {parameter: material.youngModulus, values: [12000, 18000, 24000]}\n"
+    "  load: {actuator: cable, values: [0, 3, 6, 9]}\n";
+
+}  // namespace
+
+// Material-only designs share the base Model's symbolic factorization: with_material keeps the
+// pointer, and a 3-design sweep runs exactly one symbolic analysis (counted, not assumed).
+TEST(DesignSweep, MaterialOnlyReusesTheSymbolicFactorization) {
+  const SceneDef s = load_scene(small_sweep_scene("design-share", kDesign));
+  auto base = build_model(s);
+  MaterialDef mat = s.material;
+  mat.young = 30000;
+  const long before = symbolic_analysis_count();
+  auto soft = with_material(*base, mat);
+  EXPECT_EQ(symbolic_analysis_count(), before);
+  EXPECT_EQ(soft->symbolic.get(), base->symbolic.get());
+  EXPECT_EQ(soft->lambda[0] / base->lambda[0], 30000.0 / 18000.0);
+  const fs::path out = test::temp_dir("design-share-out");
+  const long start = symbolic_analysis_count();
+  run_sweep(s.path, out.string(), false);
+  EXPECT_EQ(symbolic_analysis_count() - start, 1);
+}
+
+// Second method: each design's rows equal single forward runs with that modulus and imposed
+// stroke (1e-6 mm on the tip); designs.csv has one row per design, the curves one path each.
+TEST(DesignSweep, RowsEqualSingleRunsAndCurvesAreDrawn) {
+  const std::string scene = small_sweep_scene("design-single", kDesign);
+  const fs::path out = test::temp_dir("design-single-out");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + out.string() + " -q"), 0);
+  const auto rows = csv_rows(out / "results.csv");
+  ASSERT_EQ(rows.size(), 13u);
+  const auto& h = rows[0];
+  const int e = col(h, "material.youngModulus"), load = col(h, "cable.input"), ty = col(h, "tip.y"), dy = col(h, "tip.dy");
+  ASSERT_TRUE(e > 0 && load > 0 && ty > 0 && dy > 0);
+  EXPECT_EQ(h[1], "design");
+  const SceneDef s = load_scene(scene);
+  for (int i : {4, 7, 12}) {
+    SceneDef single = s;
+    single.sweep = {};
+    single.material.young = std::stod(rows[i][e]);
+    single.actuators[0].value = std::stod(rows[i][load]);
+    auto m = build_model(single);
+    State st = m->make_state();
+    const ConstrainedResult r = solve_constrained(*m, st);
+    ASSERT_TRUE(r.converged);
+    EXPECT_NEAR(r.samples.back().effector[0][1], std::stod(rows[i][ty]), 1e-6) << i;
+    EXPECT_NEAR(std::stod(rows[i][dy]), std::stod(rows[i][ty]) - 7.5, 1e-9);
+  }
+  const auto designs = csv_rows(out / "designs.csv");
+  ASSERT_EQ(designs.size(), 4u);
+  const std::string svg = read(out / "design_tip_displacement.svg");
+  std::size_t paths = 0;
+  for (std::size_t p = svg.find("class=\"series\""); p != std::string::npos; p = svg.find("class=\"series\"", p + 1)) ++paths;
+  EXPECT_EQ(paths, 3u);
+  EXPECT_NE(svg.find("youngModulus=12000"), std::string::npos);  // legend
+}
+
+// A coarse bellows: geometry changes rebuild the Model (one analysis per geometry), pressure
+// lengthens every design, the design goal is named, and a killed design sweep resumes to the
+// same file.
+TEST(DesignSweep, BellowsGeometryAndResume) {
+  const fs::path dir = test::temp_dir("design-bellows");
+  const std::string scene = test::write_text(dir / "design.yaml",
+      "units: mm-kg-s\n"
+      "mesh: {generator: bellows, outerRadius: 10, wallThickness: 1.5, folds: 2, foldDepth: 3, foldPitch: 6, capThickness: 2, meshSize: 2.5}\n"
+      "material: {youngModulus: 1000, poissonRatio: 0.45}\n"
+      "fixed:\n  - box: [-100, -100, -1.0e-6, 100, 100, 1.0e-6]\n"
+      "actuators:\n  - {name: chamber, type: cavity, surfaceRegion: cavity, valueType: pressure, value: 0}\n"
+      "task: forward\nsolver: {linear: cholmod, tolerance: 1.0e-7, maxIterations: 100}\n"
+      "lambdaTolerance: 1.0e-7\neffectorTolerance: 1.0e-7\n"
+      "sweep:\n  kind: design\n  coldCheck: 1\n  inputs:\n    - {parameter: mesh.wallThickness, values: [1.25, 1.5]}\n"
+      "    - {parameter: material.youngModulus, values: [1000, 2000]}\n"
+      "  load: {actuator: chamber, values: [0, 10, 20]}\n  target: {metric: elongation, value: 0.02, load: 15}\n");
+  const fs::path whole = test::temp_dir("design-bellows-whole"), killed = test::temp_dir("design-bellows-killed");
+  const long start = symbolic_analysis_count();
+  run_sweep(scene, whole.string(), false);
+  EXPECT_EQ(symbolic_analysis_count() - start, 2);  // two geometries, the moduli share each one's analysis
+  const auto rows = csv_rows(whole / "results.csv");
+  ASSERT_EQ(rows.size(), 13u);
+  const int el = col(rows[0], "elongation"), conv = col(rows[0], "converged");
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i][conv], "1") << i;
+    if ((i - 1) % 3 > 0) {
+      EXPECT_GT(std::stod(rows[i][el]), 0) << i;
+    }
+  }
+  const auto designs = csv_rows(whole / "designs.csv");
+  ASSERT_EQ(designs.size(), 5u);
+  EXPECT_EQ(std::count_if(designs.begin() + 1, designs.end(), [&](const auto& r) { return r.back() == "1"; }), 1);
+  const std::string meta = read(whole / "sweep.json");
+  EXPECT_NE(meta.find("\"best_design\""), std::string::npos);
+  // stiffer walls and material lengthen less: the softest design extends the most
+  EXPECT_GT(std::stod(designs[1][col(designs[0], "elongation_at_max_load")]),
+            std::stod(designs[4][col(designs[0], "elongation_at_max_load")]));
+  setenv("TENDRIL_TEST_KILL_AFTER_CHAINS", "1", 1);
+  EXPECT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q -j 1"), 137);
+  unsetenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q"), 0);
+  const auto a = csv_rows(killed / "results.csv"), b = csv_rows(whole / "results.csv");
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].size(), b[i].size());
+    for (std::size_t k = 0; k < a[i].size(); ++k) {
+      if (i == 0 || k < 2) {
+        EXPECT_EQ(a[i][k], b[i][k]);
+        continue;
+      }
+      const double x = std::stod(a[i][k]), y = std::stod(b[i][k]);
+      if (a[0][k] == "residual" || a[0][k] == "iterations") continue;
+      EXPECT_NEAR(x, y, 1e-6 * std::max(1.0, std::abs(y))) << a[0][k] << " row " << i;
+    }
+  }
+  EXPECT_NE(read(killed / "sweep.json").find("\"computed_last_run\": 9"), std::string::npos);
+}
+
+TEST(DesignSweep, BadDefinitionsAreClearErrors) {
+  auto expect_error = [](const std::string& sweep, const std::string& message) {
+    try {
+      load_scene(small_sweep_scene("design-bad", sweep));
+      ADD_FAILURE() << "accepted: " << sweep;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  };
+  const std::string load = "  load: {actuator: cable, values: [0, 3]}\n";
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, values: []}\n" + load, "the list of values is empty");
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, range: [5, 5], count: 2}\n" + load, "the range is empty");
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: material.poissonRatio, values: [0.3, 0.5]}\n" + load, "must lie in (-1, 0.5)");
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: mesh.folds, values: [2]}\n" + load, "need a generated mesh");
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, values: [1000]}\n", "needs load");
+  expect_error("sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, values: [1000]}\n"
+               "  load: {actuator: cable, values: [0, 30]}\n", "leaves the actuator's limits");
+  // a geometry value outside the generator's range names the sweep input
+  const fs::path dir = test::temp_dir("design-bad-geo");
+  const std::string scene = test::write_text(dir / "d.yaml",
+      "mesh: {generator: bellows, folds: 2}\nmaterial: {youngModulus: 1000, poissonRatio: 0.45}\n"
+      "fixed:\n  - box: [-100, -100, -1.0e-6, 100, 100, 1.0e-6]\n"
+      "actuators:\n  - {name: chamber, type: cavity, surfaceRegion: cavity, valueType: pressure, value: 0}\n"
+      "task: forward\n"
+      "sweep:\n  kind: design\n  inputs:\n    - {parameter: mesh.wallThickness, values: [1, 7]}\n"
+      "  load: {actuator: chamber, values: [0, 5]}\n");
+  try {
+    load_scene(scene);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("d.yaml:11: sweep.inputs[0]: mesh.wallThickness: 7 is outside its valid range"), std::string::npos) << e.what();
+  }
+}
+
+// A 2-rank sweep killed (each rank dies after its first chain) and restarted with 2 ranks ends
+// with the one-process file: part files are read back, nothing lost or duplicated.
+TEST(Sweep, TwoMpiRanksResumeAfterAKill) {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "mpirun not installed";
+  const std::string scene = small_sweep_scene("sweep-mpi-resume", kSweep);
+  const fs::path one = test::temp_dir("sweep-mpi-resume-1"), two = test::temp_dir("sweep-mpi-resume-2");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + one.string() + " -q"), 0);
+  const std::string mpi = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 120 mpirun -n 2 --oversubscribe ";
+  const std::string cmd = mpi + std::string(TENDRIL_CLI) + " sweep " + scene + " --out " + two.string() + " -q -j 1 > " +
+                          (two / "log.txt").string() + " 2>&1";
+  setenv("TENDRIL_TEST_KILL_AFTER_CHAINS", "1", 1);
+  const int killed = std::system(cmd.c_str());
+  unsetenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
+  EXPECT_FALSE(WIFEXITED(killed) && WEXITSTATUS(killed) == 0);
+  bool parts = false;
+  for (const auto& e : fs::directory_iterator(two)) parts |= e.path().extension() == ".part";
+  if (!parts) GTEST_SKIP() << "tendril built without MPI (no part files)";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read(two / "log.txt");
+  EXPECT_EQ(read(two / "results.csv"), read(one / "results.csv"));
+  for (const auto& e : fs::directory_iterator(two)) EXPECT_NE(e.path().extension(), ".part") << e.path();
+}

@@ -64,7 +64,10 @@ TEST_F(MalformedInput, Msh) {
   EXPECT_EQ(error(replace(good, "$Elements\n5", "$Elements\n6")), ":24: bad integer '$EndElements' for element id");
   EXPECT_EQ(error(replace(good, "2.2 0 8", "3.0 0 8")), ":2: unsupported .msh format version 3.0 (supported: 2.2, 4.1)");
   EXPECT_EQ(error(replace(good, "$EndNodes", "$EndNode")), ":16: expected $EndNodes (section $Nodes began on line 9), found '$EndNode'");
-  EXPECT_EQ(error(replace(good, "$EndPhysicalNames", "")), ":4: missing $EndPhysicalNames");
+  // $PhysicalNames is read (surface group names): its end is checked like $Nodes'
+  EXPECT_EQ(error(replace(good, "$EndPhysicalNames", "")),
+            ":9: expected $EndPhysicalNames (section $PhysicalNames began on line 4), found '$Nodes'");
+  EXPECT_EQ(error(replace(good, "$PhysicalNames\n2", "$PhysicalNames\n3")), ":8: bad integer '$EndPhysicalNames' for physical dimension");
   std::string no_tets = replace(replace(good, "4 4 2 7 1 10 20 30 40\n", "4 2 2 5 1 10 20 30\n"), "5 4 3 9 2 0 20 30 40 7\n", "5 15 2 0 7 7\n");
   EXPECT_EQ(error(no_tets), ": the mesh has no 4-node tetrahedra");
   std::string v41 = small("two_tets_v41.msh");

@@ -21,11 +21,47 @@ TEST(SmallFiles, Msh22NonContiguousIdsAndMixedElements) {
   TetMesh m = read_tet_mesh(data_path("two_tets_v22.msh"));
   expect_two_tets(m, {7, 9});  // first tag = physical group
   EXPECT_EQ(m.source, data_path("two_tets_v22.msh"));
+  // the triangle (10 20 30) of physical group 5 "skin" is kept; the line and the point are not;
+  // the volume name "body" is not a surface group
+  EXPECT_EQ(m.triangles, (std::vector<std::int32_t>{0, 1, 2}));
+  EXPECT_EQ(m.triangle_region, (std::vector<std::int32_t>{5}));
+  ASSERT_EQ(m.surface_groups.size(), 1u);
+  EXPECT_EQ(m.surface_groups[0].tag, 5);
+  EXPECT_EQ(m.surface_groups[0].name, "skin");
 }
 
 TEST(SmallFiles, Msh41EntitiesGivePhysicalTags) {
   // Volume 1 has physical 7, volume 2 none (0); block 3 carries parametric coordinates.
-  expect_two_tets(read_tet_mesh(data_path("two_tets_v41.msh")), {7, 0});
+  const TetMesh m = read_tet_mesh(data_path("two_tets_v41.msh"));
+  expect_two_tets(m, {7, 0});
+  // surface entity 1 is in physical group 5 (no $PhysicalNames: unnamed)
+  EXPECT_EQ(m.triangles, (std::vector<std::int32_t>{0, 1, 2}));
+  EXPECT_EQ(m.triangle_region, (std::vector<std::int32_t>{5}));
+  ASSERT_EQ(m.surface_groups.size(), 1u);
+  EXPECT_EQ(m.surface_groups[0].tag, 5);
+  EXPECT_EQ(m.surface_groups[0].name, "");
+}
+
+// Triangles: physical tag 0 (no group) is dropped, a named group without triangles is listed,
+// names may hold spaces, and a triangle naming a missing node is an error naming its line.
+TEST(SmallFiles, Msh22SurfaceGroups) {
+  const std::string head =
+      "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n3\n2 3 \"inner wall\"\n2 4 \"empty\"\n3 1 \"v\"\n"
+      "$EndPhysicalNames\n$Nodes\n4\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n$EndNodes\n$Elements\n4\n"
+      "1 4 2 1 1 1 2 3 4\n2 2 2 3 1 1 3 2\n3 2 2 0 1 1 2 4\n";
+  const auto dir = test::temp_dir("msh-surfaces");
+  const TetMesh m = read_tet_mesh(test::write_text(dir / "a.msh", head + "4 2 2 3 1 1 2 4\n$EndElements\n"));
+  EXPECT_EQ(m.triangles, (std::vector<std::int32_t>{0, 2, 1, 0, 1, 3}));
+  EXPECT_EQ(m.triangle_region, (std::vector<std::int32_t>{3, 3}));
+  ASSERT_EQ(m.surface_groups.size(), 2u);
+  EXPECT_EQ(m.surface_groups[0].tag, 3);
+  EXPECT_EQ(m.surface_groups[0].name, "inner wall");
+  EXPECT_EQ(m.surface_groups[1].tag, 4);
+  EXPECT_EQ(m.surface_groups[1].name, "empty");
+  const std::string bad = test::write_text(dir / "b.msh", head + "4 2 2 3 1 1 2 9\n$EndElements\n");
+  const std::string msg = test::input_error([&] { read_tet_mesh(bad); });
+  EXPECT_EQ(msg.rfind(bad + ":22:", 0), 0u) << msg;
+  EXPECT_NE(msg.find("references node 9"), std::string::npos) << msg;
 }
 
 TEST(SmallFiles, VtkLegacy51WithFieldData) {

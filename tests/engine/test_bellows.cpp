@@ -1,0 +1,140 @@
+// The bellows generator: the mesh against the analytic solid of revolution, the chamber as a
+// closed surface enclosing the analytic chamber volume, the end-face node groups, parameter
+// ranges as clear errors, and the inflated actuator against Clapeyron's energy identity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/error.hpp"
+#include "engine/mesh_gen/bellows_mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "kernels/constraint_geometry.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+BellowsParams coarse() {
+  BellowsParams p;
+  p.outer_radius = 10;
+  p.wall_thickness = 1.5;
+  p.folds = 2;
+  p.fold_depth = 3;
+  p.fold_pitch = 6;
+  p.cap_thickness = 2;
+  p.mesh_size = 2.0;
+  return p;
+}
+
+// Volume of revolution of r(z) linear on [z0, z1] from r0 to r1 (a frustum).
+double frustum(double r0, double r1, double len) { return kPi * len * (r0 * r0 + r0 * r1 + r1 * r1) / 3; }
+
+double tet_volume(const TetMesh& m, std::size_t e) {
+  const int32_t* v = &m.tets[4 * e];
+  double a[3], b[3], c[3];
+  for (int k = 0; k < 3; ++k) {
+    a[k] = m.nodes[3 * v[1] + k] - m.nodes[3 * v[0] + k];
+    b[k] = m.nodes[3 * v[2] + k] - m.nodes[3 * v[0] + k];
+    c[k] = m.nodes[3 * v[3] + k] - m.nodes[3 * v[0] + k];
+  }
+  return std::abs(a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+}
+
+}  // namespace
+
+// Reference: Pappus / frustum volumes of the profile polygon. The mesh's faceted circles lose
+// about (2 pi / N)^2 / 6 of the area for N segments on a circle (N >= 20 here): 2 % tolerance.
+TEST(BellowsMesh, VolumesMatchTheSolidOfRevolution) {
+  const BellowsParams p = coarse();
+  const BellowsMesh b = bellows_mesh(p);
+  const double R = p.outer_radius, rv = R - p.fold_depth, h = p.wall_offset(), c = p.cap_thickness, L = p.length();
+  double outer = 2 * kPi * rv * rv * c, chamber = 0;
+  for (int k = 0; k < p.folds; ++k) {
+    outer += 2 * frustum(rv, R, p.fold_pitch / 2);
+    chamber += 2 * frustum(rv - h, R - h, p.fold_pitch / 2);
+  }
+  double solid = 0;
+  for (std::size_t e = 0; e < b.mesh.n_tets(); ++e) solid += tet_volume(b.mesh, e);
+  EXPECT_NEAR(solid / (outer - chamber), 1.0, 0.02);
+  // the chamber surface is closed and encloses the chamber's volume
+  const TriSurface& s = b.cavity;
+  EXPECT_EQ(kernels::check_closed_surface(s.triangles.data(), int(s.n_triangles()), int(s.n_vertices())), "");
+  std::vector<double> grad(s.vertices.size());
+  const double v = std::abs(kernels::surface_volume(s.vertices.data(), int(s.n_vertices()), s.triangles.data(),
+                                                    int(s.n_triangles()), grad.data()));
+  EXPECT_NEAR(v / chamber, 1.0, 0.02);
+  // the same triangles as the physical group "cavity" of the mesh
+  EXPECT_EQ(b.mesh.n_triangles(), s.n_triangles());
+  ASSERT_EQ(b.mesh.surface_groups.size(), 1u);
+  EXPECT_EQ(b.mesh.surface_groups[0].name, "cavity");
+  // end faces
+  EXPECT_DOUBLE_EQ(b.length, L);
+  EXPECT_GT(b.base_nodes.size(), 10u);
+  EXPECT_GT(b.tip_nodes.size(), 10u);
+  for (int32_t n : b.base_nodes) EXPECT_EQ(b.mesh.nodes[3 * n + 2], 0.0);
+  for (int32_t n : b.tip_nodes) EXPECT_NEAR(b.mesh.nodes[3 * n + 2], L, 1e-9 * L);
+}
+
+TEST(BellowsMesh, ParametersOutsideTheirRangesAreClearErrors) {
+  auto expect_error = [](BellowsParams p, const std::string& field) {
+    try {
+      bellows_mesh(p, "scene.yaml:3: mesh");
+      ADD_FAILURE() << "accepted " << field;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("scene.yaml:3: mesh." + field + ":"), std::string::npos) << e.what();
+    }
+  };
+  BellowsParams p = coarse();
+  p.wall_thickness = 4;  // above outerRadius / 4
+  expect_error(p, "wallThickness");
+  p = coarse();
+  p.folds = 0;
+  expect_error(p, "folds");
+  p = coarse();
+  p.fold_depth = 8;  // the chamber would close at the valleys
+  expect_error(p, "foldDepth");
+  p = coarse();
+  p.mesh_size = 10;
+  expect_error(p, "meshSize");
+  p = coarse();
+  EXPECT_NE(set_bellows_parameter(p, "folds", 2.5), "");
+  EXPECT_NE(set_bellows_parameter(p, "radius", 1), "");
+  // through a scene: file, line and field
+  const auto dir = test::temp_dir("bellows-bad");
+  const std::string scene = test::write_text(dir / "s.yaml",
+      "mesh:\n  generator: bellows\n  folds: 3\n  wallThickness: 9\nmaterial: {youngModulus: 1000, poissonRatio: 0.45}\n"
+      "fixed:\n  - box: [-100, -100, -1.0e-6, 100, 100, 1.0e-6]\n");
+  try {
+    load_scene(scene);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.yaml:4: mesh.wallThickness:"), std::string::npos) << e.what();
+  }
+}
+
+// Clapeyron: in the linear regime (p / E = 1e-5) the elastic energy of the inflated actuator
+// equals half the work of the pressure, E_el = p dV / 2, within 0.5 %; the chamber lengthens.
+TEST(BellowsMesh, InflationObeysClapeyron) {
+  const auto dir = test::temp_dir("bellows-clapeyron");
+  const std::string scene = test::write_text(dir / "s.yaml",
+      "mesh: {generator: bellows, outerRadius: 10, wallThickness: 1.5, folds: 2, foldDepth: 3, foldPitch: 6, "
+      "capThickness: 2, meshSize: 2.0}\n"
+      "material: {youngModulus: 1000, poissonRatio: 0.45}\n"
+      "fixed:\n  - box: [-100, -100, -1.0e-6, 100, 100, 1.0e-6]\n"
+      "actuators:\n  - {name: chamber, type: cavity, surfaceRegion: cavity, valueType: pressure, value: 0.01}\n"
+      "effectors:\n  - {name: tip, point: [0, 0, 15]}\n"
+      "task: forward\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 50}\n");
+  auto m = build_model(load_scene(scene));
+  State st = m->make_state();
+  const ConstrainedResult r = solve_constrained(*m, st);
+  ASSERT_TRUE(r.converged) << r.status;
+  const double p = 0.01, dv = r.samples.back().delta[0];
+  EXPECT_GT(dv, 0);
+  EXPECT_NEAR(r.energy / (0.5 * p * dv), 1.0, 5e-3);
+  EXPECT_GT(r.samples.back().effector[0][2], 15.0);  // the free end moves up
+}

@@ -1,0 +1,134 @@
+// The real-time mode (solver.refactorDrift): steps mode that refactors the tangent only after
+// the element rotations drifted, against the exact steps mode (refactor every step) as the
+// reference.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+struct Trajectory {
+  ConstrainedResult result;
+  int64_t refactorizations = 0;
+};
+
+Trajectory run(SceneDef s, double drift, double pcg_tolerance = 0) {
+  s.mode = StaticMode::Steps;
+  s.solver.refactor_drift = drift;
+  s.solver.refactor_pcg_tolerance = pcg_tolerance;
+  auto model = build_model(s);
+  State st = model->make_state();
+  Trajectory t;
+  t.result = solve_constrained(*model, st);
+  t.refactorizations = st.refactorizations;
+  return t;
+}
+
+// Largest effector distance between two trajectories, and the reference's travel from its
+// first step.
+std::pair<double, double> effector_error(const ConstrainedResult& a, const ConstrainedResult& ref) {
+  double error = 0, travel = 0;
+  for (std::size_t k = 0; k < std::min(a.samples.size(), ref.samples.size()); ++k)
+    for (std::size_t e = 0; e < ref.samples[k].effector.size(); ++e) {
+      double d = 0, t = 0;
+      for (int c = 0; c < 3; ++c) {
+        d += std::pow(a.samples[k].effector[e][c] - ref.samples[k].effector[e][c], 2);
+        t += std::pow(ref.samples[k].effector[e][c] - ref.samples.front().effector[e][c], 2);
+      }
+      error = std::max(error, std::sqrt(d));
+      travel = std::max(travel, std::sqrt(t));
+    }
+  return {error, travel};
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+SceneDef diamond() {
+  SceneDef s = load_scene(test::source_path("scenes/diamond/diamond.yaml"));
+  s.steps_per_goal = 40;
+  return s;
+}
+
+}  // namespace
+
+// A drift bound below any rotation change refactors whenever anything moved: the trajectory is
+// the exact mode's (to round-off), with the same number of steps.
+TEST(RealTime, TinyDriftIsTheExactMode) {
+  SceneDef s = load_scene(test::source_path("scenes/finger/inverse-test.yaml"));
+  s.steps_per_goal = 20;
+  const Trajectory exact = run(s, 0), rt = run(s, 1e-14);
+  ASSERT_TRUE(exact.result.completed && rt.result.completed);
+  ASSERT_EQ(exact.result.samples.size(), rt.result.samples.size());
+  EXPECT_LT(effector_error(rt.result, exact.result).first, 1e-9);  // mm, on a ~100 mm finger
+  EXPECT_EQ(exact.refactorizations, int64_t(exact.result.samples.size()));
+}
+
+// Reference: the exact steps mode. On the Diamond trajectory (two goals, 40 steps each) a
+// 0.05 rad drift bound refactors in under a quarter of the steps and the tip stays within 1e-3
+// of its travel of the exact tip at every step (measured: 3e-4 at 0.1 rad, bench_inverse_step),
+// also when the stale free motion is refined by PCG (the correction still uses the stale factor).
+TEST(RealTime, StaleFactorTracksTheExactMode) {
+  const SceneDef s = diamond();
+  const Trajectory exact = run(s, 0), rt = run(s, 0.05), refined = run(s, 0.05, 1e-8);
+  ASSERT_TRUE(exact.result.completed && rt.result.completed && refined.result.completed);
+  const int steps = int(exact.result.samples.size());
+  ASSERT_EQ(steps, 80);
+  EXPECT_LT(rt.refactorizations, steps / 4);
+  const auto [error, travel] = effector_error(rt.result, exact.result);
+  EXPECT_GT(travel, 1.0);  // mm: the tip does move
+  EXPECT_LT(error, 1e-3 * travel);
+  EXPECT_LT(effector_error(refined.result, exact.result).first, 1e-3 * travel);
+  RecordProperty("error_of_travel", std::to_string(error / travel));
+  RecordProperty("refactorizations", std::to_string(rt.refactorizations));
+  // one linearization per step leaves a residual in both modes; the stale factor's is of the
+  // same order as the exact mode's (measured 1.8e-3 relative in both)
+  RecordProperty("residual_stale", std::to_string(rt.result.residual));
+  EXPECT_LT(rt.result.residual, 10 * exact.result.residual + 1e-8);
+}
+
+// refactorDrift needs mode steps and the direct solver, and is an angle in [0, pi).
+TEST(RealTime, BadDriftSettingsAreClearErrors) {
+  const std::string base = read_text(test::source_path("scenes/diamond/diamond.yaml"));
+  const std::string dir = test::temp_dir("realtime-bad").string();
+  std::filesystem::copy_file(test::source_path("scenes/diamond/diamond.vtk"), dir + "/diamond.vtk",
+                             std::filesystem::copy_options::overwrite_existing);
+  auto scene_with = [&](const std::string& solver, const std::string& mode) {
+    std::string text = base;
+    const auto at = text.find("solver: {");
+    text = text.substr(0, at) + "solver: " + solver + "\n" + text.substr(text.find('\n', at) + 1);
+    const auto m = text.find("mode: converged");
+    text.replace(m, std::string("mode: converged").size(), "mode: " + mode);
+    return test::write_text(dir + "/scene.yaml", text);
+  };
+  EXPECT_THROW(
+      {
+        try {
+          load_scene(scene_with("{linear: cholmod, refactorDrift: 0.05}", "converged"));
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("refactorDrift"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      InputError);
+  EXPECT_THROW(load_scene(scene_with("{linear: cholmod, refactorDrift: -1}", "steps")), InputError);
+  EXPECT_THROW(load_scene(scene_with("{linear: cholmod, refactorDrift: 4}", "steps")), InputError);
+  EXPECT_NO_THROW(load_scene(scene_with("{linear: cholmod, refactorDrift: 0.05}", "steps")));
+}
