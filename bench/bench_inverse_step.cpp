@@ -112,16 +112,10 @@ void stage_counters(benchmark::State& bs, const step::StageTimes& t, double n, d
   bs.counters["other"] = (seconds - staged) * ms;  // row evaluation in evaluate/sample, bookkeeping
 }
 
-// The full step: solve_constrained in mode steps, from rest, per iteration.
-void BM_Step(benchmark::State& bs, StepCase c) {
-  const std::shared_ptr<const Model> model = step_model(c, c.steps_per_goal);
-  const Model& m = *model;
-  State st = m.make_state();
-  reset(st);
-  tendril::solve_constrained(m, st);  // warm-up: sizes every buffer, CHOLMOD workspace, QP solver
-  st.times = {};
+// Runs the trajectory from rest once per benchmark iteration; returns the steps run (0 after an
+// error) and adds the thread CPU seconds spent to `seconds`.
+int64_t timed_runs(benchmark::State& bs, const Model& m, State& st, double& seconds) {
   int64_t total_steps = 0;
-  double seconds = 0;
   for (auto _ : bs) {
     bs.PauseTiming();
     reset(st);
@@ -133,9 +127,22 @@ void BM_Step(benchmark::State& bs, StepCase c) {
     total_steps += r.iterations;
     if (!r.completed) {
       bs.SkipWithError(("run did not complete: " + r.status).c_str());
-      break;
+      return 0;
     }
   }
+  return total_steps;
+}
+
+// The full step: solve_constrained in mode steps, from rest, per iteration.
+void BM_Step(benchmark::State& bs, StepCase c) {
+  const std::shared_ptr<const Model> model = step_model(c, c.steps_per_goal);
+  const Model& m = *model;
+  State st = m.make_state();
+  reset(st);
+  tendril::solve_constrained(m, st);  // warm-up: sizes every buffer, CHOLMOD workspace, QP solver
+  st.times = {};
+  double seconds = 0;
+  const int64_t total_steps = timed_runs(bs, m, st, seconds);
   if (total_steps == 0) return;
   const double n = double(total_steps);
   const step::StageTimes& t = st.times;
@@ -199,7 +206,7 @@ void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
   const Model& m = *model;
   State st = m.make_state();
   reset(st);
-  ConstrainedResult r = tendril::solve_constrained(m, st);  // warm-up
+  const ConstrainedResult r = tendril::solve_constrained(m, st);  // warm-up
   double error = 0, travel = 0;
   for (std::size_t k = 0; k < r.samples.size() && k < exact.samples.size(); ++k)
     for (std::size_t e = 0; e < r.samples[k].effector.size(); ++e) {
@@ -214,21 +221,8 @@ void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
     }
   st.times = {};
   st.refactorizations = 0;
-  int64_t total_steps = 0;
   double seconds = 0;
-  for (auto _ : bs) {
-    bs.PauseTiming();
-    reset(st);
-    bs.ResumeTiming();
-    const auto t0 = Clock::now();
-    r = tendril::solve_constrained(m, st);
-    seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-    total_steps += r.iterations;
-    if (!r.completed) {
-      bs.SkipWithError(("run did not complete: " + r.status).c_str());
-      break;
-    }
-  }
+  const int64_t total_steps = timed_runs(bs, m, st, seconds);
   if (total_steps == 0) return;
   const double n = double(total_steps);
   bs.counters["steps_per_s"] = n / seconds;
