@@ -1,49 +1,52 @@
 # CBHA-like trunk, inverse task: the six chamber pressures (0..100 kPa = 0..1 bar) that move the tip
 # centre sideways (x, y controlled; z free) through three goals.
 units: mm-kg-s
-mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 1177 nodes, 4588 tets
-# Effective material of the printed bellows (see README): soft bays E 200 kPa, nu 0.3; the stiff rings
-# (region 3, the ribs of the bellows) E 5 MPa. Density of polyamide, 1.1 g/cm^3.
-material: {youngModulus: 200, poissonRatio: 0.3, massDensity: 1.1e-6}
+mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 1582 nodes, 4918 tets
+# Effective material (see README): soft bays of the tube walls E 600 kPa, nu 0.3; the stiff rings
+# (region 3, the folds of the bellows) and the plates (region 4) E 10 MPa. Density of polyamide, 1.1 g/cm^3.
+material: {youngModulus: 600, poissonRatio: 0.3, massDensity: 1.1e-6}
 materials:
-  - {region: 3, youngModulus: 5000}
+  - {region: 3, youngModulus: 10000}
+  - {region: 4, youngModulus: 10000}
 gravity: [0, 0, -9810]        # along -z: the trunk stands upright on its clamped base
 fixed:
   - box: [-51, -51, -0.01, 51, 51, 0.01]   # the base face z = 0
 formulation: corotational
 method: polar
 actuators:
-  - {name: chamber_1a, type: cavity, surface: chamber_1a.stl, minPressure: 0, maxPressure: 100}
-  - {name: chamber_1b, type: cavity, surface: chamber_1b.stl, minPressure: 0, maxPressure: 100}
-  - {name: chamber_1c, type: cavity, surface: chamber_1c.stl, minPressure: 0, maxPressure: 100}
-  - {name: chamber_2a, type: cavity, surface: chamber_2a.stl, minPressure: 0, maxPressure: 100}
-  - {name: chamber_2b, type: cavity, surface: chamber_2b.stl, minPressure: 0, maxPressure: 100}
-  - {name: chamber_2c, type: cavity, surface: chamber_2c.stl, minPressure: 0, maxPressure: 100}
+  - {name: chamber_1a, type: cavity, surfaceRegion: chamber_1a, minPressure: 0, maxPressure: 100}
+  - {name: chamber_1b, type: cavity, surfaceRegion: chamber_1b, minPressure: 0, maxPressure: 100}
+  - {name: chamber_1c, type: cavity, surfaceRegion: chamber_1c, minPressure: 0, maxPressure: 100}
+  - {name: chamber_2a, type: cavity, surfaceRegion: chamber_2a, minPressure: 0, maxPressure: 100}
+  - {name: chamber_2b, type: cavity, surfaceRegion: chamber_2b, minPressure: 0, maxPressure: 100}
+  - {name: chamber_2c, type: cavity, surfaceRegion: chamber_2c, minPressure: 0, maxPressure: 100}
+# string sensors: 11 points along the middle of each tube's outer wall (radius d + rc + t/2 from the
+# axis, at the tube's angle), from the section's base (in the plate) to its top (in the plate)
 sensors:
   - name: length_1a
     type: length
-    points: [[47, 0, 0], [46.5, 0, 10.3], [46, 0, 20.6], [45.5, 0, 30.9], [45, 0, 41.2], [44.5, 0, 51.5], [44, 0, 61.8], [43.5, 0, 72.1], [43, 0, 82.4], [42.5, 0, 92.7], [42, 0, 103]]
+    points: [[42, 0, 0], [42, 0, 10.3], [42, 0, 20.6], [42, 0, 30.9], [42, 0, 41.2], [42, 0, 51.5], [42, 0, 61.8], [42, 0, 72.1], [42, 0, 82.4], [42, 0, 92.7], [42, 0, 103]]
   - name: length_1b
     type: length
-    points: [[-23.5, 40.7, 0], [-23.25, 40.27, 10.3], [-23, 39.84, 20.6], [-22.75, 39.4, 30.9], [-22.5, 38.97, 41.2], [-22.25, 38.54, 51.5], [-22, 38.11, 61.8], [-21.75, 37.67, 72.1], [-21.5, 37.24, 82.4], [-21.25, 36.81, 92.7], [-21, 36.37, 103]]
+    points: [[-21, 36.37, 0], [-21, 36.37, 10.3], [-21, 36.37, 20.6], [-21, 36.37, 30.9], [-21, 36.37, 41.2], [-21, 36.37, 51.5], [-21, 36.37, 61.8], [-21, 36.37, 72.1], [-21, 36.37, 82.4], [-21, 36.37, 92.7], [-21, 36.37, 103]]
   - name: length_1c
     type: length
-    points: [[-23.5, -40.7, 0], [-23.25, -40.27, 10.3], [-23, -39.84, 20.6], [-22.75, -39.4, 30.9], [-22.5, -38.97, 41.2], [-22.25, -38.54, 51.5], [-22, -38.11, 61.8], [-21.75, -37.67, 72.1], [-21.5, -37.24, 82.4], [-21.25, -36.81, 92.7], [-21, -36.37, 103]]
+    points: [[-21, -36.37, 0], [-21, -36.37, 10.3], [-21, -36.37, 20.6], [-21, -36.37, 30.9], [-21, -36.37, 41.2], [-21, -36.37, 51.5], [-21, -36.37, 61.8], [-21, -36.37, 72.1], [-21, -36.37, 82.4], [-21, -36.37, 92.7], [-21, -36.37, 103]]
   - name: length_2a
     type: length
-    points: [[42, 0, 103], [41.5, 0, 113.3], [41, 0, 123.6], [40.5, 0, 133.9], [40, 0, 144.2], [39.5, 0, 154.5], [39, 0, 164.8], [38.5, 0, 175.1], [38, 0, 185.4], [37.5, 0, 195.7], [37, 0, 206]]
+    points: [[36.75, 0, 103], [36.75, 0, 113.3], [36.75, 0, 123.6], [36.75, 0, 133.9], [36.75, 0, 144.2], [36.75, 0, 154.5], [36.75, 0, 164.8], [36.75, 0, 175.1], [36.75, 0, 185.4], [36.75, 0, 195.7], [36.75, 0, 206]]
   - name: length_2b
     type: length
-    points: [[-21, 36.37, 103], [-20.75, 35.94, 113.3], [-20.5, 35.51, 123.6], [-20.25, 35.07, 133.9], [-20, 34.64, 144.2], [-19.75, 34.21, 154.5], [-19.5, 33.77, 164.8], [-19.25, 33.34, 175.1], [-19, 32.91, 185.4], [-18.75, 32.48, 195.7], [-18.5, 32.04, 206]]
+    points: [[-18.37, 31.83, 103], [-18.37, 31.83, 113.3], [-18.37, 31.83, 123.6], [-18.37, 31.83, 133.9], [-18.37, 31.83, 144.2], [-18.37, 31.83, 154.5], [-18.37, 31.83, 164.8], [-18.37, 31.83, 175.1], [-18.37, 31.83, 185.4], [-18.37, 31.83, 195.7], [-18.37, 31.83, 206]]
   - name: length_2c
     type: length
-    points: [[-21, -36.37, 103], [-20.75, -35.94, 113.3], [-20.5, -35.51, 123.6], [-20.25, -35.07, 133.9], [-20, -34.64, 144.2], [-19.75, -34.21, 154.5], [-19.5, -33.77, 164.8], [-19.25, -33.34, 175.1], [-19, -32.91, 185.4], [-18.75, -32.48, 195.7], [-18.5, -32.04, 206]]
+    points: [[-18.38, -31.83, 103], [-18.38, -31.83, 113.3], [-18.38, -31.83, 123.6], [-18.38, -31.83, 133.9], [-18.38, -31.83, 144.2], [-18.38, -31.83, 154.5], [-18.38, -31.83, 164.8], [-18.38, -31.83, 175.1], [-18.38, -31.83, 185.4], [-18.38, -31.83, 195.7], [-18.38, -31.83, 206]]
 effectors:
   - name: tip
-    point: [0, 0, 206]          # a mesh node (node 63) at the centre of the tip face
+    point: [0, 0, 206]          # a mesh node at the centre of the tip plate
     useDirections: [1, 1, 0]
-    # rest: about (0.8, 0.6, 204.7) under the weight; 10 mm, then 20 mm towards -x, then 10 mm back and 15 mm towards +y
-    trajectory: [[-10, 0, 206], [-20, 0, 206], [-10, 15, 206]]
+    # rest: about (0, 0, 206); 25 mm, then 50 mm towards -x, then 25 mm back and 25 mm towards +y
+    trajectory: [[-25, 0, 206], [-50, 0, 206], [-25, 25, 206]]
 epsilon: 1.0e-3
 task: inverse
 mode: converged
