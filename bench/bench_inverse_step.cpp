@@ -129,6 +129,9 @@ int64_t timed_runs(benchmark::State& bs, const Model& m, State& st, double& seco
       bs.SkipWithError(("run did not complete: " + r.status).c_str());
       return 0;
     }
+    // the relative force residual after the last step: near 1 means the trajectory diverged
+    // (one linearization per step with lambda_a = 0 in the free motion; see the closing note)
+    bs.counters["final_residual"] = r.residual;
   }
   return total_steps;
 }

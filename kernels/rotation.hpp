@@ -22,12 +22,14 @@ Eigen::Matrix3d edge_frame(const Eigen::Matrix<double, 3, 4>& x);
 /// per axis, no calls).
 inline Eigen::Matrix3d large_rotation(const Eigen::Matrix<double, 3, 4>& x,
                                       const Eigen::Matrix3d& rest_frame_t) {
+  // ez is along a x b whether or not a is normalized first: the two square roots are independent
   double ex0 = x(0, 1) - x(0, 0), ex1 = x(1, 1) - x(1, 0), ex2 = x(2, 1) - x(2, 0);
   const double b0 = x(0, 2) - x(0, 0), b1 = x(1, 2) - x(1, 0), b2 = x(2, 2) - x(2, 0);
-  const double sx = 1.0 / std::sqrt(ex0 * ex0 + ex1 * ex1 + ex2 * ex2);
-  ex0 *= sx, ex1 *= sx, ex2 *= sx;
   double ez0 = ex1 * b2 - ex2 * b1, ez1 = ex2 * b0 - ex0 * b2, ez2 = ex0 * b1 - ex1 * b0;
-  const double sz = 1.0 / std::sqrt(ez0 * ez0 + ez1 * ez1 + ez2 * ez2);
+  const double nx = std::sqrt(ex0 * ex0 + ex1 * ex1 + ex2 * ex2);
+  const double nz = std::sqrt(ez0 * ez0 + ez1 * ez1 + ez2 * ez2);
+  const double sx = 1.0 / nx, sz = 1.0 / nz;
+  ex0 *= sx, ex1 *= sx, ex2 *= sx;
   ez0 *= sz, ez1 *= sz, ez2 *= sz;
   const double ey0 = ez1 * ex2 - ez2 * ex1, ey1 = ez2 * ex0 - ez0 * ex2, ey2 = ez0 * ex1 - ez1 * ex0;
   Eigen::Matrix3d frame;
