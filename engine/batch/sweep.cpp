@@ -139,10 +139,10 @@ std::string constraint_columns(const SceneDef& s) {
 
 void add_constraint_values(std::string& s, const ConstraintSample& last) {
   for (const auto& e : last.effector)
-    for (double v : e) s += "," + fmt_num(v);
+    for (double v : e) (s += ',') += fmt_num(v);
   for (std::size_t i = 0; i < last.lambda.size(); ++i)
-    s += "," + fmt_num(last.lambda[i]) + "," + fmt_num(last.delta[i]) + "," + fmt_num(last.measure[i]);
-  for (double v : last.sensor) s += "," + fmt_num(v);
+    for (double v : {last.lambda[i], last.delta[i], last.measure[i]}) (s += ',') += fmt_num(v);
+  for (double v : last.sensor) (s += ',') += fmt_num(v);
 }
 
 void add_tail(std::string& s, const BatchResult& r) {
@@ -229,7 +229,7 @@ Plan workspace_plan(const SceneDef& scene) {
       std::vector<Row> rows;
       for (const BatchResult& r : rs) {
         std::string s = std::to_string(r.id);
-        for (double v : (*samples)[r.id]) s += "," + fmt_num(v);
+        for (double v : (*samples)[r.id]) (s += ',') += fmt_num(v);
         add_constraint_values(s, r.last);
         add_tail(s, r);
         rows.push_back(std::move(s));
@@ -285,16 +285,16 @@ Plan reachability_plan(const SceneDef& scene) {
       std::vector<Row> rows;
       for (const BatchResult& r : rs) {
         std::string s = std::to_string(r.id);
-        for (double v : (*samples)[r.id]) s += "," + fmt_num(v);
+        for (double v : (*samples)[r.id]) (s += ',') += fmt_num(v);
         add_constraint_values(s, r.last);
         for (std::size_t e = 0; e < c.effectors.size(); ++e) {
           double d2 = 0;
           for (int a = 0; a < 3; ++a)
             if (c.effectors[e].def.use[a]) d2 += std::pow(r.last.effector[e][a] - req->goals[r.id][e][a], 2);
-          s += "," + fmt_num(std::sqrt(d2));
+          (s += ',') += fmt_num(std::sqrt(d2));
         }
         for (int i = 0; i < c.n_actuators(); ++i)
-          s += "," + std::to_string(step::actuator_is_unknown(*model, i) ? active_code(c.actuators[i], r.last.lambda[i], r.last.delta[i]) : 0);
+          (s += ',') += std::to_string(step::actuator_is_unknown(*model, i) ? active_code(c.actuators[i], r.last.lambda[i], r.last.delta[i]) : 0);
         s += r.goals_reached && r.converged ? ",1" : ",0";
         add_tail(s, r);
         rows.push_back(std::move(s));
@@ -468,10 +468,10 @@ Plan design_plan(const SceneDef& scene) {
           std::vector<Row> rows;
           for (const BatchResult& r : rs) {
             std::string s = std::to_string(r.id) + "," + std::to_string(d);
-            for (double v : grid->designs[d]) s += "," + fmt_num(v);
-            s += "," + fmt_num(scene_copy->sweep.loads[r.id % nl]);
+            for (double v : grid->designs[d]) (s += ',') += fmt_num(v);
+            (s += ',') += fmt_num(scene_copy->sweep.loads[r.id % nl]);
             add_constraint_values(s, r.last);
-            for (std::size_t e = 0; e < 5; ++e) s += "," + fmt_num(e < r.extra.size() ? r.extra[e] : NAN);
+            for (std::size_t e = 0; e < 5; ++e) (s += ',') += fmt_num(e < r.extra.size() ? r.extra[e] : NAN);
             add_tail(s, r);
             rows.push_back(std::move(s));
           }
@@ -562,7 +562,7 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
   }
   for (auto& [d, cv] : curves) {
     csv += std::to_string(d);
-    for (double v : cv.params) csv += "," + fmt_num(v);
+    for (double v : cv.params) (csv += ',') += fmt_num(v);
     std::size_t imax = std::max_element(cv.load.begin(), cv.load.end()) - cv.load.begin();
     const double compliance = cv.load.size() >= 2 && cv.load[1] != cv.load[0] ? (cv.disp[1] - cv.disp[0]) / (cv.load[1] - cv.load[0]) : NAN;
     std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
@@ -599,7 +599,8 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
       const std::string& n = w.inputs[i].name;
       char b[64];
       std::snprintf(b, sizeof b, "%s=%g", n.substr(n.find('.') + 1).c_str(), cv.params[i]);
-      l += (l.empty() ? "" : " ") + std::string(b);
+      if (!l.empty()) l += ' ';
+      l += b;
     }
     return l;
   };

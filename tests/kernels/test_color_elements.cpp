@@ -37,6 +37,8 @@ TEST(ColorElements, ColorsShareNoNode) {
           }
       }
     }
-    if (block == 1) EXPECT_GT(c.n_colors(), 64);  // random connectivity needs many colors
+    if (block == 1) {
+      EXPECT_GT(c.n_colors(), 64);  // random connectivity needs many colors
+    }
   }
 }
