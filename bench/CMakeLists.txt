@@ -7,3 +7,8 @@ foreach(src ${srcs})
   target_compile_definitions(${name} PRIVATE TENDRIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(${name} PRIVATE -O3)
 endforeach()
+# bench_batch times separate `tendril run` processes against the batch
+if(TARGET bench_batch AND TARGET tendril_cli)
+  add_dependencies(bench_batch tendril_cli)
+  target_compile_definitions(bench_batch PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
+endif()

@@ -106,7 +106,7 @@ void BM_SingleCold(benchmark::State& bs) {
 
 // N separate processes, one `tendril run` each (the Finger workspace scene at one value).
 void BM_SeparateProcesses(benchmark::State& bs) {
-  const std::string tendril = std::filesystem::path(TENDRIL_SOURCE_DIR) / "build" / "tendril";
+  const std::string tendril = TENDRIL_CLI;  // the CLI built with this benchmark
   const std::string bin = std::getenv("TENDRIL_BIN") ? std::getenv("TENDRIL_BIN") : tendril;
   const int n = 20;
   for (auto _ : bs)
