@@ -1,13 +1,15 @@
 # CBHA-like trunk, forward task: chamber 1a (section 1, at +x) and chamber 2a (section 2, at +x) at
 # 50 kPa (0.5 bar), ramped 10 kPa a goal; both sections bend away from the chambers, towards -x.
 units: mm-kg-s
-mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 1582 nodes, 4918 tets
-# Effective material (see README): soft bays of the tube walls E 600 kPa, nu 0.3; the stiff rings
-# (region 3, the folds of the bellows) and the plates (region 4) E 10 MPa. Density of polyamide, 1.1 g/cm^3.
-material: {youngModulus: 600, poissonRatio: 0.3, massDensity: 1.1e-6}
+mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 2073 nodes, 6362 tets
+# Effective material (see README): soft bays of the tube walls E 450 kPa (section 1, region 1) and 650 kPa
+# (section 2, region 2), nu 0.1 (a bellows' folds barely couple axial and hoop strain); the stiff rings
+# (region 3, the folds of the bellows) and the plates (region 4) E 10 MPa, nu 0.3. Density of polyamide, 1.1 g/cm^3.
+material: {youngModulus: 450, poissonRatio: 0.1, massDensity: 1.1e-6}
 materials:
-  - {region: 3, youngModulus: 10000}
-  - {region: 4, youngModulus: 10000}
+  - {region: 2, youngModulus: 650}
+  - {region: 3, youngModulus: 10000, poissonRatio: 0.3}
+  - {region: 4, youngModulus: 10000, poissonRatio: 0.3}
 gravity: [0, 0, -9810]        # along -z: the trunk stands upright on its clamped base
 fixed:
   - box: [-51, -51, -0.01, 51, 51, 0.01]   # the base face z = 0

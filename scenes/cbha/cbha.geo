@@ -14,8 +14,8 @@ cap = 8;                     // plate thickness at the base, the tip and each si
 // tubes: chamber (bore) radius, wall thickness, offset of the tube axis from the trunk axis
 DefineConstant[ rc1 = 15, t1 = 4, d1 = 25 ];     // section 1: outer reach 44 (plate radius 45.4 at z 95)
 DefineConstant[ rc2 = 13, t2 = 3.5, d2 = 22 ];   // section 2: outer reach 38.5 (plate radius 40.4 at z 198)
-DefineConstant[ nr = 3, hr = 8 ];                // stiff rings per tube and their height
-DefineConstant[ lc = 16, lcmin = 8 ];         // mesh size (max, min)
+DefineConstant[ nr = 5, hr = 8 ];                // stiff rings per tube and their height
+DefineConstant[ lc = 24, lcmin = 12 ];        // mesh size (max, min)
 
 // plates
 Cone(1) = {0, 0, 0, 0, 0, cap, R0, R0 - (R0 - R1) * cap / L};

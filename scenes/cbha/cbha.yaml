@@ -1,13 +1,15 @@
 # CBHA-like trunk, inverse task: the six chamber pressures (0..100 kPa = 0..1 bar) that move the tip
 # centre sideways (x, y controlled; z free) through three goals.
 units: mm-kg-s
-mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 1582 nodes, 4918 tets
-# Effective material (see README): soft bays of the tube walls E 600 kPa, nu 0.3; the stiff rings
-# (region 3, the folds of the bellows) and the plates (region 4) E 10 MPa. Density of polyamide, 1.1 g/cm^3.
-material: {youngModulus: 600, poissonRatio: 0.3, massDensity: 1.1e-6}
+mesh: cbha.msh                # gmsh 2.2 from cbha.geo: 2073 nodes, 6362 tets
+# Effective material (see README): soft bays of the tube walls E 450 kPa (section 1, region 1) and 650 kPa
+# (section 2, region 2), nu 0.1 (a bellows' folds barely couple axial and hoop strain); the stiff rings
+# (region 3, the folds of the bellows) and the plates (region 4) E 10 MPa, nu 0.3. Density of polyamide, 1.1 g/cm^3.
+material: {youngModulus: 450, poissonRatio: 0.1, massDensity: 1.1e-6}
 materials:
-  - {region: 3, youngModulus: 10000}
-  - {region: 4, youngModulus: 10000}
+  - {region: 2, youngModulus: 650}
+  - {region: 3, youngModulus: 10000, poissonRatio: 0.3}
+  - {region: 4, youngModulus: 10000, poissonRatio: 0.3}
 gravity: [0, 0, -9810]        # along -z: the trunk stands upright on its clamped base
 fixed:
   - box: [-51, -51, -0.01, 51, 51, 0.01]   # the base face z = 0
@@ -45,8 +47,8 @@ effectors:
   - name: tip
     point: [0, 0, 206]          # a mesh node at the centre of the tip plate
     useDirections: [1, 1, 0]
-    # rest: about (0, 0, 206); 25 mm, then 50 mm towards -x, then 25 mm back and 25 mm towards +y
-    trajectory: [[-25, 0, 206], [-50, 0, 206], [-25, 25, 206]]
+    # rest: about (0, 0, 206); 30 mm, then 60 mm towards -x, then 30 mm back and 30 mm towards +y
+    trajectory: [[-30, 0, 206], [-60, 0, 206], [-30, 30, 206]]
 epsilon: 1.0e-3
 task: inverse
 mode: converged
