@@ -67,6 +67,10 @@ std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal, d
     s.mode = StaticMode::Steps;
     s.steps_per_goal = steps_per_goal;
     s.solver.refactor_drift = refactor_drift;
+    if (c.name == "cbha") {  // pneumatic: the steps scheme that tracks it (docs/scene-format.md)
+      s.free_motion_keeps_actuation = true;
+      for (auto& a : s.actuators) a.max_force_variation = 5;  // kPa per step
+    }
     m = build_model(s);
   }
   return m;

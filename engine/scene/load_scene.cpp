@@ -535,7 +535,7 @@ SceneDef load_scene(const std::string& path) {
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
-                 "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "stepsPerGoal",
+                 "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "stepsPerGoal", "freeMotionActuation",
                  "lambdaTolerance", "effectorTolerance", "sweep"});
 
   if (top.has("units")) s.units = top["units"].text();
@@ -638,6 +638,8 @@ SceneDef load_scene(const std::string& path) {
     s.steps_per_goal = top["stepsPerGoal"].integer();
     if (s.steps_per_goal < 1) top["stepsPerGoal"].fail("must be at least 1");
   }
+  if (top.has("freeMotionActuation"))
+    s.free_motion_keeps_actuation = top["freeMotionActuation"].choice({"zero", "previous"}) == "previous";
   if (top.has("lambdaTolerance")) s.lambda_tolerance = top["lambdaTolerance"].positive();
   if (top.has("effectorTolerance")) s.effector_tolerance = top["effectorTolerance"].positive();
   if (top.has("sweep")) parse_sweep(top["sweep"], s);

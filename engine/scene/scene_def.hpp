@@ -222,6 +222,9 @@ struct SceneDef {
   bool epsilon_trace_scaling = false; ///< the thesis's trace ratio (3.27) instead of SOFA's
   double barycentric_tolerance = 0.5; ///< points may lie outside down to barycentric -tolerance
   int steps_per_goal = 1;             ///< steps mode: steps spent on each trajectory entry
+  /// steps mode: the free motion keeps the previous step's actuator multipliers (and the QP
+  /// solves for their change) instead of lambda_a = 0 (`freeMotionActuation: previous | zero`)
+  bool free_motion_keeps_actuation = false;
   double lambda_tolerance = 1e-8;     ///< converged mode: relative change of lambda
   double effector_tolerance = 1e-9;   ///< converged mode: effector motion relative to the body size
   SweepDef sweep;                     ///< `tendril sweep`

@@ -268,6 +268,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
 
   if (m.scene.mode == StaticMode::Steps) {
     const int n_steps = goals * m.scene.steps_per_goal;
+    // freeMotionActuation: zero (the thesis and SOFA: lambda_a = 0 in the free motion) or
+    // previous (the last step's multipliers stay applied and the QP solves for their change)
+    const bool keep = m.scene.free_motion_keeps_actuation;
     Iterate it;
     GoodState good;
     for (int k = 0; k < n_steps; ++k) {
@@ -275,13 +278,13 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       good.save(st);
       try {
         // the evaluation that closed the previous step assembled this x already
-        it = k == 0 ? evaluate(m, st, false) : refresh(m, st, false);
+        it = k == 0 ? evaluate(m, st, keep) : refresh(m, st, keep);
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
         const step::QpOutcome q = linearized_step(m, st, true);
         r.qp_feasible &= q.solved;
         ++r.iterations;
-        const Iterate after_step = evaluate(m, st, false);
+        const Iterate after_step = evaluate(m, st, keep);
         ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
         r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
         r.samples.push_back(std::move(s));
