@@ -127,7 +127,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
       for (double v : p) num(v);
     for (std::size_t i = 0; i < s.lambda.size(); ++i) num(s.lambda[i]), num(s.delta[i]), num(s.measure[i]);
     for (double v : s.sensor) num(v);
-    out += "," + std::to_string(s.iterations);
+    (out += ',') += std::to_string(s.iterations);
     num(s.residual);
     out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "\n";
   }

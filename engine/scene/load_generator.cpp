@@ -9,7 +9,9 @@ namespace {
 
 std::string where(const std::string& file, const YAML::Node& n, const std::string& field) {
   const int line = n.Mark().line;
-  return file + (line >= 0 ? ":" + std::to_string(line + 1) : std::string()) + ": " + field;
+  std::string w = file;
+  if (line >= 0) (w += ':') += std::to_string(line + 1);
+  return w + ": " + field;
 }
 
 }  // namespace

@@ -25,7 +25,9 @@ struct Field {
 
   std::string where() const {
     const int line = node.Mark().line;
-    return *file + (line >= 0 ? ":" + std::to_string(line + 1) : std::string()) + ": " + path;
+    std::string w = *file;
+    if (line >= 0) (w += ':') += std::to_string(line + 1);
+    return w + ": " + path;
   }
   [[noreturn]] void fail(const std::string& what) const { throw InputError(where() + ": " + what); }
   bool has(const char* key) const { return node.IsMap() && node[key].IsDefined() && !node[key].IsNull(); }

@@ -358,7 +358,9 @@ TEST(Static, MaterialRegionsInSeries) {
     const double stress = d / (l / 2 / e + l / 2 / e2);
     EXPECT_NEAR(reaction_x(*m, st), -stress * w * w, 1e-9 * stress);
     for (int32_t n = 0; n < m->n_nodes; ++n)
-      if (std::abs(m->rest[3 * n] - l / 2) < 1e-9) EXPECT_NEAR(st.displacement(n, 0), stress / e * l / 2, 1e-9 * d);
+      if (std::abs(m->rest[3 * n] - l / 2) < 1e-9) {
+        EXPECT_NEAR(st.displacement(n, 0), stress / e * l / 2, 1e-9 * d);
+      }
   }
 }
 
