@@ -39,7 +39,28 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       b.last.sensor.assign(cs.sensors.size(), NAN);
     };
     bool failed = false;
+    // secant predictor along the chain: the two previous equilibria and their inputs
+    std::vector<double> u1, u2, l1, l2, in1, in2;
+    int converged_in_a_row = 0;
+    auto inputs_of = [&req](int s) {
+      std::vector<double> v = req.values.empty() ? std::vector<double>{} : req.values[s];
+      if (!req.goals.empty())
+        for (const auto& g : req.goals[s]) v.insert(v.end(), g.begin(), g.end());
+      return v;
+    };
     for (int s : req.chains[c]) {
+      const std::vector<double> in = inputs_of(s);
+      if (converged_in_a_row >= 2 && in.size() == in1.size()) {
+        // u = u1 + t (u1 - u2), t the step along the last input step (clamped to [0, 2])
+        double num = 0, den = 0;
+        for (std::size_t k = 0; k < in.size(); ++k) {
+          num += (in[k] - in1[k]) * (in1[k] - in2[k]);
+          den += (in1[k] - in2[k]) * (in1[k] - in2[k]);
+        }
+        const double t = den > 0 ? std::clamp(num / den, 0.0, 2.0) : 0.0;
+        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] = u1[i] + t * (u1[i] - u2[i]);
+        for (std::size_t i = 0; i < st.lambda.size(); ++i) st.lambda[i] = l1[i] + t * (l1[i] - l2[i]);
+      }
       if (failed && req.stop_chain_on_failure) {
         BatchResult b;
         b.id = s;
@@ -68,6 +89,13 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
         std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
       }
       failed |= !b.converged;
+      if (b.converged) {
+        u2.swap(u1), l2.swap(l1), in2.swap(in1);
+        u1 = st.u, l1 = st.lambda, in1 = in;
+        ++converged_in_a_row;
+      } else {
+        converged_in_a_row = 0;
+      }
       out.push_back(std::move(b));
     }
     if (on_chain) {
