@@ -27,10 +27,12 @@ struct Case {
   BatchRequest cold;     ///< one sample per chain: every sample from rest
 };
 
-// A forward workspace over each cable's stroke (displacement control), 200 samples.
-SceneDef workspace(const std::string& scene_file, double stroke) {
+// A forward workspace over each cable's stroke (displacement control), 200 samples; Newton's
+// method full (a factorization per iteration) or modified (kept factors).
+SceneDef workspace(const std::string& scene_file, double stroke, bool modified) {
   SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/" + scene_file);
   s.task = TaskKind::Forward;
+  s.solver.modified_newton = modified;
   s.solver.tolerance = 1e-8;
   s.lambda_tolerance = 1e-8;
   s.effector_tolerance = 1e-9;
@@ -53,14 +55,14 @@ SceneDef workspace(const std::string& scene_file, double stroke) {
   return s;
 }
 
-Case& get(const std::string& name) {
-  static std::map<std::string, Case> cache;
-  auto it = cache.find(name);
+Case& get(const std::string& name, bool modified) {
+  static std::map<std::pair<std::string, bool>, Case> cache;
+  auto it = cache.find({name, modified});
   if (it != cache.end()) return it->second;
-  SceneDef s = name == "finger"        ? workspace("scenes/finger/workspace.yaml", 15)
-               : name == "finger-fine" ? workspace("scenes/finger/workspace-fine.yaml", 15)
-               : name == "diamond"     ? workspace("scenes/diamond/diamond.yaml", 6)
-                                       : workspace("scenes/cbha/cbha-forward.yaml", 30);
+  SceneDef s = name == "finger"        ? workspace("scenes/finger/workspace.yaml", 15, modified)
+               : name == "finger-fine" ? workspace("scenes/finger/workspace-fine.yaml", 15, modified)
+               : name == "diamond"     ? workspace("scenes/diamond/diamond.yaml", 6, modified)
+                                       : workspace("scenes/cbha/cbha-forward.yaml", 30, modified);
   Case c;
   c.model = build_model(s);
   for (int i = 0; i < c.model->constraints.n_actuators(); ++i) c.chained.actuators.push_back(i);
@@ -69,7 +71,7 @@ Case& get(const std::string& name) {
   c.cold = c.chained;
   c.cold.chains.clear();
   for (std::size_t k = 0; k < c.cold.values.size(); ++k) c.cold.chains.push_back({int(k)});
-  return cache[name] = std::move(c);
+  return cache[{name, modified}] = std::move(c);
 }
 
 void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
@@ -83,19 +85,20 @@ void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
 
 const char* kNames[] = {"finger", "finger-fine", "diamond", "cbha"};
 
+// args: scene, threads, Newton (0 full, 1 modified)
 void BM_BatchWarm(benchmark::State& bs) {
-  Case& c = get(kNames[bs.range(0)]);
+  Case& c = get(kNames[bs.range(0)], bs.range(2) != 0);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(1));
   std::vector<BatchResult> r;
   for (auto _ : bs) r = run_batch(*c.model, c.chained);
   report(bs, r);
   bs.counters["threads"] = double(bs.range(1));
   bs.counters["tets"] = c.model->n_tets;
-  bs.SetLabel(kNames[bs.range(0)]);
+  bs.SetLabel(std::string(kNames[bs.range(0)]) + (bs.range(2) ? ", modified Newton" : ", full Newton"));
 }
 
 void BM_SingleCold(benchmark::State& bs) {
-  Case& c = get(kNames[bs.range(0)]);
+  Case& c = get(kNames[bs.range(0)], false);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
   std::vector<BatchResult> r;
   for (auto _ : bs) r = run_batch(*c.model, c.cold);
@@ -120,7 +123,7 @@ void BM_SeparateProcesses(benchmark::State& bs) {
 
 }  // namespace
 
-BENCHMARK(BM_BatchWarm)->ArgsProduct({{0, 1, 2, 3}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_BatchWarm)->ArgsProduct({{0, 1, 2, 3}, {1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_SingleCold)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_SeparateProcesses)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 

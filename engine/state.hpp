@@ -11,6 +11,7 @@
 #include "solvers/qp.hpp"
 
 #include <array>
+#include <cmath>
 
 namespace tendril {
 
@@ -34,6 +35,9 @@ struct State {
   bool refactor_due = true;          ///< the next factorize stage refactors (set by rotations)
   bool factor_fresh = false;         ///< the last factorize stage refactored
   int64_t refactorizations = 0;      ///< factorizations done by the factorize stage
+  bool hold_factor = false;          ///< modified Newton: factorize keeps the valid factor it has
+  double factor_contraction = INFINITY;  ///< modified Newton: residual ratio of the last iteration
+                                         ///< on the current factor (a new goal keeps it when small)
 
   // scratch, n_free each unless noted
   std::vector<double> residual;   ///< F_ext - F(x) on the free DOFs

@@ -1,4 +1,5 @@
 #include "engine/batch/batch.hpp"
+#include "engine/batch/chain_predictor.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -15,6 +16,7 @@
 
 namespace tendril {
 
+
 std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, const std::vector<char>& skip,
                                    const std::function<void(int, const std::vector<BatchResult>&)>& on_chain) {
   tbb::enumerable_thread_specific<State> states([&m] { return m.make_state(); });
@@ -27,6 +29,8 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
     // a chain starts from rest, whatever ran on this thread before: chains fix the results
     std::fill(st.u.begin(), st.u.end(), 0.0);
     std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
+    st.factor_valid = false;  // nor a factor kept from another chain (newton: modified)
+    st.factor_contraction = INFINITY;
     std::vector<BatchResult>& out = per_chain[c];
     const ConstraintSet& cs = m.constraints;
     auto not_run = [&cs](BatchResult& b) {  // a full row of NaN keeps results.csv rectangular
@@ -39,9 +43,8 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       b.last.sensor.assign(cs.sensors.size(), NAN);
     };
     bool failed = false;
-    // secant predictor along the chain: the two previous equilibria and their inputs
-    std::vector<double> u1, u2, l1, l2, in1, in2;
-    int converged_in_a_row = 0;
+    // predictor along the chain from the previous equilibria (newest first) and their inputs
+    ChainPredictor predictor;
     auto inputs_of = [&req](int s) {
       std::vector<double> v = req.values.empty() ? std::vector<double>{} : req.values[s];
       if (!req.goals.empty())
@@ -50,17 +53,7 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
     };
     for (int s : req.chains[c]) {
       const std::vector<double> in = inputs_of(s);
-      if (converged_in_a_row >= 2 && in.size() == in1.size()) {
-        // u = u1 + t (u1 - u2), t the step along the last input step (clamped to [0, 2])
-        double num = 0, den = 0;
-        for (std::size_t k = 0; k < in.size(); ++k) {
-          num += (in[k] - in1[k]) * (in1[k] - in2[k]);
-          den += (in1[k] - in2[k]) * (in1[k] - in2[k]);
-        }
-        const double t = den > 0 ? std::clamp(num / den, 0.0, 2.0) : 0.0;
-        for (std::size_t i = 0; i < st.u.size(); ++i) st.u[i] = u1[i] + t * (u1[i] - u2[i]);
-        for (std::size_t i = 0; i < st.lambda.size(); ++i) st.lambda[i] = l1[i] + t * (l1[i] - l2[i]);
-      }
+      predictor.predict(in, st.u, st.lambda);
       if (failed && req.stop_chain_on_failure) {
         BatchResult b;
         b.id = s;
@@ -89,13 +82,10 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
         std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
       }
       failed |= !b.converged;
-      if (b.converged) {
-        u2.swap(u1), l2.swap(l1), in2.swap(in1);
-        u1 = st.u, l1 = st.lambda, in1 = in;
-        ++converged_in_a_row;
-      } else {
-        converged_in_a_row = 0;
-      }
+      if (b.converged)
+        predictor.push(in, st.u, st.lambda);
+      else
+        predictor.clear();
       out.push_back(std::move(b));
     }
     if (on_chain) {

@@ -161,7 +161,7 @@ std::array<bool, 3> parse_axes(const Field& f) {
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
-               "refactorPcgTolerance"});
+               "refactorPcgTolerance", "newton"});
   if (f.has("linear")) s.linear = f["linear"].choice({"cholmod", "pcg"}) == "pcg" ? LinearSolverKind::Pcg : LinearSolverKind::Cholmod;
   if (f.has("tolerance")) s.tolerance = f["tolerance"].positive();
   if (f.has("incrementTolerance")) s.increment_tolerance = f["incrementTolerance"].positive();
@@ -191,6 +191,7 @@ void parse_solver(const Field& f, SolverDef& s) {
       f["refactorDrift"].fail("must be an angle in radians between 0 and pi (0: refactor every step)");
   }
   if (f.has("refactorPcgTolerance")) s.refactor_pcg_tolerance = f["refactorPcgTolerance"].positive();
+  if (f.has("newton")) s.modified_newton = f["newton"].choice({"full", "modified"}) == "modified";
 }
 
 std::vector<std::array<double, 3>> point_list(const Field& f) {
@@ -666,6 +667,15 @@ SceneDef load_scene(const std::string& path) {
     s.steps = top["steps"].integer();
     if (s.steps < 1) top["steps"].fail("must be at least 1");
   }
+  const bool newton_given = top.has("solver") && top["solver"].has("newton");
+  if (s.solver.modified_newton &&
+      (s.mode != StaticMode::Converged || s.solver.linear != LinearSolverKind::Cholmod || s.task == TaskKind::Static))
+    top["solver"]["newton"].fail("modified Newton needs mode: converged, solver.linear: cholmod and a forward, inverse "
+                                 "or forward_kinematics task");
+  // sweeps solve many nearby equilibria: kept factors by default there
+  if (!newton_given && s.sweep.present && s.mode == StaticMode::Converged &&
+      s.solver.linear == LinearSolverKind::Cholmod && s.task != TaskKind::Static)
+    s.solver.modified_newton = true;
   if (s.solver.refactor_drift > 0 && (s.mode != StaticMode::Steps || s.solver.linear != LinearSolverKind::Cholmod))
     top["solver"]["refactorDrift"].fail("the real-time mode needs mode: steps and solver.linear: cholmod");
   return s;

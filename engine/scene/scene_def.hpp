@@ -147,7 +147,16 @@ struct SolverDef {
   /// on the current (matrix-free) tangent, preconditioned by the stale factor, to this relative
   /// residual; 0: one solve with the stale factor.
   double refactor_pcg_tolerance = 0;
+  /// Converged mode, direct solver: `newton: modified` factorizes the tangent at the first
+  /// iteration of each goal (load increment, sweep sample) and keeps that factor for the later
+  /// iterations while each of them divides the residual by at least 1 / kModifiedNewtonContraction;
+  /// an iteration that contracts less refactors at the next. Same convergence test as `full`.
+  bool modified_newton = false;
 };
+
+/// Modified Newton keeps its factor while every iteration multiplies the relative residual by
+/// at most this.
+inline constexpr double kModifiedNewtonContraction = 0.35;
 
 /// One swept input over [lo, hi] (count grid points) or an explicit list of values.
 ///   workspace:    an actuator's imposed value (its valueType), `actuator: NAME`

@@ -136,6 +136,7 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
 void factorize(const Model& m, State& st) {
   st.factor_fresh = false;
   if (realtime(m) && !st.refactor_due && st.factor_valid) return;  // the stale factor serves
+  if (direct(m) && st.hold_factor && st.factor_valid) return;      // modified Newton keeps it
   ScopedTimer t{st.times.factorize, st.times.n_factorize};
   TENDRIL_CHECK(st.factor, "factorize called on a model without a Cholesky factor");
   ++st.refactorizations;

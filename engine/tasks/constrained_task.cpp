@@ -53,11 +53,12 @@ struct Iterate {
   bool qp_feasible = true;
 };
 
-// The force balance at the current x with all multipliers (and the free-motion right-hand side).
-Iterate evaluate(const Model& m, State& st, bool keep_unknown) {
-  step::rotations(m, st);
+// The force balance at the current x with all multipliers (and the free-motion right-hand side),
+// with the tangent unless `tangent` is false; `rotate` false reuses the rotations at this x.
+Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = true, bool rotate = true) {
+  if (rotate) step::rotations(m, st);
   Iterate it;
-  it.norms = step::internal_forces(m, st, true);
+  it.norms = step::internal_forces(m, st, tangent);
   const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, keep_unknown);
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
@@ -203,10 +204,26 @@ struct Attempt {
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
+  // modified Newton: a fresh factor at k = 0, kept while the iterations on it contract enough;
+  // the tangent is assembled only for the iterations that refactor
+  const bool modified = sol.modified_newton;
+  struct Release {  // whatever runs after this goal factorizes again
+    State& st;
+    ~Release() { st.hold_factor = false; }
+  } release{st};
+  // a new goal starts on the factor of the last one when its last iteration contracted enough
+  st.hold_factor = modified && st.factor_contraction <= kModifiedNewtonContraction;
+  double previous = INFINITY;
   Attempt a;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
-      a.it = evaluate(m, st, true);
+      const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
+      a.it = evaluate(m, st, true, with_tangent);
+      if (modified && k > 0) {
+        st.factor_contraction = a.it.relative / std::max(previous, 1e-300);
+        st.hold_factor = st.factor_contraction <= kModifiedNewtonContraction;
+      }
+      previous = a.it.relative;
       r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
       const double lambda_scale = std::max(norm(st.lambda), 1e-300);
       if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
@@ -217,6 +234,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
+      if (!st.hold_factor && !with_tangent) evaluate(m, st, true, true, false);  // the tangent to refactor
       a.q = linearized_step(m, st, false);
       effector_positions(m, st, after);
       double dl = 0;

@@ -30,6 +30,6 @@ effectorTolerance: 1.0e-9
 sweep:
   type: workspace
   sampling: grid
-  chainLength: 25
+  chainLength: 100
   inputs:
     - {actuator: cable, range: [0, 15], count: 1000}
