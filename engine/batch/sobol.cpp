@@ -8,7 +8,9 @@ namespace tendril {
 
 namespace {
 
-// Joe & Kuo, new-joe-kuo-6.21201, dimensions 2..21: degree s, polynomial coefficients a
+// Joe & Kuo, new-joe-kuo-6.21201, dimensions 2..21 (checked row by row against two published
+// copies of the file: Apache Commons Math's new-joe-kuo-6.1000 and Boost.Random's sobol_data.hpp):
+// degree s, polynomial coefficients a
 // (the inner coefficients as a bit string), initial direction numbers m_1..m_s (odd, m_k < 2^k).
 struct Direction {
   int s;
