@@ -35,7 +35,7 @@ struct BatchRequest {
   /// optional goals per sample: goals[s][e] for effector e (empty: the scene's goals)
   std::vector<std::vector<std::array<double, 3>>> goals;
   /// optional: called on the worker after each sample with its equilibrium State (fills extra)
-  std::function<void(const Model&, const State&, BatchResult&)> observe;
+  std::function<void(const Model&, State&, BatchResult&)> observe;
   /// when a sample fails to converge, record the rest of its chain as not run (NaN, 0
   /// iterations) instead of solving them (a load ramp past the point where the model fails)
   bool stop_chain_on_failure = false;

@@ -29,6 +29,7 @@
 #include "engine/state.hpp"
 #include "engine/step/constraint_stages.hpp"
 #include "engine/constraints/point_map.hpp"
+#include "engine/tasks/point_compliance.hpp"
 
 namespace tendril {
 
@@ -374,7 +375,7 @@ Plan design_plan(const SceneDef& scene) {
   p.header = "sample,design";
   for (const auto& in : w.inputs) p.header += "," + in.name;
   p.header += "," + w.load_actuator + ".input" + constraint_columns(scene) +
-              ",tip.dx,tip.dy,tip.dz,elongation,peak_strain,energy,converged,iterations,residual";
+              ",tip.dx,tip.dy,tip.dz,elongation,peak_strain,tip.kx,tip.ky,tip.kz,energy,converged,iterations,residual";
   int load_index = 0;
   for (std::size_t i = 0; i < scene.actuators.size(); ++i)
     if (scene.actuators[i].name == w.load_actuator) load_index = int(i);
@@ -434,8 +435,15 @@ Plan design_plan(const SceneDef& scene) {
     req.stop_chain_on_failure = true;  // a design that fails at a load is not pushed further
     const std::vector<int32_t> tip = geo.tip_nodes;
     const double length = geo.length;
-    req.observe = [tip, length](const Model& m, const State& st, BatchResult& b) {
+    req.observe = [tip, length](const Model& m, State& st, BatchResult& b) {
       std::array<double, 3> du{0, 0, 0};
+      std::vector<int32_t> probe = tip;
+      std::vector<double> weights;
+      if (tip.empty()) {
+        const MappedPoint& p = m.constraints.effectors[0].point;
+        for (int k = 0; k < 4; ++k) probe.push_back(m.tets[4 * p.tet + k]), weights.push_back(p.w[k]);
+      }
+      const std::array<double, 9> c = point_compliance(m, st, probe, weights);
       if (!tip.empty()) {
         for (int32_t n : tip)
           for (int a = 0; a < 3; ++a) du[a] += st.u[3 * n + a] / double(tip.size());
@@ -444,7 +452,7 @@ Plan design_plan(const SceneDef& scene) {
         const auto x0 = m.constraints.effectors[0].def.point;
         for (int a = 0; a < 3; ++a) du[a] = x[a] - x0[a];
       }
-      b.extra = {du[0], du[1], du[2], du[2] / length, peak_principal_strain(m, st)};
+      b.extra = {du[0], du[1], du[2], du[2] / length, peak_principal_strain(m, st), 1 / c[0], 1 / c[4], 1 / c[8]};
     };
     return req;
   };
@@ -471,7 +479,7 @@ Plan design_plan(const SceneDef& scene) {
             for (double v : grid->designs[d]) (s += ',') += fmt_num(v);
             (s += ',') += fmt_num(scene_copy->sweep.loads[r.id % nl]);
             add_constraint_values(s, r.last);
-            for (std::size_t e = 0; e < 5; ++e) (s += ',') += fmt_num(e < r.extra.size() ? r.extra[e] : NAN);
+            for (std::size_t e = 0; e < 8; ++e) (s += ',') += fmt_num(e < r.extra.size() ? r.extra[e] : NAN);
             add_tail(s, r);
             rows.push_back(std::move(s));
           }
@@ -500,7 +508,8 @@ Plan design_plan(const SceneDef& scene) {
       {"tip", "mean displacement of the generator's tip face (or of the first effector), tip.dx/dy/dz"},
       {"elongation", "tip.dz / rest length along z (the generator's length, or the mesh's z extent)"},
       {"peak_strain", "largest principal strain over the elements (corotated small strain)"},
-      {"tip_compliance", "designs.csv: secant slope |tip displacement| / load between the first two loads"},
+      {"tip.kx/ky/kz", "tip stiffness along each axis (the others free): 1 / C_aa of the tip's 3x3 compliance C = T^T K^-1 T at the equilibrium (point_compliance: force spread over the tip face, or at the effector; displacement-controlled actuators hold their delta), from the corotational tangent without the initial-stress term"},
+      {"tip_gain", "designs.csv: secant slope |tip displacement| / load between the first two loads"},
       {"workspace_extent", "designs.csv: diagonal of the bounding box of the tip positions over the load sweep"}};
   return p;
 }
@@ -517,10 +526,11 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
   const SweepDef& w = scene.sweep;
   const std::vector<std::string> h = split(header);
   const int c_design = column(h, "design"), c_load = column(h, w.load_actuator + ".input"), c_dx = column(h, "tip.dx"),
-            c_el = column(h, "elongation"), c_strain = column(h, "peak_strain"), c_conv = column(h, "converged");
+            c_el = column(h, "elongation"), c_strain = column(h, "peak_strain"), c_conv = column(h, "converged"),
+            c_k = column(h, "tip.kx");
   struct Curve {
     std::vector<double> params, load, elong, disp, strain;
-    std::vector<std::array<double, 3>> tip;
+    std::vector<std::array<double, 3>> tip, k;
     bool converged = true;
   };
   std::map<int, Curve> curves;
@@ -537,6 +547,9 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
     cv.disp.push_back(std::sqrt(dx * dx + dy * dy + dz * dz));
     cv.elong.push_back(std::strtod(c[c_el].c_str(), nullptr));
     cv.strain.push_back(std::strtod(c[c_strain].c_str(), nullptr));
+    cv.k.push_back({NAN, NAN, NAN});
+    if (c_k >= 0)
+      for (int a = 0; a < 3; ++a) cv.k.back()[a] = std::strtod(c[c_k + a].c_str(), nullptr);
     cv.converged &= c[c_conv] == "1";
   }
   auto at_load = [](const std::vector<double>& x, const std::vector<double>& y, double t) {
@@ -548,7 +561,7 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
   };
   std::string csv = "design";
   for (const auto& in : w.inputs) csv += "," + in.name;
-  csv += ",converged,max_load,elongation_at_max_load,tip_displacement_at_max_load,tip_compliance,tip_stiffness,workspace_extent,peak_strain";
+  csv += ",converged,max_load,elongation_at_max_load,tip_displacement_at_max_load,tip_gain,tip_kx_first_load,tip_ky_first_load,tip_kz_first_load,tip_kz_max_load,workspace_extent,peak_strain";
   if (w.has_target) csv += "," + w.target_metric + "_at_target_load,target_error,best";
   csv += "\n";
   int best = -1;
@@ -570,7 +583,8 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
       for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], t[a]), hi[a] = std::max(hi[a], t[a]);
     const double extent = std::sqrt(std::pow(hi[0] - lo[0], 2) + std::pow(hi[1] - lo[1], 2) + std::pow(hi[2] - lo[2], 2));
     csv += std::string(cv.converged ? ",1," : ",0,") + fmt_num(cv.load[imax]) + "," + fmt_num(cv.elong[imax]) + "," +
-           fmt_num(cv.disp[imax]) + "," + fmt_num(compliance) + "," + fmt_num(1 / compliance) + "," + fmt_num(extent) + "," +
+           fmt_num(cv.disp[imax]) + "," + fmt_num(compliance) + "," + fmt_num(cv.k[0][0]) + "," + fmt_num(cv.k[0][1]) + "," +
+           fmt_num(cv.k[0][2]) + "," + fmt_num(cv.k[imax][2]) + "," + fmt_num(extent) + "," +
            fmt_num(*std::max_element(cv.strain.begin(), cv.strain.end()));
     if (w.has_target)
       csv += "," + fmt_num(at_target[d]) + "," + fmt_num(std::abs(at_target[d] - w.target_value)) + (d == best ? ",1" : ",0");
@@ -587,6 +601,26 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
       t["best_parameters"] = params;
       t["best_value"] = at_target[best];
       t["best_error"] = best_err;
+      // between the best design and the nearest converged one on the other side of the target
+      // that differs in one parameter only: that parameter interpolated linearly to the target
+      const Curve& b = curves[best];
+      double nearest = INFINITY;
+      for (const auto& [d, cv] : curves) {
+        if (d == best || !cv.converged || !std::isfinite(at_target[d])) continue;
+        if ((at_target[d] - w.target_value) * (at_target[best] - w.target_value) > 0) continue;
+        int differ = -1, n_differ = 0;
+        for (std::size_t i = 0; i < w.inputs.size(); ++i)
+          if (cv.params[i] != b.params[i]) differ = int(i), ++n_differ;
+        if (n_differ != 1 || at_target[d] == at_target[best]) continue;
+        const double gap = std::abs(cv.params[differ] - b.params[differ]);
+        if (gap >= nearest) continue;
+        nearest = gap;
+        const double f = (w.target_value - at_target[best]) / (at_target[d] - at_target[best]);
+        t["interpolated"] = {{"parameter", w.inputs[differ].name},
+                             {"value", b.params[differ] + f * (cv.params[differ] - b.params[differ])},
+                             {"between_designs", {best, d}},
+                             {"note", "an estimate: linear between two converged designs that bracket the target; run that design to confirm"}};
+      }
     } else {
       t["best_design"] = nullptr;
     }

@@ -26,7 +26,7 @@ effectorTolerance: 1.0e-6
 sweep:
   kind: design
   inputs:
-    - {parameter: mesh.wallThickness, values: [1.5, 1.75, 2.0]}
+    - {parameter: mesh.wallThickness, range: [1.5, 2.0], count: 6}
     - {parameter: mesh.foldDepth, values: [3.5, 4]}
   load: {actuator: chamber, values: [0, 5, 10, 15, 20, 25, 30, 35, 41]}
   target: {metric: elongation, value: 0.10, load: 41}

@@ -388,6 +388,15 @@ TEST(DesignSweep, BellowsGeometryAndResume) {
   // stiffer walls and material lengthen less: the softest design extends the most
   EXPECT_GT(std::stod(designs[1][col(designs[0], "elongation_at_max_load")]),
             std::stod(designs[4][col(designs[0], "elongation_at_max_load")]));
+  // tip stiffness at the first load (rest, no weight: the tangent is the linear stiffness)
+  // scales with Young's modulus: designs 0 and 2 share the geometry, E 1000 and 2000
+  for (const char* k : {"tip_kx_first_load", "tip_kz_first_load"}) {
+    const double soft = std::stod(designs[1][col(designs[0], k)]), stiff = std::stod(designs[3][col(designs[0], k)]);
+    EXPECT_GT(soft, 0) << k;
+    EXPECT_NEAR(stiff / soft, 2.0, 1e-6) << k;
+  }
+  // and is reported at the largest load too
+  EXPECT_TRUE(std::isfinite(std::stod(designs[1][col(designs[0], "tip_kz_max_load")])));
   setenv("TENDRIL_TEST_KILL_AFTER_CHAINS", "1", 1);
   EXPECT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q -j 1"), 137);
   unsetenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
