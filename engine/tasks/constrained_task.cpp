@@ -255,6 +255,21 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   return a;
 }
 
+// Steps mode has no convergence test: one linearization per step leaves residuals of order 1
+// after a goal's first steps, which later steps of the goal reduce. A goal whose last step still
+// has a residual of kLostBalance or more never found its balance (the trajectory oscillates or
+// runs away): throws SolveError, so the run ends flagged.
+constexpr double kLostBalance = 0.5;
+void check_goal_held(const Iterate& it, int goal) {
+  if (it.relative < kLostBalance) return;
+  char why[200];
+  std::snprintf(why, sizeof why,
+                "the force balance was lost: relative residual %.3g at the last step of goal %d (try "
+                "freeMotionActuation: previous, per-step variation limits or more stepsPerGoal)",
+                it.relative, goal);
+  throw SolveError(why);
+}
+
 // A copy of the state a failed attempt returns to.
 struct GoodState {
   std::vector<double> u, lambda;
@@ -303,6 +318,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         r.qp_feasible &= q.solved;
         ++r.iterations;
         const Iterate after_step = evaluate(m, st, keep);
+        if ((k + 1) % m.scene.steps_per_goal == 0) check_goal_held(after_step, k / m.scene.steps_per_goal);
         ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
         r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
         r.samples.push_back(std::move(s));

@@ -46,3 +46,20 @@ TEST(StepsMode, PreviousActuationTracksThePneumaticTrunk) {
   for (std::size_t i = 0; i < a.lambda.size(); ++i) EXPECT_NEAR(a.lambda[i], b.lambda[i], 1.0) << "chamber " << i;
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.effector[0][k], b.effector[0][k], 0.5);
 }
+
+// Without the previous multipliers in the free motion (the thesis's lambda_a = 0) the trunk's
+// steps never balance (relative residual ~1 at every step, measured): the run ends flagged
+// diverged at the first goal's last step, with a reason, instead of "steps completed".
+TEST(StepsMode, LostBalanceIsFlaggedDiverged) {
+  SceneDef s = load_scene(test::source_path("scenes/cbha/cbha.yaml"));
+  s.mode = StaticMode::Steps;
+  s.steps_per_goal = 10;
+  s.free_motion_keeps_actuation = false;
+  const ConstrainedResult r = run(s);
+  EXPECT_TRUE(r.completed);
+  EXPECT_TRUE(r.diverged);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.status, "diverged");
+  EXPECT_EQ(r.diverged_goal, 9);
+  EXPECT_NE(r.divergence.find("force balance was lost"), std::string::npos) << r.divergence;
+}
