@@ -1,6 +1,8 @@
 // tendril: the command-line tool.
 //   tendril run SCENE --out DIR         run a scene's task and write its results
+//   tendril sweep SCENE --out DIR       run the scene's sweep (resumes)
 //   tendril mesh box ... --out FILE     write a structured tetrahedral box mesh
+//   tendril mesh bellows [--set NAME=VALUE ...] --out FILE.msh   the parametric bellows
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
@@ -18,6 +20,7 @@
 #include "engine/batch/sweep.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/mesh_gen/generate.hpp"
 #include "engine/mesh_io/write_vtu.hpp"
 #include "engine/output/write_msh.hpp"
 #include "engine/run.hpp"
@@ -55,6 +58,30 @@ int mesh_box_command(const std::vector<double>& size, const std::vector<int>& ce
   return kOk;
 }
 
+// The bellows generator with NAME=VALUE overrides of its defaults, written as MSH 2.2 with the
+// chamber's triangles as the named physical surface "cavity" (for surfaceRegion: cavity).
+int mesh_bellows_command(const std::vector<std::string>& sets, const std::string& out) {
+  tendril::MeshGeneratorDef g;
+  g.kind = "bellows";
+  g.where = "tendril mesh bellows";
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    char* end = nullptr;
+    const double v = eq == std::string::npos ? 0 : std::strtod(s.c_str() + eq + 1, &end);
+    if (eq == std::string::npos || eq == 0 || end == s.c_str() + eq + 1 || *end != '\0')
+      throw tendril::InputError("--set " + s + ": expected NAME=VALUE with a number (e.g. wallThickness=1.75)");
+    g.params.emplace_back(s.substr(0, eq), v);
+    g.param_where.push_back("--set " + s);
+  }
+  if (std::filesystem::path(out).extension() != ".msh")
+    throw tendril::InputError(out + ": the bellows is written as .msh (its cavity surface needs the physical names)");
+  const tendril::GeneratedMesh m = tendril::generate_mesh(g);
+  tendril::write_msh22(out, m.mesh);
+  std::printf("%s: %zu nodes, %zu tetrahedra, %zu cavity triangles, length %.6g\n", out.c_str(), m.mesh.n_nodes(),
+              m.mesh.n_tets(), m.mesh.n_triangles(), m.length);
+  return kOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -89,6 +116,11 @@ int main(int argc, char** argv) {
   box->add_option("--cells", cells, "cells NX NY NZ")->expected(3);
   box->add_option("--origin", origin, "lower corner X Y Z")->expected(3);
   box->add_option("-o,--out", mesh_out, "output mesh, .vtu or .msh (Gmsh 2.2 ASCII)")->required();
+  CLI::App* bellows = mesh->add_subcommand(
+      "bellows", "The parametric extensor bellows (gmsh): parameters as in a scene's mesh: {generator: bellows}");
+  std::vector<std::string> bellows_sets;
+  bellows->add_option("--set", bellows_sets, "NAME=VALUE, e.g. wallThickness=1.75 (repeatable; defaults otherwise)");
+  bellows->add_option("-o,--out", mesh_out, "output mesh (.msh, Gmsh 2.2 ASCII)")->required();
 
   try {
     app.parse(argc, argv);
@@ -142,6 +174,7 @@ int main(int argc, char** argv) {
       return kOk;
     }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
+    if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kBadInput;

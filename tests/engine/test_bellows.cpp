@@ -138,3 +138,38 @@ TEST(BellowsMesh, InflationObeysClapeyron) {
   EXPECT_NEAR(r.energy / (0.5 * p * dv), 1.0, 5e-3);
   EXPECT_GT(r.samples.back().effector[0][2], 15.0);  // the free end moves up
 }
+
+// `tendril mesh bellows` writes the generator's mesh with the chamber as the physical surface
+// "cavity": a scene on that file (mesh: b.msh, surfaceRegion: cavity) gives the generator
+// scene's equilibrium (chamber volume change and tip) to 1e-9 relative; bad --set is exit 1.
+TEST(BellowsMesh, CliMeshFileGivesTheGeneratorsEquilibrium) {
+  const auto dir = test::temp_dir("bellows-cli");
+  const std::string sets = "--set outerRadius=10 --set wallThickness=1.5 --set folds=2 --set foldDepth=3 "
+                           "--set foldPitch=6 --set capThickness=2 --set meshSize=2.0";
+  const std::string cli = std::string(TENDRIL_CLI) + " mesh bellows ";
+  ASSERT_EQ(std::system((cli + sets + " --out " + (dir / "b.msh").string() + " > /dev/null").c_str()), 0);
+  EXPECT_NE(std::system((cli + "--set folds --out " + (dir / "x.msh").string() + " 2> /dev/null").c_str()), 0);
+  EXPECT_NE(std::system((cli + "--set folds=99 --out " + (dir / "x.msh").string() + " 2> /dev/null").c_str()), 0);
+  const std::string body =
+      "material: {youngModulus: 1000, poissonRatio: 0.45}\n"
+      "fixed:\n  - box: [-100, -100, -1.0e-6, 100, 100, 1.0e-6]\n"
+      "actuators:\n  - {name: chamber, type: cavity, surfaceRegion: cavity, valueType: pressure, value: 5}\n"
+      "effectors:\n  - {name: tip, point: [0, 0, 15]}\n"
+      "task: forward\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 80}\n";
+  const std::string generated = test::write_text(dir / "gen.yaml",
+      "mesh: {generator: bellows, outerRadius: 10, wallThickness: 1.5, folds: 2, foldDepth: 3, foldPitch: 6, "
+      "capThickness: 2, meshSize: 2.0}\n" + body);
+  const std::string from_file = test::write_text(dir / "file.yaml", "mesh: b.msh\n" + body);
+  ConstraintSample s[2];
+  int i = 0;
+  for (const std::string& path : {generated, from_file}) {
+    auto m = build_model(load_scene(path));
+    State st = m->make_state();
+    const ConstrainedResult r = solve_constrained(*m, st);
+    ASSERT_TRUE(r.converged) << path << ": " << r.status;
+    s[i++] = r.samples.back();
+  }
+  EXPECT_GT(s[0].delta[0], 0);
+  EXPECT_NEAR(s[1].delta[0], s[0].delta[0], 1e-9 * s[0].delta[0]);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s[1].effector[0][k], s[0].effector[0][k], 1e-9 * 15);
+}
