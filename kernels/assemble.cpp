@@ -80,12 +80,53 @@ void parallel_zero(double* a, int64_t n) {
                     [&](const auto& r) { std::fill(a + r.begin(), a + r.end(), 0.0); });
 }
 
+
+// SOFA's large rotation (large_rotation) of the kLanes elements from e0 at once, one element
+// per SIMD lane; past the last element the lanes repeat it and are not stored. Every element
+// is computed by this code whatever the block or thread, so results are bitwise reproducible.
+constexpr int kLanes = 4;
+void large_rotations_lanes(const ElementArrays& el, const double* u, double* rot, int32_t e0) {
+  using Lane = Eigen::Array<double, kLanes, 1>;
+  int32_t ids[kLanes];
+  for (int l = 0; l < kLanes; ++l) ids[l] = std::min(e0 + l, el.n_tets - 1);
+  Lane p[3][3];  // node k = 0..2 (the frame uses three), axis a
+  for (int l = 0; l < kLanes; ++l) {
+    const int32_t* t = el.tets + 4 * ids[l];
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) p[k][a][l] = el.rest[3 * t[k] + a] + u[3 * t[k] + a];
+  }
+  Lane ex[3], b[3], ez[3], ey[3];
+  for (int a = 0; a < 3; ++a) ex[a] = p[1][a] - p[0][a], b[a] = p[2][a] - p[0][a];
+  ez[0] = ex[1] * b[2] - ex[2] * b[1];
+  ez[1] = ex[2] * b[0] - ex[0] * b[2];
+  ez[2] = ex[0] * b[1] - ex[1] * b[0];
+  const Lane sx = 1.0 / (ex[0] * ex[0] + ex[1] * ex[1] + ex[2] * ex[2]).sqrt();
+  const Lane sz = 1.0 / (ez[0] * ez[0] + ez[1] * ez[1] + ez[2] * ez[2]).sqrt();
+  for (int a = 0; a < 3; ++a) ex[a] *= sx, ez[a] *= sz;
+  ey[0] = ez[1] * ex[2] - ez[2] * ex[1];
+  ey[1] = ez[2] * ex[0] - ez[0] * ex[2];
+  ey[2] = ez[0] * ex[1] - ez[1] * ex[0];
+  Lane rf[9];  // rest_frame_t, row-major
+  for (int l = 0; l < kLanes; ++l)
+    for (int k = 0; k < 9; ++k) rf[k][l] = el.rest_frame_t[9 * ids[l] + k];
+  Lane r[9];  // R = [ex ey ez] rest_frame_t, row-major
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) r[3 * i + k] = ex[i] * rf[k] + ey[i] * rf[3 + k] + ez[i] * rf[6 + k];
+  for (int l = 0; l < kLanes && e0 + l < el.n_tets; ++l)
+    for (int k = 0; k < 9; ++k) rot[9 * (std::size_t(e0) + l) + k] = r[k][l];
+}
+
 }  // namespace
 
 SerialKernelsScope::SerialKernelsScope() : previous_(t_serial) { t_serial = true; }
 SerialKernelsScope::~SerialKernelsScope() { t_serial = previous_; }
 
 void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot) {
+  if (method == RotationMethod::Large) {
+    const int32_t n_groups = (el.n_tets + kLanes - 1) / kLanes;
+    for_each_element(n_groups, [&](int32_t g) { large_rotations_lanes(el, u, rot, g * kLanes); });
+    return;
+  }
   for_each_element(el.n_tets, [&](int32_t e) {
     const int32_t* t = el.tets + 4 * e;
     const Mat34 ue = gather(t, u);
