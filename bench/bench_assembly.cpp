@@ -8,6 +8,7 @@
 #include <map>
 #include <random>
 
+#include "bench_support.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
@@ -85,6 +86,33 @@ void BM_TendrilAssembly(benchmark::State& bs) {
   bs.counters["threads"] = double(bs.range(1));
 }
 
+// One thread's CPU time per call of a stage on the deformed box with SOFA's large rotations
+// (the method of the robot scenes), manual timing: stage 0 rotations, 1 forces only (the
+// modified-Newton evaluations), 2 forces and tangent.
+void BM_StageLarge(benchmark::State& bs) {
+  Fixture& f = fixture(int(bs.range(0)));
+  const Model& m = *f.model;
+  const kernels::ElementArrays el = m.elements();
+  const kernels::SerialKernelsScope serial;
+  kernels::compute_rotations(el, kernels::RotationMethod::Large, f.state.u.data(), f.state.rot.data());
+  const int stage = int(bs.range(1));
+  for (auto _ : bs) {
+    const auto t0 = bench::ThreadCpuClock::now();
+    if (stage == 0)
+      kernels::compute_rotations(el, kernels::RotationMethod::Large, f.state.u.data(), f.state.rot.data());
+    else
+      kernels::assemble_forces_tangent(el, m.coloring, kernels::ScatterMap{m.scatter.data()}, f.state.u.data(),
+                                       f.state.rot.data(), m.n_nodes, f.state.force.data(),
+                                       stage == 2 ? f.state.values.data() : nullptr, int64_t(f.state.values.size()));
+    bs.SetIterationTime(std::chrono::duration<double>(bench::ThreadCpuClock::now() - t0).count());
+    benchmark::DoNotOptimize(f.state.force.data());
+  }
+  report(bs, m);
+  bs.counters["ns_per_tet"] = benchmark::Counter(double(m.n_tets) * 1e-9, benchmark::Counter::kIsIterationInvariantRate |
+                                                                             benchmark::Counter::kInvert);
+  bs.SetLabel(stage == 0 ? "rotations (large)" : stage == 1 ? "forces only" : "forces + tangent");
+}
+
 // Element work alone (rotation, forces, 78 tangent entries), no scatter: the floor.
 void BM_ElementWorkOnly(benchmark::State& bs) {
   Fixture& f = fixture(int(bs.range(0)));
@@ -141,6 +169,7 @@ void BM_EigenTripletBaseline(benchmark::State& bs) {
 
 // 40^3 cells: 384,000 tetrahedra, 206,763 free DOFs.
 BENCHMARK(BM_TendrilAssembly)->Args({40, 1})->Args({40, 2})->Args({20, 1})->Args({20, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StageLarge)->ArgsProduct({{7, 20}, {0, 1, 2}})->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ElementWorkOnly)->Args({40})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EigenTripletBaseline)->Args({40})->Args({20})->Unit(benchmark::kMillisecond);
 

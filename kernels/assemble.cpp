@@ -40,14 +40,12 @@ inline Mat3 load_rotation(const double* rot, int32_t e) {
   return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rot + 9 * e);
 }
 
-// Runs body(e) over every element: color by color, the blocks of a color in parallel, the
-// elements of a block in order.
+// Runs body(begin, end) over every block of elements: color by color, the blocks of a color in
+// parallel.
 template <class Body>
-void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body& body) {
+void for_each_colored_block(const ElementColoring& colors, int32_t n_tets, const Body& body) {
   const bool serial = n_tets < kSerialBelow || t_serial;
-  auto run_block = [&](int32_t blk) {
-    for (int32_t e = colors.block_begin[blk]; e < colors.block_begin[blk + 1]; ++e) body(e);
-  };
+  auto run_block = [&](int32_t blk) { body(colors.block_begin[blk], colors.block_begin[blk + 1]); };
   for (int32_t c = 0; c < colors.n_colors(); ++c) {
     const int32_t b = colors.color_offsets[c], end = colors.color_offsets[c + 1];
     if (serial) {
@@ -58,6 +56,15 @@ void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body&
       });
     }
   }
+}
+
+// Runs body(e) over every element: color by color, the blocks of a color in parallel, the
+// elements of a block in order.
+template <class Body>
+void for_each_colored(const ElementColoring& colors, int32_t n_tets, const Body& body) {
+  for_each_colored_block(colors, n_tets, [&](int32_t begin, int32_t end) {
+    for (int32_t e = begin; e < end; ++e) body(e);
+  });
 }
 
 template <class Body>
@@ -116,6 +123,53 @@ void large_rotations_lanes(const ElementArrays& el, const double* u, double* rot
     for (int k = 0; k < 9; ++k) rot[9 * (std::size_t(e0) + l) + k] = r[k][l];
 }
 
+// Internal forces of the elements e0 .. e0 + n - 1 (n <= kLanes), one per lane: fe[l] holds the
+// 3x4 force matrix of element e0 + l (column-major, column i = node i): element_forces of the
+// corotated small-strain stress (rot null: R = I, the linear strain). Per element the arithmetic
+// is the same whatever the lane or block.
+void element_forces_lanes(const ElementArrays& el, const double* u, const double* rot, int32_t e0, int n,
+                          double (*fe)[12]) {
+  using Lane = Eigen::Array<double, kLanes, 1>;
+  int32_t ids[kLanes];
+  for (int l = 0; l < kLanes; ++l) ids[l] = e0 + std::min(l, n - 1);
+  Lane g[3][4], uu[3][4], r[3][3], v, lam, mu;
+  for (int l = 0; l < kLanes; ++l) {
+    const int32_t e = ids[l];
+    const double* inv = el.inv_dm + 9 * e;
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 3; ++c) g[c][i + 1][l] = inv[3 * i + c];
+    const int32_t* t = el.tets + 4 * e;
+    for (int i = 0; i < 4; ++i)
+      for (int a = 0; a < 3; ++a) uu[a][i][l] = u[3 * t[i] + a];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) r[a][b][l] = rot ? rot[9 * e + 3 * a + b] : double(a == b);
+    v[l] = el.volume[e], lam[l] = el.lambda[e], mu[l] = el.mu[e];
+  }
+  for (int c = 0; c < 3; ++c) g[c][0] = -(g[c][1] + g[c][2] + g[c][3]);
+  Lane h[3][3];  // H = U G^T
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) h[a][b] = uu[a][0] * g[b][0] + uu[a][1] * g[b][1] + uu[a][2] * g[b][2] + uu[a][3] * g[b][3];
+  Lane m[3][3];  // A = (R^T - I) + R^T H
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q)
+      m[p][q] = (r[q][p] - double(p == q)) + (r[0][p] * h[0][q] + r[1][p] * h[1][q] + r[2][p] * h[2][q]);
+  Lane s[3][3];  // sigma = lambda tr(eps) I + 2 mu eps, eps = sym(A)
+  const Lane tr = m[0][0] + m[1][1] + m[2][2];
+  for (int p = 0; p < 3; ++p)
+    for (int q = 0; q < 3; ++q) {
+      s[p][q] = (2 * mu) * (0.5 * (m[p][q] + m[q][p]));
+      if (p == q) s[p][q] = lam * tr + s[p][q];
+    }
+  Lane w[3][3];  // V R sigma
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) w[a][b] = v * (r[a][0] * s[0][b] + r[a][1] * s[1][b] + r[a][2] * s[2][b]);
+  for (int a = 0; a < 3; ++a)
+    for (int i = 0; i < 4; ++i) {
+      const Lane f = w[a][0] * g[0][i] + w[a][1] * g[1][i] + w[a][2] * g[2][i];
+      for (int l = 0; l < n; ++l) fe[l][3 * i + a] = f[l];
+    }
+}
+
 }  // namespace
 
 SerialKernelsScope::SerialKernelsScope() : previous_(t_serial) { t_serial = true; }
@@ -146,26 +200,31 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
                              int32_t n_nodes, double* force, double* values, int64_t nnz) {
   parallel_zero(force, int64_t(n_nodes) * 3);
   if (values) parallel_zero(values, nnz);
-  for_each_colored(colors, el.n_tets, [&](int32_t e) {
-    const int32_t* t = el.tets + 4 * e;
-    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
-    const Mat3 r = load_rotation(rot, e);
-    const Mat3 h = displacement_gradient(gather(t, u), g);
-    const double v = el.volume[e], lam = el.lambda[e], mu = el.mu[e];
-    const Mat3 sigma = stress_from_strain(element_strain(r, rot == nullptr, h), lam, mu);
-    const Mat34 fe = element_forces(r, sigma, v, g);
-    for (int i = 0; i < 4; ++i) {
-      double* fi = force + 3 * t[i];
-      fi[0] += fe(0, i);
-      fi[1] += fe(1, i);
-      fi[2] += fe(2, i);
+  // forces kLanes elements at a time (lane groups fixed within each block), scattered in element
+  // order; the tangent element by element
+  for_each_colored_block(colors, el.n_tets, [&](int32_t begin, int32_t end) {
+    for (int32_t e0 = begin; e0 < end; e0 += kLanes) {
+      const int n = std::min<int32_t>(kLanes, end - e0);
+      alignas(64) double fe[kLanes][12];
+      element_forces_lanes(el, u, rot, e0, n, fe);
+      for (int l = 0; l < n; ++l) {
+        const int32_t e = e0 + l;
+        const int32_t* t = el.tets + 4 * e;
+        for (int i = 0; i < 4; ++i) {
+          double* fi = force + 3 * t[i];
+          fi[0] += fe[l][3 * i];
+          fi[1] += fe[l][3 * i + 1];
+          fi[2] += fe[l][3 * i + 2];
+        }
+        if (!values) continue;
+        const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+        alignas(64) double entries[kTetEntries];
+        tangent_entries(load_rotation(rot, e) * g, el.volume[e], el.lambda[e], el.mu[e], entries);
+        const int32_t* s = scatter.slot + int64_t(kTetEntries) * e;
+        for (int k = 0; k < kTetEntries; ++k)
+          if (s[k] >= 0) values[s[k]] += entries[k];
+      }
     }
-    if (!values) return;
-    alignas(64) double entries[kTetEntries];
-    tangent_entries(r * g, v, lam, mu, entries);
-    const int32_t* s = scatter.slot + int64_t(kTetEntries) * e;
-    for (int k = 0; k < kTetEntries; ++k)
-      if (s[k] >= 0) values[s[k]] += entries[k];
   });
 }
 
