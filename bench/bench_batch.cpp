@@ -107,6 +107,32 @@ void BM_SingleCold(benchmark::State& bs) {
   bs.SetLabel(std::string(kNames[bs.range(0)]) + ": every sample from rest, one thread");
 }
 
+// The shipped workspace sweeps as they are defined (grid of 1,000 cable strokes, chains of
+// 100, residual 1e-8, modified Newton: the sweep default) through run_batch: the issue's
+// 1,000-equilibria-per-second target is for scenes/finger/workspace-fine.yaml on 2 threads.
+void BM_ShippedSweep(benchmark::State& bs) {
+  static std::map<int, Case> cache;
+  const int which = int(bs.range(0));
+  Case& c = cache[which];
+  const std::string file = which == 0 ? "scenes/finger/workspace.yaml" : "scenes/finger/workspace-fine.yaml";
+  if (!c.model) {
+    const SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/" + file);
+    c.model = build_model(s);
+    for (const auto& in : s.sweep.inputs)
+      for (int i = 0; i < c.model->constraints.n_actuators(); ++i)
+        if (c.model->constraints.actuators[i].def.name == in.actuator) c.chained.actuators.push_back(i);
+    c.chained.values = sweep_samples(s.sweep);
+    c.chained.chains = sweep_chains(s.sweep, c.chained.values);
+  }
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(1));
+  std::vector<BatchResult> r;
+  for (auto _ : bs) r = run_batch(*c.model, c.chained);
+  report(bs, r);
+  bs.counters["threads"] = double(bs.range(1));
+  bs.counters["tets"] = c.model->n_tets;
+  bs.SetLabel(file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
+}
+
 // N separate processes, one `tendril run` each (the Finger workspace scene at one value).
 void BM_SeparateProcesses(benchmark::State& bs) {
   const std::string tendril = TENDRIL_CLI;  // the CLI built with this benchmark
@@ -124,6 +150,7 @@ void BM_SeparateProcesses(benchmark::State& bs) {
 }  // namespace
 
 BENCHMARK(BM_BatchWarm)->ArgsProduct({{0, 1, 2, 3}, {1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_ShippedSweep)->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_SingleCold)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_SeparateProcesses)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 

@@ -2,7 +2,9 @@
 #include "engine/batch/chain_predictor.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,13 +18,12 @@
 
 namespace tendril {
 
-
 std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, const std::vector<char>& skip,
                                    const std::function<void(int, const std::vector<BatchResult>&)>& on_chain) {
   tbb::enumerable_thread_specific<State> states([&m] { return m.make_state(); });
   std::vector<std::vector<BatchResult>> per_chain(req.chains.size());
   std::mutex report;
-  tbb::parallel_for(std::size_t(0), req.chains.size(), [&](std::size_t c) {
+  auto run_chain = [&](std::size_t c) {
     if (!skip.empty() && skip[c]) return;
     State& st = states.local();
     const kernels::SerialKernelsScope serial;  // one instance per worker fills the cores
@@ -92,7 +93,16 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       std::lock_guard<std::mutex> lock(report);
       on_chain(int(c), out);
     }
-  });
+  };
+  // one task per chain (simple_partitioner, grain 1): chains differ in cost (a cold start far out
+  // on the stroke takes several times the iterations of one near rest), and ranges of several
+  // chains per task would leave a thread idle at the end
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, req.chains.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t c = range.begin(); c != range.end(); ++c) run_chain(c);
+      },
+      tbb::simple_partitioner());
   std::vector<BatchResult> all;
   for (auto& c : per_chain) all.insert(all.end(), std::make_move_iterator(c.begin()), std::make_move_iterator(c.end()));
   std::sort(all.begin(), all.end(), [](const BatchResult& a, const BatchResult& b) { return a.id < b.id; });
