@@ -2,11 +2,12 @@
 #include "engine/batch/chain_predictor.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
+#include <numeric>
 #include <cmath>
 #include <mutex>
 
@@ -17,6 +18,36 @@
 #include "kernels/assemble.hpp"
 
 namespace tendril {
+
+namespace {
+
+// Chain indices, the costliest guess first: its samples plus ten per unit of its first sample's
+// distance from rest, each input scaled by its largest magnitude over the batch (a cold start
+// far from rest takes the most iterations). Ties keep the chain order.
+std::vector<std::size_t> chains_by_cost(const BatchRequest& req) {
+  std::vector<double> scale;
+  for (const auto& v : req.values)
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      if (scale.size() <= k) scale.resize(k + 1, 0.0);
+      scale[k] = std::max(scale[k], std::abs(v[k]));
+    }
+  std::vector<double> cost(req.chains.size(), 0.0);
+  for (std::size_t c = 0; c < req.chains.size(); ++c) {
+    cost[c] = double(req.chains[c].size());
+    if (req.chains[c].empty() || req.values.empty()) continue;
+    const std::vector<double>& first = req.values[req.chains[c].front()];
+    double d = 0;
+    for (std::size_t k = 0; k < first.size(); ++k)
+      if (scale[k] > 0) d += std::pow(first[k] / scale[k], 2);
+    cost[c] += 10 * std::sqrt(d);
+  }
+  std::vector<std::size_t> order(req.chains.size());
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  return order;
+}
+
+}  // namespace
 
 std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, const std::vector<char>& skip,
                                    const std::function<void(int, const std::vector<BatchResult>&)>& on_chain) {
@@ -94,15 +125,16 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       on_chain(int(c), out);
     }
   };
-  // one task per chain (simple_partitioner, grain 1): chains differ in cost (a cold start far out
-  // on the stroke takes several times the iterations of one near rest), and ranges of several
-  // chains per task would leave a thread idle at the end
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, req.chains.size(), 1),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t c = range.begin(); c != range.end(); ++c) run_chain(c);
-      },
-      tbb::simple_partitioner());
+  // Chains differ in cost (a cold start far out on the stroke takes several times the iterations
+  // of one near rest): every worker takes the next chain from one list, ordered by a cost guess,
+  // largest first (greedy longest-processing-time), so no thread is left with a long chain at the
+  // end. The order of execution never changes a chain's results.
+  const std::vector<std::size_t> order = chains_by_cost(req);
+  std::atomic<std::size_t> next{0};
+  const int workers = std::min<int>(tbb::this_task_arena::max_concurrency(), int(order.size()));
+  tbb::parallel_for(0, std::max(workers, 1), [&](int) {
+    for (std::size_t i = next++; i < order.size(); i = next++) run_chain(order[i]);
+  });
   std::vector<BatchResult> all;
   for (auto& c : per_chain) all.insert(all.end(), std::make_move_iterator(c.begin()), std::make_move_iterator(c.end()));
   std::sort(all.begin(), all.end(), [](const BatchResult& a, const BatchResult& b) { return a.id < b.id; });
