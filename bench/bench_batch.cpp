@@ -85,16 +85,18 @@ void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
 
 const char* kNames[] = {"finger", "finger-fine", "diamond", "cbha"};
 
-// args: scene, threads, Newton (0 full, 1 modified)
+// args: threads, scene, Newton (0 full, 1 modified). ArgsProduct varies the first argument
+// fastest: the 1- and 2-thread runs of a case follow each other, so the machine's drift barely
+// enters their ratio.
 void BM_BatchWarm(benchmark::State& bs) {
-  Case& c = get(kNames[bs.range(0)], bs.range(2) != 0);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(1));
+  Case& c = get(kNames[bs.range(1)], bs.range(2) != 0);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(0));
   std::vector<BatchResult> r;
   for (auto _ : bs) r = run_batch(*c.model, c.chained);
   report(bs, r);
-  bs.counters["threads"] = double(bs.range(1));
+  bs.counters["threads"] = double(bs.range(0));
   bs.counters["tets"] = c.model->n_tets;
-  bs.SetLabel(std::string(kNames[bs.range(0)]) + (bs.range(2) ? ", modified Newton" : ", full Newton"));
+  bs.SetLabel(std::string(kNames[bs.range(1)]) + (bs.range(2) ? ", modified Newton" : ", full Newton"));
 }
 
 void BM_SingleCold(benchmark::State& bs) {
@@ -112,7 +114,7 @@ void BM_SingleCold(benchmark::State& bs) {
 // 1,000-equilibria-per-second target is for scenes/finger/workspace-fine.yaml on 2 threads.
 void BM_ShippedSweep(benchmark::State& bs) {
   static std::map<int, Case> cache;
-  const int which = int(bs.range(0));
+  const int which = int(bs.range(1));
   Case& c = cache[which];
   const std::string file = which == 0 ? "scenes/finger/workspace.yaml" : "scenes/finger/workspace-fine.yaml";
   if (!c.model) {
@@ -124,11 +126,11 @@ void BM_ShippedSweep(benchmark::State& bs) {
     c.chained.values = sweep_samples(s.sweep);
     c.chained.chains = sweep_chains(s.sweep, c.chained.values);
   }
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(1));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(0));
   std::vector<BatchResult> r;
   for (auto _ : bs) r = run_batch(*c.model, c.chained);
   report(bs, r);
-  bs.counters["threads"] = double(bs.range(1));
+  bs.counters["threads"] = double(bs.range(0));
   bs.counters["tets"] = c.model->n_tets;
   bs.SetLabel(file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
 }
@@ -149,8 +151,9 @@ void BM_SeparateProcesses(benchmark::State& bs) {
 
 }  // namespace
 
-BENCHMARK(BM_BatchWarm)->ArgsProduct({{0, 1, 2, 3}, {1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
-BENCHMARK(BM_ShippedSweep)->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_BatchWarm)->ArgsProduct({{1, 2}, {0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+// args: threads, scene
+BENCHMARK(BM_ShippedSweep)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_SingleCold)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 BENCHMARK(BM_SeparateProcesses)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
