@@ -252,6 +252,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   } catch (const SolveError& e) {
     a.failure = e.what();
   }
+  st.factor_contraction = INFINITY;  // a failed attempt: whatever follows starts on a fresh factor
   return a;
 }
 

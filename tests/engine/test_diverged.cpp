@@ -43,7 +43,7 @@ fs::path write_bar(const std::string& tag) {
   return dir;
 }
 
-std::string bar_scene(const fs::path& dir, double pressure) {
+std::string bar_scene(const fs::path& dir, double pressure, const std::string& newton = "full") {
   return test::write_text(dir / "scene.yaml",
                           "mesh: bar.msh\n"
                           "material: {youngModulus: 100, poissonRatio: 0.3}\n"
@@ -52,7 +52,7 @@ std::string bar_scene(const fs::path& dir, double pressure) {
                           "actuators:\n"
                           "  - {name: cav, type: cavity, surface: cavity.stl, valueType: pressure, value: " +
                               std::to_string(pressure) + "}\n"
-                          "solver: {tolerance: 1.0e-10, maxIterations: 60}\n");
+                          "solver: {tolerance: 1.0e-10, maxIterations: 60, newton: " + newton + "}\n");
 }
 
 ConstrainedResult run(const std::string& scene, State* out = nullptr) {
@@ -100,6 +100,18 @@ TEST(Diverged, OverPressureStopsAtTheLastGoodState) {
   const ConstrainedResult again = run(bar_scene(dir, s.lambda[0]));
   ASSERT_TRUE(again.converged) << again.status;
   EXPECT_NEAR(again.samples.back().delta[0], s.delta[0], 1e-6 * s.delta[0]);
+}
+
+// Modified Newton (kept factors) follows the same cut-back and stops at the same pressure as
+// full Newton (load fraction to 1e-9), at an equilibrium. (A failed attempt also drops the kept
+// factor, so that retries start fresh; this scene does not need it.)
+TEST(Diverged, ModifiedNewtonStopsWhereFullNewtonDoes) {
+  const fs::path dir = write_bar("diverged-modified");
+  const ConstrainedResult full = run(bar_scene(dir, 1000, "full")), mod = run(bar_scene(dir, 1000, "modified"));
+  ASSERT_TRUE(full.diverged && mod.diverged);
+  EXPECT_NEAR(mod.load_fraction, full.load_fraction, 1e-9);
+  EXPECT_NEAR(mod.samples.back().delta[0], full.samples.back().delta[0], 1e-6 * full.samples.back().delta[0]);
+  EXPECT_LE(mod.residual, 1e-10);
 }
 
 // Through the CLI: exit 0, result.json flags it (status, load fraction, the reason), and the
