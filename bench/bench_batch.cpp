@@ -85,28 +85,29 @@ void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
 
 const char* kNames[] = {"finger", "finger-fine", "diamond", "cbha"};
 
+// Times run_batch of a request on `threads` threads and reports it under `label`.
+void time_batch(benchmark::State& bs, const Case& c, const BatchRequest& req, int threads, const std::string& label) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  std::vector<BatchResult> r;
+  for (auto _ : bs) r = run_batch(*c.model, req);
+  report(bs, r);
+  bs.counters["threads"] = threads;
+  bs.counters["tets"] = c.model->n_tets;
+  bs.SetLabel(label);
+}
+
 // args: threads, scene, Newton (0 full, 1 modified). ArgsProduct varies the first argument
 // fastest: the 1- and 2-thread runs of a case follow each other, so the machine's drift barely
 // enters their ratio.
 void BM_BatchWarm(benchmark::State& bs) {
-  Case& c = get(kNames[bs.range(1)], bs.range(2) != 0);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(0));
-  std::vector<BatchResult> r;
-  for (auto _ : bs) r = run_batch(*c.model, c.chained);
-  report(bs, r);
-  bs.counters["threads"] = double(bs.range(0));
-  bs.counters["tets"] = c.model->n_tets;
-  bs.SetLabel(std::string(kNames[bs.range(1)]) + (bs.range(2) ? ", modified Newton" : ", full Newton"));
+  const Case& c = get(kNames[bs.range(1)], bs.range(2) != 0);
+  time_batch(bs, c, c.chained, int(bs.range(0)),
+             std::string(kNames[bs.range(1)]) + (bs.range(2) ? ", modified Newton" : ", full Newton"));
 }
 
 void BM_SingleCold(benchmark::State& bs) {
-  Case& c = get(kNames[bs.range(0)], false);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-  std::vector<BatchResult> r;
-  for (auto _ : bs) r = run_batch(*c.model, c.cold);
-  report(bs, r);
-  bs.counters["tets"] = c.model->n_tets;
-  bs.SetLabel(std::string(kNames[bs.range(0)]) + ": every sample from rest, one thread");
+  const Case& c = get(kNames[bs.range(0)], false);
+  time_batch(bs, c, c.cold, 1, std::string(kNames[bs.range(0)]) + ": every sample from rest, one thread");
 }
 
 // The shipped workspace sweeps as they are defined (grid of 1,000 cable strokes, chains of
@@ -126,13 +127,8 @@ void BM_ShippedSweep(benchmark::State& bs) {
     c.chained.values = sweep_samples(s.sweep);
     c.chained.chains = sweep_chains(s.sweep, c.chained.values);
   }
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, bs.range(0));
-  std::vector<BatchResult> r;
-  for (auto _ : bs) r = run_batch(*c.model, c.chained);
-  report(bs, r);
-  bs.counters["threads"] = double(bs.range(0));
-  bs.counters["tets"] = c.model->n_tets;
-  bs.SetLabel(file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
+  time_batch(bs, c, c.chained, int(bs.range(0)),
+             file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
 }
 
 // N separate processes, one `tendril run` each (the Finger workspace scene at one value).
