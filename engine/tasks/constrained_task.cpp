@@ -204,15 +204,15 @@ struct Attempt {
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
-  // modified Newton: a fresh factor at k = 0, kept while the iterations on it contract enough;
-  // the tangent is assembled only for the iterations that refactor
+  // modified Newton: a factor is kept while the iterations on it contract enough (across goals
+  // too); the tangent is assembled only for the iterations that refactor
   const bool modified = sol.modified_newton;
   struct Release {  // whatever runs after this goal factorizes again
     State& st;
     ~Release() { st.hold_factor = false; }
   } release{st};
   // a new goal starts on the factor of the last one when its last iteration contracted enough
-  st.hold_factor = modified && st.factor_contraction <= kModifiedNewtonContraction;
+  st.hold_factor = modified && st.factor_valid && st.factor_contraction <= kModifiedNewtonContraction;
   double previous = INFINITY;
   Attempt a;
   try {
