@@ -198,7 +198,7 @@ void compute_rotations(const ElementArrays& el, RotationMethod method, const dou
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
                              const ScatterMap& scatter, const double* u, const double* rot,
                              int32_t n_nodes, double* force, double* values, int64_t nnz) {
-  parallel_zero(force, int64_t(n_nodes) * 3);
+  if (force) parallel_zero(force, int64_t(n_nodes) * 3);
   if (values) parallel_zero(values, nnz);
   // forces kLanes elements at a time (lane groups fixed within each block), scattered in element
   // order; the tangent element by element
@@ -206,11 +206,11 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
     for (int32_t e0 = begin; e0 < end; e0 += kLanes) {
       const int n = std::min<int32_t>(kLanes, end - e0);
       alignas(64) double fe[kLanes][12];
-      element_forces_lanes(el, u, rot, e0, n, fe);
+      if (force) element_forces_lanes(el, u, rot, e0, n, fe);
       for (int l = 0; l < n; ++l) {
         const int32_t e = e0 + l;
         const int32_t* t = el.tets + 4 * e;
-        for (int i = 0; i < 4; ++i) {
+        for (int i = 0; i < 4 && force; ++i) {
           double* fi = force + 3 * t[i];
           fi[0] += fe[l][3 * i];
           fi[1] += fe[l][3 * i + 1];

@@ -35,8 +35,8 @@ struct ScatterMap {
 /// frames since rot_ref was taken).
 double max_rotation_drift(const double* rot, const double* rot_ref, int64_t n_tets);
 
-/// Stage `internal_forces`: force = F(X + u) (n_nodes x 3, all nodes, overwritten) and, when
-/// values is not null, the tangent values (nnz, overwritten). rot may be null (R = I).
+/// Stage `internal_forces`: force = F(X + u) (n_nodes x 3, all nodes, overwritten; null: the
+/// tangent only) and, when values is not null, the tangent values (nnz, overwritten). rot may be null (R = I).
 /// Parallel over the elements of each color; the result is independent of the thread count.
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
                              const ScatterMap& scatter, const double* u, const double* rot,

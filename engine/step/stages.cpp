@@ -117,6 +117,14 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   return residual_from_forces(m, st);
 }
 
+void tangent(const Model& m, State& st) {
+  if (m.pattern.colptr.empty()) return;
+  ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
+  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
+                                   rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()));
+}
+
 ResidualNorms residual_from_forces(const Model& m, State& st) {
   ResidualNorms r;
   const double s = st.load_scale;

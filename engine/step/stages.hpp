@@ -58,6 +58,10 @@ void rotations(const Model& m, State& st);
 /// and the tangent values when `tangent` (always when a direct or stale-factor solve needs it).
 ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
 
+/// The tangent values at x alone (forces, residual and rotations as they are): for an iteration
+/// that decides to refactor after its forces were evaluated (modified Newton).
+void tangent(const Model& m, State& st);
+
 /// The residual st.residual = s F_ext - F(x) from the internal forces already in st.force
 /// (no assembly): for a new goal at an unchanged x.
 ResidualNorms residual_from_forces(const Model& m, State& st);

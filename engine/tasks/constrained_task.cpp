@@ -54,9 +54,9 @@ struct Iterate {
 };
 
 // The force balance at the current x with all multipliers (and the free-motion right-hand side),
-// with the tangent unless `tangent` is false; `rotate` false reuses the rotations at this x.
-Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = true, bool rotate = true) {
-  if (rotate) step::rotations(m, st);
+// with the tangent unless `tangent` is false.
+Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = true) {
+  step::rotations(m, st);
   Iterate it;
   it.norms = step::internal_forces(m, st, tangent);
   const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, keep_unknown);
@@ -234,7 +234,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
-      if (!st.hold_factor && !with_tangent) evaluate(m, st, true, true, false);  // the tangent to refactor
+      if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       a.q = linearized_step(m, st, false);
       effector_positions(m, st, after);
       double dl = 0;

@@ -15,7 +15,7 @@ std::array<double, 9> point_compliance(const Model& m, State& st, const std::vec
   std::array<double, 9> out{};
   if (nodes.empty()) return out;
   step::rotations(m, st);
-  step::internal_forces(m, st, true);
+  step::tangent(m, st);
   const bool hold = st.hold_factor;
   st.hold_factor = false;
   step::factorize(m, st);

@@ -4,6 +4,7 @@
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
 
 namespace tendril::test {
 
@@ -25,6 +26,20 @@ inline SceneDef cantilever_scene(double l, double h, double young, double poisso
 inline void add_body_load(SceneDef& s, double force_per_volume) {
   s.material.mass_density = 1.0;
   s.gravity = {0, 0, -force_per_volume};
+}
+
+/// A forward or inverse scene solved from rest on a fresh State, with the factorizations it took.
+struct Solved {
+  ConstrainedResult result;
+  int64_t factorizations = 0;
+};
+inline Solved solve_scene(const SceneDef& s) {
+  auto model = build_model(s);
+  State st = model->make_state();
+  Solved r;
+  r.result = solve_constrained(*model, st);
+  r.factorizations = st.refactorizations;
+  return r;
 }
 
 }  // namespace tendril::test

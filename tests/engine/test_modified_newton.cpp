@@ -14,25 +14,18 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-struct Solved {
-  ConstrainedResult result;
-  int64_t factorizations = 0;
-};
+using test::Solved;
 
 Solved solve(SceneDef s, bool modified) {
   s.solver.modified_newton = modified;
-  auto model = build_model(s);
-  State st = model->make_state();
-  Solved r;
-  r.result = solve_constrained(*model, st);
-  r.factorizations = st.refactorizations;
-  return r;
+  return test::solve_scene(s);
 }
 
 // The Finger of the workspace sweep (389 tets), forward, a cable stroke walked in small goals as

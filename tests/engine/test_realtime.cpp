@@ -14,27 +14,18 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-struct Trajectory {
-  ConstrainedResult result;
-  int64_t refactorizations = 0;
-};
-
-Trajectory run(SceneDef s, double drift, double pcg_tolerance = 0) {
+test::Solved run(SceneDef s, double drift, double pcg_tolerance = 0) {
   s.mode = StaticMode::Steps;
   s.solver.refactor_drift = drift;
   s.solver.refactor_pcg_tolerance = pcg_tolerance;
-  auto model = build_model(s);
-  State st = model->make_state();
-  Trajectory t;
-  t.result = solve_constrained(*model, st);
-  t.refactorizations = st.refactorizations;
-  return t;
+  return test::solve_scene(s);
 }
 
 // Largest effector distance between two trajectories, and the reference's travel from its
@@ -74,11 +65,11 @@ SceneDef diamond() {
 TEST(RealTime, TinyDriftIsTheExactMode) {
   SceneDef s = load_scene(test::source_path("scenes/finger/inverse-test.yaml"));
   s.steps_per_goal = 20;
-  const Trajectory exact = run(s, 0), rt = run(s, 1e-14);
+  const test::Solved exact = run(s, 0), rt = run(s, 1e-14);
   ASSERT_TRUE(exact.result.completed && rt.result.completed);
   ASSERT_EQ(exact.result.samples.size(), rt.result.samples.size());
   EXPECT_LT(effector_error(rt.result, exact.result).first, 1e-9);  // mm, on a ~100 mm finger
-  EXPECT_EQ(exact.refactorizations, int64_t(exact.result.samples.size()));
+  EXPECT_EQ(exact.factorizations, int64_t(exact.result.samples.size()));
 }
 
 // Reference: the exact steps mode. On the Diamond trajectory (two goals, 40 steps each) a
@@ -87,17 +78,17 @@ TEST(RealTime, TinyDriftIsTheExactMode) {
 // also when the stale free motion is refined by PCG (the correction still uses the stale factor).
 TEST(RealTime, StaleFactorTracksTheExactMode) {
   const SceneDef s = diamond();
-  const Trajectory exact = run(s, 0), rt = run(s, 0.05), refined = run(s, 0.05, 1e-8);
+  const test::Solved exact = run(s, 0), rt = run(s, 0.05), refined = run(s, 0.05, 1e-8);
   ASSERT_TRUE(exact.result.completed && rt.result.completed && refined.result.completed);
   const int steps = int(exact.result.samples.size());
   ASSERT_EQ(steps, 80);
-  EXPECT_LT(rt.refactorizations, steps / 4);
+  EXPECT_LT(rt.factorizations, steps / 4);
   const auto [error, travel] = effector_error(rt.result, exact.result);
   EXPECT_GT(travel, 1.0);  // mm: the tip does move
   EXPECT_LT(error, 1e-3 * travel);
   EXPECT_LT(effector_error(refined.result, exact.result).first, 1e-3 * travel);
   RecordProperty("error_of_travel", std::to_string(error / travel));
-  RecordProperty("refactorizations", std::to_string(rt.refactorizations));
+  RecordProperty("refactorizations", std::to_string(rt.factorizations));
   // one linearization per step leaves a residual in both modes; the stale factor's is of the
   // same order as the exact mode's (measured 1.8e-3 relative in both)
   RecordProperty("residual_stale", std::to_string(rt.result.residual));

@@ -8,17 +8,14 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-ConstrainedResult run(const SceneDef& s) {
-  auto model = build_model(s);
-  State st = model->make_state();
-  return solve_constrained(*model, st);
-}
+ConstrainedResult run(const SceneDef& s) { return test::solve_scene(s).result; }
 
 }  // namespace
 
