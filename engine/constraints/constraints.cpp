@@ -132,7 +132,7 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
   for (const EffectorDef& d : s.effectors) {
     EffectorModel e;
     e.def = d;
-    e.point = map_points(m, {d.point}, tol, d.where)[0];
+    e.point = map_points(m, {d.point}, tol, d.where, s.point_mapping)[0];
     c.effectors.push_back(e);
   }
   std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
@@ -141,7 +141,7 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
     a.def = d;
     if (d.type == ActuatorType::Cable) {
       if (d.points.size() + 1 > kMaxPathPoints) throw InputError(d.where + ": too many cable points (256 at most)");
-      a.points = map_points(m, d.points, tol, d.where);
+      a.points = map_points(m, d.points, tol, d.where, s.point_mapping);
       double buf[3 * kMaxPathPoints], grad[3 * kMaxPathPoints];
       const int k = gather_path(m, &a, a.points, zero.data(), buf);
       a.rest_measure = kernels::polyline_length(buf, k, grad);
@@ -154,7 +154,7 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
       const std::string closed = kernels::check_closed_surface(surf.triangles.data(), nt, nv);
       if (!closed.empty()) throw InputError(where + ": " + surf.what + ": " + closed);
       // an STL is given in the mesh file's frame: placed like the mesh, then mapped; mesh nodes map exactly
-      a.vertices = by_region ? map_nodes(m, surf.nodes, where) : map_points(m, m.place(surf.points), tol, d.where);
+      a.vertices = by_region ? map_nodes(m, surf.nodes, where) : map_points(m, m.place(surf.points), tol, d.where, s.point_mapping);
       a.triangles = surf.triangles;
       std::vector<double> pos(3 * std::size_t(nv)), grad(3 * std::size_t(nv));
       for (int i = 0; i < nv; ++i) {
@@ -177,7 +177,7 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
     SensorModel sm;
     sm.def = d;
     if (d.points.size() > kMaxPathPoints) throw InputError(d.where + ": too many sensor points (256 at most)");
-    sm.points = map_points(m, d.points, tol, d.where);
+    sm.points = map_points(m, d.points, tol, d.where, s.point_mapping);
     double buf[3 * kMaxPathPoints], grad[3 * kMaxPathPoints];
     const int k = gather_path(m, nullptr, sm.points, zero.data(), buf);
     sm.rest_length = kernels::polyline_length(buf, k, grad);

@@ -26,35 +26,57 @@ std::array<double, 4> weights(const Model& m, int32_t e, const double* p) {
 }  // namespace
 
 std::vector<MappedPoint> map_points(const Model& m, const std::vector<std::array<double, 3>>& points,
-                                    double tolerance, const std::string& where) {
+                                    double tolerance, const std::string& where, PointMapping rule) {
   std::vector<MappedPoint> out;
   out.reserve(points.size());
   int outside = 0;
   double worst = 0;
   for (std::size_t k = 0; k < points.size(); ++k) {
-    MappedPoint best;
-    best.min_weight = -INFINITY;
+    const double* p = points[k].data();
+    // deepest: the largest smallest weight; sofa: SOFA's score (see PointMapping), both keep the
+    // first strictly better tetrahedron in mesh order
+    MappedPoint deepest, sofa;
+    deepest.min_weight = -INFINITY;
+    double sofa_score = INFINITY;
     for (int32_t e = 0; e < m.n_tets; ++e) {
-      const std::array<double, 4> w = weights(m, e, points[k].data());
+      const std::array<double, 4> w = weights(m, e, p);
       const double mw = *std::min_element(w.begin(), w.end());
-      if (mw > best.min_weight) best = {e, w, mw};
-      if (mw >= 0) break;
+      if (mw > deepest.min_weight) deepest = {e, w, mw};
+      if (rule == PointMapping::Sofa) {
+        double score = -mw;
+        if (score > 0) {
+          score = 0;
+          for (int a = 0; a < 3; ++a) {
+            double c = 0;
+            for (int v = 0; v < 4; ++v) c += m.rest[3 * m.tets[4 * e + v] + a];
+            score += (p[a] - 0.25 * c) * (p[a] - 0.25 * c);
+          }
+        }
+        if (score < sofa_score) {
+          sofa_score = score;
+          sofa = {e, w, mw};
+        }
+      }
     }
-    if (best.min_weight < -tolerance)
-      throw InputError(where + ": point " + std::to_string(k) + " (" + std::to_string(points[k][0]) + ", " +
-                       std::to_string(points[k][1]) + ", " + std::to_string(points[k][2]) +
+    if (deepest.min_weight < -tolerance)
+      throw InputError(where + ": point " + std::to_string(k) + " (" + std::to_string(p[0]) + ", " +
+                       std::to_string(p[1]) + ", " + std::to_string(p[2]) +
                        ") lies outside the body: its nearest element gives a barycentric coordinate of " +
-                       std::to_string(best.min_weight) + ", below -" + std::to_string(tolerance) +
+                       std::to_string(deepest.min_weight) + ", below -" + std::to_string(tolerance) +
                        " (barycentricTolerance)");
-    if (best.min_weight < -1e-9) {  // below that it is rounding of a point on a face
+    if (deepest.min_weight < -1e-9) {  // below that it is rounding of a point on a face
       ++outside;
-      worst = std::min(worst, best.min_weight);
+      worst = std::min(worst, deepest.min_weight);
     }
-    out.push_back(best);
+    out.push_back(rule == PointMapping::Sofa ? sofa : deepest);
   }
   if (outside > 0)
-    spdlog::warn("{}: {} point(s) lie slightly outside the body and are extrapolated from the nearest element "
-                 "(lowest barycentric coordinate {:.2g})", where, outside, worst);
+    spdlog::warn("{}: {} point(s) lie slightly outside the body and are extrapolated from {} "
+                 "(lowest barycentric coordinate {:.2g} in the least-extrapolating element)",
+                 where, outside,
+                 rule == PointMapping::Sofa ? "the element with the nearest centroid (pointMapping: sofa)"
+                                            : "the least-extrapolating element (pointMapping: deepest)",
+                 worst);
   return out;
 }
 

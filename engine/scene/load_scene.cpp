@@ -538,8 +538,8 @@ SceneDef load_scene(const std::string& path) {
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
-                 "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "stepsPerGoal", "freeMotionActuation",
-                 "lambdaTolerance", "effectorTolerance", "sweep"});
+                 "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "pointMapping", "stepsPerGoal", "freeMotionActuation",
+                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep"});
 
   if (top.has("units")) s.units = top["units"].text();
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
@@ -637,6 +637,8 @@ SceneDef load_scene(const std::string& path) {
   }
   if (top.has("epsilonScaling")) s.epsilon_trace_scaling = top["epsilonScaling"].choice({"sofa", "trace"}) == "trace";
   if (top.has("barycentricTolerance")) s.barycentric_tolerance = top["barycentricTolerance"].positive();
+  if (top.has("pointMapping"))
+    s.point_mapping = top["pointMapping"].choice({"sofa", "deepest"}) == "sofa" ? PointMapping::Sofa : PointMapping::Deepest;
   if (top.has("stepsPerGoal")) {
     s.steps_per_goal = top["stepsPerGoal"].integer();
     if (s.steps_per_goal < 1) top["stepsPerGoal"].fail("must be at least 1");
@@ -645,6 +647,18 @@ SceneDef load_scene(const std::string& path) {
     s.free_motion_keeps_actuation = top["freeMotionActuation"].choice({"zero", "previous"}) == "previous";
   if (top.has("lambdaTolerance")) s.lambda_tolerance = top["lambdaTolerance"].positive();
   if (top.has("effectorTolerance")) s.effector_tolerance = top["effectorTolerance"].positive();
+  if (top.has("goalTolerance")) {
+    const Field g = top["goalTolerance"];
+    if (g.node.IsMap()) {
+      g.only_keys({"relative"});
+      if (!g.has("relative")) g.fail("expected a length, or {relative: R} (R times the body size)");
+      s.goal_tolerance = g["relative"].positive();
+      s.goal_tolerance_relative = true;
+    } else {
+      s.goal_tolerance = g.positive();
+      s.goal_tolerance_relative = false;
+    }
+  }
   if (top.has("sweep")) parse_sweep(top["sweep"], s);
   {
     std::set<std::string> names;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/constraints/point_map.hpp"
 #include "kernels/rotation.hpp"
 
 namespace tendril {
@@ -230,12 +231,17 @@ struct SceneDef {
   double epsilon = 1e-3;              ///< energy weight of the inverse QP (3.26), SOFA's scaling
   bool epsilon_trace_scaling = false; ///< the thesis's trace ratio (3.27) instead of SOFA's
   double barycentric_tolerance = 0.5; ///< points may lie outside down to barycentric -tolerance
+  PointMapping point_mapping = PointMapping::Sofa;  ///< which tetrahedron a point maps into
   int steps_per_goal = 1;             ///< steps mode: steps spent on each trajectory entry
   /// steps mode: the free motion keeps the previous step's actuator multipliers (and the QP
   /// solves for their change) instead of lambda_a = 0 (`freeMotionActuation: previous | zero`)
   bool free_motion_keeps_actuation = false;
   double lambda_tolerance = 1e-8;     ///< converged mode: relative change of lambda
   double effector_tolerance = 1e-9;   ///< converged mode: effector motion relative to the body size
+  /// inverse: a goal is reached when every controlled direction is within this (`goalTolerance`:
+  /// a number in the scene's length unit, or {relative: R} times the body size)
+  double goal_tolerance = 1e-4;
+  bool goal_tolerance_relative = true;
   SweepDef sweep;                     ///< `tendril sweep`
 };
 
