@@ -387,6 +387,7 @@ State Model::make_state() const {
   s.lambda.assign(na, 0.0);
   s.lambda_prev.assign(na, 0.0);
   s.lambda_base.assign(na, 0.0);
+  s.active_limit.assign(na, 0);
   s.delta_prev.assign(na, 0.0);
   s.imposed.assign(na, 0.0);
   s.imposed_override.assign(na, NAN);

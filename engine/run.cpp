@@ -67,7 +67,7 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
       std::fprintf(stderr, "warning: %s: diverged at %s %d (load fraction %.6g reached): %s; the results are the "
                    "last good state\n", scene_path.c_str(), scene.mode == StaticMode::Steps ? "step" : "goal",
                    cr.diverged_goal, cr.load_fraction, cr.divergence.c_str());
-    else if (!cr.goals_reached || !cr.qp_feasible)
+    else if (!cr.goals_reached || (cr.worst_qp.ran && !cr.worst_qp.solved))
       std::fprintf(stderr, "warning: %s: %s\n", scene_path.c_str(), cr.status.c_str());
   }
   j["timings_seconds"]["model_build"] = t_build;

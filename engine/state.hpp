@@ -73,7 +73,10 @@ struct State {
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
     std::vector<int> vars;          ///< actuator index of each QP variable
+    std::vector<uint8_t> tight;     ///< per variable: a per-step variation limit is the tighter one
+                                    ///< (1 force low, 2 force high, 4 delta low, 8 delta high)
   } qp;
+  std::vector<int8_t> active_limit;  ///< na, step::ActiveLimit holding each actuator after the last QP
   std::unique_ptr<solvers::QpSolver> qp_solver;
   bool qp_warm = false;
 

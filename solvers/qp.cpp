@@ -145,6 +145,7 @@ class Core {
                  int* iterations) {
     cur_state_ = state;
     eta_drops_ = 0;
+    eta_capped_ = false;
     build_working_set(x, x_feasible, state);
     bool have_x = x_feasible;
     CoreStatus status = CoreStatus::MaxIterations;
@@ -502,7 +503,11 @@ class Core {
       }
       if (std::abs(mu_[l]) <= gtol) weak = true;
     }
-    if (drop >= 0 || !weak || eta_drops_ >= nc_) return drop;
+    if (drop >= 0 || !weak) return drop;
+    if (eta_drops_ >= nc_) {  // capped: optimal at order 1, least norm not certified
+      eta_capped_ = true;
+      return drop;
+    }
     // Order eps: r = x + Q Z w with H w = -Z^T x, then eta = R^-1 Y^T r.
     project_z(k, x, y_.data());
     reduced_solve(nz, y_.data(), zv_.data(), ev_.data());
@@ -545,6 +550,13 @@ class Core {
   double ftol_ = 0, qnorm_ = 0, qmax_ = 0, cmax_ = 0;
   bool chol_ = false;
   int eta_drops_ = 0;  // order-eps drops in this run, capped at nc_ against rounding cycles
+  bool eta_capped_ = false;  // the cap ended a run that the order-eps test had not finished
+
+ public:
+  /// The last run ended Optimal only because the order-eps drops hit their cap.
+  bool refinement_capped() const { return eta_capped_; }
+
+ private:
   CoreProblem pr_;
   const int8_t* cur_state_ = nullptr;
   std::vector<double> arow_, lo_, hi_, norm_;
@@ -768,7 +780,19 @@ QpResult QpSolver::solve(const QpProblem& p, double* x, bool warm_start) {
   for (int i = 0; i < n; ++i) crossed |= p.lb && p.ub && p.lb[i] > p.ub[i];
   for (int i = 0; i < m; ++i) crossed |= p.a_lo && p.a_hi && p.a_lo[i] > p.a_hi[i];
   if (st == CoreStatus::Optimal && (shifted || crossed)) res.status = QpStatus::Infeasible;
+  else if (st == CoreStatus::Optimal && core.refinement_capped()) res.status = QpStatus::NotLeastNorm;
   return res;
+}
+
+const char* qp_status_name(QpStatus s) {
+  switch (s) {
+    case QpStatus::Optimal: return "optimal";
+    case QpStatus::Infeasible: return "infeasible";
+    case QpStatus::Unbounded: return "unbounded";
+    case QpStatus::MaxIterations: return "max_iterations";
+    case QpStatus::NotLeastNorm: return "not_least_norm";
+  }
+  return "unknown";
 }
 
 const std::vector<int8_t>& QpSolver::bound_state() const { return impl_->bstate; }

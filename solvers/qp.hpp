@@ -48,7 +48,13 @@ enum class QpStatus {
   Infeasible,     ///< least-violation point returned (QpResult::violation > 0)
   Unbounded,      ///< f unbounded below on the feasible set; x is the last feasible iterate
   MaxIterations,  ///< iteration limit; x is the last (feasible or least-violation) iterate
+  /// a minimizer of f on the feasible set (KKT at order 1), but the least-norm refinement (the
+  /// order-eps drops) hit its cap of n + m drops: x may not be the least-norm minimizer
+  NotLeastNorm,
 };
+
+/// "optimal", "infeasible", "unbounded", "max_iterations", "not_least_norm".
+const char* qp_status_name(QpStatus s);
 
 struct QpResult {
   QpStatus status = QpStatus::Optimal;

@@ -148,6 +148,7 @@ void add_constraint_values(std::string& s, const ConstraintSample& last) {
 
 void add_tail(std::string& s, const BatchResult& r) {
   s += "," + fmt_num(r.energy) + (r.converged ? ",1," : ",0,") + std::to_string(r.iterations) + "," + fmt_num(r.residual);
+  (s += ',') += step::qp_outcome_name(r.last.qp);
 }
 
 std::string read_text(const fs::path& p) {
@@ -218,7 +219,7 @@ Plan workspace_plan(const SceneDef& scene) {
   p.chains = sweep_chains(scene.sweep, *samples);
   p.header = "sample";
   for (const auto& in : scene.sweep.inputs) p.header += "," + in.actuator + ".input";
-  p.header += constraint_columns(scene) + ",energy,converged,iterations,residual";
+  p.header += constraint_columns(scene) + ",energy,converged,iterations,residual,qp";
   auto req = std::make_shared<BatchRequest>();
   for (const auto& in : scene.sweep.inputs)
     for (int i = 0; i < model->constraints.n_actuators(); ++i)
@@ -242,17 +243,21 @@ Plan workspace_plan(const SceneDef& scene) {
   return p;
 }
 
-// Which limit bounds actuator i's answer: 0 none, -1/+1 force (tension, pressure) at its
-// minimum/maximum, -2/+2 displacement (stroke, volume growth) at its minimum/maximum.
-int active_code(const ActuatorModel& a, double lambda, double delta) {
-  const ActuatorDef& d = a.def;
-  if (!std::isfinite(lambda) || !std::isfinite(delta)) return 0;
-  const double td = 1e-6 * std::max(a.rest_measure, 1e-300);
-  if (std::isfinite(d.max_delta) && delta >= d.max_delta - td) return 2;
-  if (std::isfinite(d.min_delta) && delta <= d.min_delta + td) return -2;
-  const double tf = 1e-7 * std::max({1.0, std::abs(d.min_force), std::abs(d.max_force) < INFINITY ? std::abs(d.max_force) : 0.0});
-  if (std::isfinite(d.max_force) && lambda >= d.max_force - tf) return 1;
-  if (std::isfinite(d.min_force) && lambda <= d.min_force + tf) return -1;
+// Which limit holds actuator i at the QP's answer (the one the QP's working set says, as the
+// status line and result.json report it): 0 none, -1/+1 force (tension, pressure) at its
+// minimum/maximum, -2/+2 displacement (stroke, volume growth) at its minimum/maximum; 0 for a
+// per-step variation limit (steps mode only).
+int active_code(const ConstraintSample& s, int i) {
+  if (i >= int(s.limit.size())) return 0;
+  switch (s.limit[i]) {
+    case step::ActiveLimit::MinForce: return -1;
+    case step::ActiveLimit::MaxForce: return 1;
+    case step::ActiveLimit::MinDelta: return -2;
+    case step::ActiveLimit::MaxDelta: return 2;
+    case step::ActiveLimit::None:
+    case step::ActiveLimit::ForceVariation:
+    case step::ActiveLimit::DeltaVariation: return 0;
+  }
   return 0;
 }
 
@@ -269,7 +274,7 @@ Plan reachability_plan(const SceneDef& scene) {
   p.header += constraint_columns(scene);
   for (const auto& e : scene.effectors) p.header += "," + e.name + ".error";
   for (const auto& a : scene.actuators) p.header += "," + a.name + ".active";
-  p.header += ",reached,energy,converged,iterations,residual";
+  p.header += ",reached,energy,converged,iterations,residual,qp";
   auto req = std::make_shared<BatchRequest>();
   req->chains = p.chains;
   req->values.assign(samples->size(), {});
@@ -295,7 +300,7 @@ Plan reachability_plan(const SceneDef& scene) {
           (s += ',') += fmt_num(std::sqrt(d2));
         }
         for (int i = 0; i < c.n_actuators(); ++i)
-          (s += ',') += std::to_string(step::actuator_is_unknown(*model, i) ? active_code(c.actuators[i], r.last.lambda[i], r.last.delta[i]) : 0);
+          (s += ',') += std::to_string(active_code(r.last, i));
         s += r.goals_reached && r.converged ? ",1" : ",0";
         add_tail(s, r);
         rows.push_back(std::move(s));
@@ -375,7 +380,7 @@ Plan design_plan(const SceneDef& scene) {
   p.header = "sample,design";
   for (const auto& in : w.inputs) p.header += "," + in.name;
   p.header += "," + w.load_actuator + ".input" + constraint_columns(scene) +
-              ",tip.dx,tip.dy,tip.dz,elongation,peak_strain,tip.kx,tip.ky,tip.kz,energy,converged,iterations,residual";
+              ",tip.dx,tip.dy,tip.dz,elongation,peak_strain,tip.kx,tip.ky,tip.kz,energy,converged,iterations,residual,qp";
   int load_index = 0;
   for (std::size_t i = 0; i < scene.actuators.size(); ++i)
     if (scene.actuators[i].name == w.load_actuator) load_index = int(i);
@@ -750,7 +755,9 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   for (auto& [k, v] : plan.info.items()) j[k] = v;
   j["tolerances"] = {{"residual", scene.solver.tolerance}, {"lambda", scene.lambda_tolerance},
                      {"effector", scene.effector_tolerance}, {"maxIterations", scene.solver.max_iterations}};
-  j["residual_definition"] = "||F_ext - F(x) + H^T lambda|| over the free DOFs / max(||F_ext||, ||F(x)||, ||H^T lambda||)";
+  j["residual_definition"] = "||F_ext - F(x) + H^T lambda|| over the free DOFs / max(||F_ext|| and ||F(x)|| over all "
+                             "DOFs, ||H^T lambda|| over the free DOFs, reference), reference = 0 here (the static task's largest ||F(x)|| "
+                             "right after a prescribed motion was applied)";
   j["version"] = "tendril 0.1.0";
   j["complete"] = false;
   if (!fs::exists(meta) && ranks.rank == 0) write_file_atomic(meta.string(), j.dump(2) + "\n");

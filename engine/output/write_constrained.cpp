@@ -42,8 +42,10 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   json acts = json::array();
   for (int i = 0; i < c.n_actuators(); ++i) {
     const ActuatorDef& d = c.actuators[i].def;
+    const step::ActiveLimit l = i < int(s.limit.size()) ? s.limit[i] : step::ActiveLimit::None;
     json a = {{"name", d.name}, {"type", d.type == ActuatorType::Cable ? "cable" : "cavity"},
-              {"valueType", value_type_name(d)}, {"lambda", s.lambda[i]}, {"delta", s.delta[i]}};
+              {"valueType", value_type_name(d)}, {"lambda", s.lambda[i]}, {"delta", s.delta[i]},
+              {"limit", l == step::ActiveLimit::None ? json() : json(limit_key(m, i, l))}};
     a[d.type == ActuatorType::Cable ? "length" : "volume"] = s.measure[i];
     acts.push_back(a);
   }
@@ -97,8 +99,25 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                                       "results are the last good state, at load_fraction of the way from the "
                                       "previous goal (or the start) to this one"}};
   j["load_increments"] = r.load_increments;
+  if (m.scene.task == TaskKind::Inverse) {
+    json goals = json::array();
+    for (const ConstraintSample& g : r.samples) {
+      json lim = json::array();
+      for (std::size_t i = 0; i < g.limit.size(); ++i)
+        if (g.limit[i] != step::ActiveLimit::None) lim.push_back(describe_limit(m, int(i), g.limit[i]));
+      goals.push_back({{m.scene.mode == StaticMode::Steps ? "step" : "goal", g.index}, {"reached", g.reached},
+                       {"error", g.goal_error}, {"limits_active", lim}, {"qp", step::qp_outcome_name(g.qp)}});
+    }
+    j["goals"] = goals;
+    j["goal_tolerance"] = {{"value", goal_tolerance(m)},
+                           {"definition", "a goal is reached when every controlled direction (useDirections) of "
+                                          "every effector is within value of its goal; the error is the largest "
+                                          "such |position - goal|"},
+                           {"given", m.scene.goal_tolerance_relative ? "relative to the body size" : "absolute"}};
+  }
   j["goals_reached"] = r.goals_reached;
   j["qp_feasible"] = r.qp_feasible;
+  j["qp_status"] = step::qp_outcome_name(r.worst_qp);
   j["epsilon"] = m.scene.epsilon;
 }
 
@@ -113,7 +132,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
     out += "," + a.def.name + ".lambda," + a.def.name + ".delta," + a.def.name +
            (a.def.type == ActuatorType::Cable ? ".length" : ".volume");
   for (const auto& s : c.sensors) out += "," + s.def.name + ".length";
-  out += ",iterations,residual,converged,qp_feasible\n";
+  out += ",iterations,residual,converged,qp_feasible,qp,goal_error,reached,limits\n";
   char buf[64];
   auto num = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.17g", v);
@@ -129,7 +148,20 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
     for (double v : s.sensor) num(v);
     (out += ',') += std::to_string(s.iterations);
     num(s.residual);
-    out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "\n";
+    out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "," +
+           step::qp_outcome_name(s.qp);
+    num(s.goal_error);
+    out += s.reached ? ",1," : ",0,";
+    // "name:key" per active limit, separated by ';' (one CSV field)
+    bool first = true;
+    for (std::size_t i = 0; i < s.limit.size(); ++i)
+      if (s.limit[i] != step::ActiveLimit::None) {
+        if (!first) out += ';';
+        first = false;
+        (out += c.actuators[i].def.name) += ':';
+        out += limit_key(m, int(i), s.limit[i]);
+      }
+    out += '\n';
   }
   write_file_atomic(path, out);
 }

@@ -56,13 +56,17 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
   j["status"] = r.status;
   j["iterations"] = r.iterations;
   j["residual"] = {{"relative", r.residual},
-                   {"definition", "||F_ext - F(x) + H^T lambda|| over the free DOFs divided by the largest of "
-                                  "||F_ext||, ||F(x)|| and ||H^T lambda|| (those three over all DOFs, so support "
-                                  "reactions count)"},
+                   {"definition", "relative = force_residual / max(f_ext, f_int, h_lambda, reference) (0 when "
+                                  "all vanish): force_residual = ||F_ext - F(x) + H^T lambda|| over the free DOFs; "
+                                  "f_ext = ||F_ext|| and f_int = ||F(x)|| over all DOFs (support reactions count); "
+                                  "h_lambda = ||H^T lambda|| over the free DOFs, all multipliers; reference = in the static task, the "
+                                  "largest ||F(x)|| over all DOFs seen right after a prescribed motion was applied "
+                                  "(0 otherwise)"},
                    {"force_residual", r.norms.residual},
                    {"f_ext", r.norms.f_ext},
                    {"f_int", r.norms.f_int},
                    {"h_lambda", r.norms.h_lambda},
+                   {"reference", r.norms.reference},
                    {"tolerance", m.scene.solver.tolerance}};
   json hist = json::array();
   for (const NewtonRecord& h : r.history)

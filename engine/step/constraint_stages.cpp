@@ -16,9 +16,20 @@ namespace {
 using MatMap = Eigen::Map<Eigen::MatrixXd>;
 using ConstMatMap = Eigen::Map<const Eigen::MatrixXd>;
 
-double inf_norm(const Eigen::MatrixXd& a) { return a.cwiseAbs().rowwise().sum().maxCoeff(); }
+// max_i sum_j |a_ij| of an n x n block in place (no temporaries: the qp stage allocates nothing)
+double inf_norm(const MatMap& a) {
+  double best = 0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    double s = 0;
+    for (Eigen::Index j = 0; j < a.cols(); ++j) s += std::abs(a(i, j));
+    best = std::max(best, s);
+  }
+  return best;
+}
 
 }  // namespace
+
+const char* qp_outcome_name(const QpOutcome& q) { return q.ran ? solvers::qp_status_name(q.status) : "none"; }
 
 bool actuator_is_unknown(const Model& m, int i) {
   const ValueType v = m.constraints.actuators[i].def.value_type;
@@ -92,6 +103,7 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
     if (actuator_is_unknown(m, i)) b.vars.push_back(i);
   const int n = int(b.vars.size());
   QpOutcome out;
+  std::fill(st.active_limit.begin(), st.active_limit.end(), int8_t(ActiveLimit::None));
   if (n == 0) return out;
   // forward_kinematics (3.28) is the inverse problem with sensor lengths as the tracked rows
   const bool inverse = m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics;
@@ -109,6 +121,7 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   b.a.assign(std::size_t(n) * n, 0.0);
   b.a_lo.assign(n, 0.0);
   b.a_hi.assign(n, 0.0);
+  b.tight.assign(n, 0);
   MatMap q(b.q.data(), n, n), a(b.a.data(), n, n);
   Eigen::Map<Eigen::VectorXd> cv(b.c.data(), n);
   for (int p = 0; p < n; ++p) {
@@ -119,14 +132,15 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
       lo = std::max(lo, st.lambda_prev[b.vars[p]] - d.max_force_variation);
       hi = std::min(hi, st.lambda_prev[b.vars[p]] + d.max_force_variation);
     }
-    const double base = st.lambda_base[b.vars[p]];
-    b.lb[p] = lo - base;
-    b.ub[p] = hi - base;
+    b.lb[p] = lo;  // bounds on the multiplier itself (see the change of variables below)
+    b.ub[p] = hi;
     double dlo = d.min_delta, dhi = d.max_delta;
     if (steps && std::isfinite(d.max_delta_variation)) {
       dlo = std::max(dlo, st.delta_prev[b.vars[p]] - d.max_delta_variation);
       dhi = std::min(dhi, st.delta_prev[b.vars[p]] + d.max_delta_variation);
     }
+    b.tight[p] = uint8_t((lo > d.min_force ? 1 : 0) | (hi < d.max_force ? 2 : 0) | (dlo > d.min_delta ? 4 : 0) |
+                         (dhi < d.max_delta ? 8 : 0));
     for (int s = 0; s < n; ++s) a(p, s) = w(rp, c.actuator_row(b.vars[s]));
     b.a_lo[p] = dlo - st.delta_free[rp];
     b.a_hi[p] = dhi - st.delta_free[rp];
@@ -168,8 +182,23 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
     q = a;
     for (int p = 0; p < n; ++p) cv[p] = st.delta_free[c.actuator_row(b.vars[p])] - st.imposed[b.vars[p]];
   }
+  // The problem above is in the change x of the unknown multipliers from lambda_base. Solve it
+  // in the multipliers themselves, y = lambda_base + x: bounds lo..hi, c - Q base, rows shifted
+  // by A base. The same minimizers, but the solver's least-norm choice among them (epsilon = 0
+  // with redundant actuators) is then the least-norm multiplier vector, whatever path (previous
+  // goal, chain predictor) led to lambda_base.
   b.x.resize(n);
-  for (int p = 0; p < n; ++p) b.x[p] = st.lambda[b.vars[p]] - st.lambda_base[b.vars[p]];
+  for (int p = 0; p < n; ++p) {
+    double qb = 0, ab = 0;
+    for (int s2 = 0; s2 < n; ++s2) {
+      qb += q(p, s2) * st.lambda_base[b.vars[s2]];
+      ab += a(p, s2) * st.lambda_base[b.vars[s2]];
+    }
+    cv[p] -= qb;
+    b.a_lo[p] += ab;
+    b.a_hi[p] += ab;
+    b.x[p] = st.lambda[b.vars[p]];
+  }
   solvers::QpProblem prob;
   prob.n = n;
   prob.m = inverse ? n : 0;
@@ -183,12 +212,32 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   if (!st.qp_solver) st.qp_solver = std::make_unique<solvers::QpSolver>();
   const solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), st.qp_warm);
   st.qp_warm = true;
-  for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = st.lambda_base[b.vars[p]] + b.x[p];
+  for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = b.x[p];
+  out.ran = true;
+  out.status = res.status;
   out.solved = res.status == solvers::QpStatus::Optimal;
-  for (int8_t b : st.qp_solver->bound_state()) out.limits_active |= b != solvers::kQpFree;
-  for (int p = 0; p < prob.m; ++p)
-    out.limits_active |= st.qp_solver->row_state()[p] != solvers::kQpFree &&
-                         c.actuators[b.vars[p]].def.value_type != ValueType::Displacement;
+  // which limit holds each variable: a bound (force) or, in the inverse problem, a row
+  // (displacement; an imposed displacement's equality row is not a limit); a variation limit
+  // where it was the tighter one
+  const auto& bound = st.qp_solver->bound_state();
+  const auto& row = st.qp_solver->row_state();
+  for (int p = 0; p < n; ++p) {
+    const int i = b.vars[p];
+    const ActuatorDef& d = c.actuators[i].def;
+    ActiveLimit l = ActiveLimit::None;
+    if (bound[p] == solvers::kQpLower || bound[p] == solvers::kQpEquality)
+      l = b.tight[p] & 1 ? ActiveLimit::ForceVariation : ActiveLimit::MinForce;
+    else if (bound[p] == solvers::kQpUpper)
+      l = b.tight[p] & 2 ? ActiveLimit::ForceVariation : ActiveLimit::MaxForce;
+    else if (p < prob.m && d.value_type != ValueType::Displacement) {
+      if (row[p] == solvers::kQpLower)
+        l = b.tight[p] & 4 ? ActiveLimit::DeltaVariation : ActiveLimit::MinDelta;
+      else if (row[p] == solvers::kQpUpper)
+        l = b.tight[p] & 8 ? ActiveLimit::DeltaVariation : ActiveLimit::MaxDelta;
+    }
+    st.active_limit[i] = int8_t(l);
+    out.limits_active |= l != ActiveLimit::None;
+  }
   out.violation = res.violation;
   out.iterations = res.iterations;
   return out;

@@ -7,7 +7,10 @@
 //   correction   x = x_free + K^-1 H_u^T lambda_u (3.19): one backward solve of Y_u lambda_u
 // H is evaluated at x_free, the linearization point of the step; a converged answer does not
 // depend on it because x_free = x at a fixed point.
+#include <cstdint>
 #include <string>
+
+#include "solvers/qp.hpp"
 
 namespace tendril {
 struct Model;
@@ -16,13 +19,25 @@ struct State;
 
 namespace tendril::step {
 
+/// Which limit holds an actuator at the QP's answer (State::active_limit, one per actuator).
+/// The force limits are minForce/maxForce (minPressure/maxPressure), the displacement ones
+/// -maxNegativeDisp/maxPositiveDisp (min/maxVolumeGrowth); the variation limits are the steps
+/// mode's per-step ones (maxDispVariation, maxPressureVariation, maxVolumeGrowthVariation)
+/// where they were tighter. An imposed displacement is not a limit.
+enum class ActiveLimit : int8_t { None, MinForce, MaxForce, MinDelta, MaxDelta, ForceVariation, DeltaVariation };
+
 /// Outcome of stage qp.
 struct QpOutcome {
-  bool solved = true;     ///< false when the QP was infeasible: least-violation answer used
+  bool ran = false;       ///< a QP was solved (false: no unknown multiplier in this step)
+  solvers::QpStatus status = solvers::QpStatus::Optimal;
+  bool solved = true;     ///< status == Optimal (or no QP): any other status is flagged
   double violation = 0;
   int iterations = 0;
   bool limits_active = false;  ///< some force or displacement limit is active at the answer
 };
+
+/// "none" when no QP ran, else solvers::qp_status_name.
+const char* qp_outcome_name(const QpOutcome& q);
 
 /// Norms of the constrained force balance at the current x.
 struct ConstraintForceNorms {

@@ -31,11 +31,14 @@ struct ResidualNorms {
   double residual = 0;  ///< ||F_ext - F(x) + H^T lambda|| over the free DOFs
   double f_ext = 0;     ///< ||F_ext|| over all DOFs
   double f_int = 0;     ///< ||F(x)|| over all DOFs (support reactions included)
-  double h_lambda = 0;  ///< ||H^T lambda|| (0 until constraints exist)
-  double reference = 0; ///< ||F(x)|| right after prescribed motion was applied (State::residual_reference)
+  double h_lambda = 0;  ///< ||H^T lambda|| over the free DOFs, all multipliers (0 without constraints)
+  double reference = 0; ///< static task: the largest ||F(x)|| over all DOFs seen right after a
+                        ///< prescribed motion was applied (State::residual_reference); 0 otherwise
   /// residual / max(f_ext, f_int, h_lambda, reference), the convergence measure; 0 when all
-  /// vanish. `reference` only matters when a prescribed motion ends stress-free (a rigid
-  /// motion), where the other three vanish together with the residual.
+  /// vanish. `reference` is nonzero only under a nonzero prescribed motion, and there it is often
+  /// the largest term (the force right after the motion is imposed, before the free nodes follow,
+  /// exceeds the relaxed one), so it usually sets the scale of such scenes; it is also what keeps
+  /// the measure defined when the motion ends stress-free (a rigid motion).
   double relative() const;
 };
 

@@ -125,28 +125,89 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
   s.iterations = iterations;
   s.residual = residual;
   s.converged = converged;
+  s.qp = q;
   s.qp_feasible = feasible;
   s.limits_active = q.limits_active;
+  s.limit.resize(c.n_actuators());
+  for (int i = 0; i < c.n_actuators(); ++i)
+    s.limit[i] = q.ran ? step::ActiveLimit(st.active_limit[i]) : step::ActiveLimit::None;
   return s;
 }
 
-// A goal counts as reached when every used coordinate is within 1e-6 of the body size, or when
-// the only thing between it and the goal is the epsilon energy term (no limit active and more
-// actuators than used coordinates). Unreached: a limit is active or the goal is overdetermined.
-bool goal_reached(const Model& m, const ConstraintSample& s) {
-  const double tol = 1e-6 * m.length_scale;
-  bool within = true;
-  int used = 0;
+// An inverse goal is reached when every controlled direction of every effector is within the
+// goal tolerance; whether a limit is active is reported beside it, never instead of it.
+void judge_goal(const Model& m, ConstraintSample& s) {
+  if (m.scene.task != TaskKind::Inverse) return;
+  double err = 0;
   for (std::size_t e = 0; e < s.goals.size(); ++e)
     for (int k = 0; k < 3; ++k)
-      if (m.constraints.effectors[e].def.use[k]) {
-        ++used;
-        within &= std::abs(s.effector[e][k] - s.goals[e][k]) <= tol;
-      }
-  if (within) return true;
-  int unknown = 0;
-  for (int i = 0; i < m.constraints.n_actuators(); ++i) unknown += step::actuator_is_unknown(m, i);
-  return !s.limits_active && m.scene.epsilon > 0 && unknown >= used;
+      if (m.constraints.effectors[e].def.use[k]) err = std::max(err, std::abs(s.effector[e][k] - s.goals[e][k]));
+  s.goal_error = err;
+  s.reached = err <= goal_tolerance(m);  // NaN: not reached
+}
+
+int qp_severity(const step::QpOutcome& q) {
+  if (!q.ran) return 0;
+  switch (q.status) {
+    case solvers::QpStatus::Optimal: return 1;
+    case solvers::QpStatus::NotLeastNorm: return 2;
+    case solvers::QpStatus::Infeasible: return 3;
+    case solvers::QpStatus::Unbounded: return 4;
+    case solvers::QpStatus::MaxIterations: return 5;
+  }
+  return 5;
+}
+
+// The result-level flags from one goal's final sample.
+void account_goal(const Model& m, const ConstraintSample& s, ConstrainedResult& r) {
+  r.qp_feasible &= !(s.qp.ran && s.qp.status == solvers::QpStatus::Infeasible);
+  if (qp_severity(s.qp) > qp_severity(r.worst_qp)) r.worst_qp = s.qp;
+  if (m.scene.task != TaskKind::Inverse) return;
+  ++r.goals_total;
+  if (!s.reached) ++r.goals_missed;
+  r.worst_goal_error = std::max(r.worst_goal_error, s.goal_error);
+  r.goals_reached = r.goals_missed == 0;
+}
+
+const char* length_unit(const Model& m) { return m.scene.units == "mm-kg-s" ? "mm" : "m"; }
+
+// The status line after "converged" / "steps completed" / "diverged": goals, limits, QP.
+std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
+  std::string out;
+  char buf[256];
+  if (m.scene.task == TaskKind::Inverse && r.goals_total > 0) {
+    const char* unit = length_unit(m);
+    if (r.goals_missed == 0 && r.goals_total == 1)
+      std::snprintf(buf, sizeof buf, "; goal reached within %.2g %s", r.worst_goal_error, unit);
+    else if (r.goals_missed == 0)
+      std::snprintf(buf, sizeof buf, "; all %d goals reached within %.2g %s", r.goals_total, r.worst_goal_error, unit);
+    else if (r.goals_total == 1)
+      std::snprintf(buf, sizeof buf, "; goal not reached: %.3g %s away (tolerance %.2g %s), the closest point within "
+                    "the actuator limits", r.worst_goal_error, unit, goal_tolerance(m), unit);
+    else
+      std::snprintf(buf, sizeof buf, "; %d of %d goals not reached (largest error %.3g %s, tolerance %.2g %s): the "
+                    "closest points within the actuator limits", r.goals_missed, r.goals_total, r.worst_goal_error,
+                    unit, goal_tolerance(m), unit);
+    out += buf;
+  }
+  if (!r.samples.empty()) {
+    const ConstraintSample& s = r.samples.back();
+    std::string limits;
+    for (std::size_t i = 0; i < s.limit.size(); ++i)
+      if (s.limit[i] != step::ActiveLimit::None) limits += (limits.empty() ? "" : ", ") + describe_limit(m, int(i), s.limit[i]);
+    if (!limits.empty()) out += "; " + limits;
+  }
+  if (r.worst_qp.ran) switch (r.worst_qp.status) {
+      case solvers::QpStatus::Optimal: break;
+      case solvers::QpStatus::NotLeastNorm:
+        out += "; a QP's least-norm refinement hit its cap: the multipliers minimize the objective but may not be "
+               "the least-norm ones";
+        break;
+      case solvers::QpStatus::Infeasible: out += "; a QP was infeasible: least-violation answer"; break;
+      case solvers::QpStatus::Unbounded: out += "; a QP was unbounded: its last feasible iterate was used"; break;
+      case solvers::QpStatus::MaxIterations: out += "; a QP hit its iteration limit: its last iterate was used"; break;
+    }
+  return out;
 }
 
 // The targets of one goal moved from where the run stands (fraction 0: the forces applied, the
@@ -215,6 +276,18 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   st.hold_factor = modified && st.factor_valid && st.factor_contraction <= kModifiedNewtonContraction;
   double previous = INFINITY;
   Attempt a;
+  // The answer of an inverse (or forward-kinematics) goal depends on W beyond the fixed point
+  // (the energy term, redundant actuators): under modified Newton its last QP must run on a
+  // factor of the tangent at the converged x, so a goal that converged on a kept factor takes
+  // one more iteration on a fresh one and is checked again.
+  const bool answer_needs_fresh_w = m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics;
+  bool last_step_fresh = false;
+  // With no effector and no unknown multiplier the lambda and effector tests hold trivially:
+  // the increment test of the static task stands in for them (||du|| relative to ||u||).
+  bool any_unknown = false;
+  for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i);
+  const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
+  double d_u = INFINITY;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
@@ -227,15 +300,28 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
       const double lambda_scale = std::max(norm(st.lambda), 1e-300);
       if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
-          a.d_effector <= m.scene.effector_tolerance * m.length_scale) {
-        a.ok = true;
-        return a;
+          a.d_effector <= m.scene.effector_tolerance * m.length_scale &&
+          (!test_increment || d_u <= sol.increment_tolerance)) {
+        if (!(modified && answer_needs_fresh_w && !last_step_fresh)) {
+          a.ok = true;
+          return a;
+        }
+        st.hold_factor = false;  // one more iteration, on the tangent at this x
       }
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       a.q = linearized_step(m, st, false);
+      last_step_fresh = st.factor_fresh;
+      if (test_increment) {
+        double du = 0, un = 0;
+        for (int32_t i = 0; i < m.n_free; ++i) {
+          du += std::pow(st.dx[i] + st.correction[i], 2);
+          un += std::pow(st.u[m.free_dofs[i]], 2);
+        }
+        d_u = std::sqrt(du) / std::max(std::sqrt(un), 1e-12 * m.length_scale);
+      }
       effector_positions(m, st, after);
       double dl = 0;
       for (std::size_t i = 0; i < st.lambda.size(); ++i) dl += std::pow(st.lambda[i] - st.lambda_prev[i], 2);
@@ -316,12 +402,13 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
         const step::QpOutcome q = linearized_step(m, st, true);
-        r.qp_feasible &= q.solved;
         ++r.iterations;
         const Iterate after_step = evaluate(m, st, keep);
         if ((k + 1) % m.scene.steps_per_goal == 0) check_goal_held(after_step, k / m.scene.steps_per_goal);
         ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
-        r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
+        judge_goal(m, s);
+        // the run's flags from the last step of each goal (every step has its own in trajectory.csv)
+        if ((k + 1) % m.scene.steps_per_goal == 0 || k + 1 == n_steps) account_goal(m, s, r);
         r.samples.push_back(std::move(s));
       } catch (const SolveError& e) {
         // the step diverged: stop at the last step that held (with the forces it applied), flagged
@@ -329,7 +416,11 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         for (int i = 0; i < c.n_actuators(); ++i)
           if (c.actuators[i].def.value_type == ValueType::Force) st.imposed[i] = good.lambda[i];
         const Iterate held = evaluate(m, st, false);
-        if (r.samples.empty()) r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
+        if (r.samples.empty()) {
+          r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
+          judge_goal(m, r.samples.back());
+          account_goal(m, r.samples.back(), r);
+        }
         r.diverged = true;
         r.diverged_goal = k;
         r.load_fraction = double(k) / n_steps;
@@ -383,13 +474,13 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           r.divergence = a.failure;
         }
       }
-      r.qp_feasible &= a.q.solved;
       ConstraintSample s = sample(m, st, g, iters, a.it.relative, a.ok, a.q);
       if (r.diverged) {
         s.goals = ramp.goal_to;
         s.converged = a.it.relative <= sol.tolerance;
       }
-      r.goals_reached &= m.scene.task != TaskKind::Inverse || goal_reached(m, s);
+      judge_goal(m, s);
+      account_goal(m, s, r);
       r.samples.push_back(std::move(s));
       r.norms = a.it.norms;
       r.residual = a.it.relative;
@@ -403,13 +494,53 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
   if (r.diverged) {
-    r.status = "diverged";
+    r.status = "diverged" + describe_outcome(m, r);
   } else if (r.status.empty()) {
-    r.status = m.scene.mode == StaticMode::Steps ? "steps completed" : "converged";
-    if (!r.qp_feasible) r.status += "; a QP was infeasible: least-violation answer";
-    if (!r.goals_reached) r.status += "; goal not reached: closest point within the actuator limits";
+    r.status = (m.scene.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
   }
   return r;
+}
+
+double goal_tolerance(const Model& m) {
+  return m.scene.goal_tolerance_relative ? m.scene.goal_tolerance * m.length_scale : m.scene.goal_tolerance;
+}
+
+const char* limit_key(const Model& m, int actuator, step::ActiveLimit l) {
+  const ActuatorDef& d = m.constraints.actuators[actuator].def;
+  const bool cable = d.type == ActuatorType::Cable;
+  switch (l) {
+    case step::ActiveLimit::None: return "";
+    case step::ActiveLimit::MinForce: return d.min_force == 0 ? (cable ? "slack" : "zeroPressure") : cable ? "minForce" : "minPressure";
+    case step::ActiveLimit::MaxForce: return cable ? "maxForce" : "maxPressure";
+    case step::ActiveLimit::MinDelta: return cable ? "maxNegativeDisp" : "minVolumeGrowth";
+    case step::ActiveLimit::MaxDelta: return cable ? "maxPositiveDisp" : "maxVolumeGrowth";
+    case step::ActiveLimit::ForceVariation: return cable ? "forceVariation" : "maxPressureVariation";
+    case step::ActiveLimit::DeltaVariation: return cable ? "maxDispVariation" : "maxVolumeGrowthVariation";
+  }
+  return "";
+}
+
+std::string describe_limit(const Model& m, int actuator, step::ActiveLimit l) {
+  const ActuatorDef& d = m.constraints.actuators[actuator].def;
+  const std::string key = limit_key(m, actuator, l);
+  char buf[64] = "";
+  switch (l) {
+    case step::ActiveLimit::None: return d.name + " free";
+    case step::ActiveLimit::MinForce:
+      if (d.min_force == 0) return d.name + (d.type == ActuatorType::Cable ? " slack" : " at zero pressure");
+      std::snprintf(buf, sizeof buf, " %.6g", d.min_force);
+      break;
+    case step::ActiveLimit::MaxForce: std::snprintf(buf, sizeof buf, " %.6g", d.max_force); break;
+    case step::ActiveLimit::MinDelta:
+      std::snprintf(buf, sizeof buf, " %.6g", d.type == ActuatorType::Cable ? -d.min_delta : d.min_delta);
+      break;
+    case step::ActiveLimit::MaxDelta: std::snprintf(buf, sizeof buf, " %.6g", d.max_delta); break;
+    case step::ActiveLimit::ForceVariation: return d.name + " at its per-step force variation limit";
+    case step::ActiveLimit::DeltaVariation:
+      std::snprintf(buf, sizeof buf, " %.6g per step", d.max_delta_variation);
+      break;
+  }
+  return d.name + " at " + key + buf;
 }
 
 std::vector<double> kinematic_jacobian(const Model& m, const State& st) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/step/constraint_stages.hpp"
 #include "engine/step/stages.hpp"
 #include "engine/tasks/static_task.hpp"
 
@@ -26,15 +27,39 @@ struct ConstraintSample {
   int iterations = 0;
   double residual = 0;  ///< relative force residual after the last update
   bool converged = false;
-  bool qp_feasible = true;
+  step::QpOutcome qp;          ///< the last QP of this goal or step
+  bool qp_feasible = true;     ///< qp.solved: the last QP ended optimal (or none ran)
   bool limits_active = false;  ///< a force or displacement limit bounds the answer
+  std::vector<step::ActiveLimit> limit;  ///< per actuator, the limit holding it at the answer
+  /// inverse: the largest |position - goal| over the controlled directions of every effector,
+  /// and whether it is within the goal tolerance (goal_tolerance)
+  double goal_error = 0;
+  bool reached = true;
 };
+
+/// The goal tolerance of the scene in its length unit: `goalTolerance` absolute, or relative to
+/// the body size (bounding-box diagonal).
+double goal_tolerance(const Model& m);
+
+/// "NAME slack", "NAME at maxPositiveDisp 20", ...: the limit holding actuator i, in the
+/// scene's own key names.
+std::string describe_limit(const Model& m, int actuator, step::ActiveLimit l);
+
+/// Short name of a limit for tables: "slack", "minForce", "maxForce", "maxPositiveDisp", ...
+const char* limit_key(const Model& m, int actuator, step::ActiveLimit l);
 
 /// The static result's fields (converged: every goal converged, or the last step's residual is
 /// within tolerance; completed: false only when the iterations failed) plus the constraint space.
 struct ConstrainedResult : StaticResult {
-  bool goals_reached = true;///< every effector within 1e-6 of the body size of its (used) goal
-  bool qp_feasible = true;  ///< no QP turned infeasible
+  /// inverse: every goal reached (ConstraintSample::reached of its final sample: converged mode,
+  /// each goal's; steps mode, the last step of each goal). Always true for other tasks.
+  bool goals_reached = true;
+  int goals_total = 0, goals_missed = 0;  ///< inverse: goals judged, and those not reached
+  double worst_goal_error = 0;            ///< inverse: the largest goal_error over the goals judged
+  bool qp_feasible = true;  ///< no final QP of a goal (converged) or of a step (steps) was infeasible
+  /// the worst final QP outcome over the run: none < optimal < not_least_norm < infeasible <
+  /// unbounded < max_iterations
+  step::QpOutcome worst_qp;
   std::vector<ConstraintSample> samples;
   struct IterationRecord {
     int goal, iteration;

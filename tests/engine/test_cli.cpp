@@ -165,12 +165,24 @@ TEST(Cli, InverseRunPrintsActuationAndFlagsUnreachableGoals) {
   const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("c: lambda"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("goal not reached"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("goals not reached"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("c at maxPositiveDisp 0.002"), std::string::npos) << r.output;
   std::ifstream j(dir / "out" / "result.json");
   const nlohmann::json result = nlohmann::json::parse(j);
   EXPECT_EQ(result["task"], "inverse");
   EXPECT_FALSE(result["goals_reached"].get<bool>());
   EXPECT_NEAR(result["actuators"][0]["delta"].get<double>(), 0.002, 1e-9);  // stroke limit active
+  EXPECT_EQ(result["actuators"][0]["limit"], "maxPositiveDisp");
+  ASSERT_EQ(result["goals"].size(), 2u);
+  EXPECT_FALSE(result["goals"][1]["reached"].get<bool>());
+  EXPECT_GT(result["goals"][1]["error"].get<double>(), result["goal_tolerance"]["value"].get<double>());
+  EXPECT_EQ(result["qp_status"], "optimal");
+  // the relative residual is recomputed from the terms the file gives
+  const auto& res = result["residual"];
+  const double denom = std::max({res["f_ext"].get<double>(), res["f_int"].get<double>(), res["h_lambda"].get<double>(),
+                                 res["reference"].get<double>()});
+  EXPECT_NEAR(res["relative"].get<double>(), res["force_residual"].get<double>() / denom,
+              1e-12 * res["relative"].get<double>());
   EXPECT_TRUE(result["W"].contains("W_ea"));
   EXPECT_TRUE(fs::exists(dir / "out" / "trajectory.csv"));
 }
@@ -203,4 +215,25 @@ TEST(Cli, StepsModeWritesASeries) {
   const nlohmann::json result = nlohmann::json::parse(j);
   EXPECT_EQ(result["mode"], "steps");
   EXPECT_EQ(result["iterations"].get<int>(), 3);
+}
+
+// result.json's residual block gives every term of the relative residual, so it can be recomputed
+// from the file; with a prescribed motion the `reference` term (the force right after the motion
+// is imposed) is written and is the largest of the four, so it sets the scale.
+TEST(Cli, ResidualIsRecomputableFromResultJson) {
+  const fs::path dir = make_scene("cli-residual",
+                                  "mesh: box.msh\n"
+                                  "material: {youngModulus: 1000, poissonRatio: 0.3}\n"
+                                  "fixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}, {box: [3.99, -1, -1, 4.1, 2, 2], "
+                                  "displacement: [0, 0, 0.3]}]\n");
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream j(dir / "out" / "result.json");
+  const nlohmann::json res = nlohmann::json::parse(j)["residual"];
+  const double f_ext = res["f_ext"], f_int = res["f_int"], h = res["h_lambda"], ref = res["reference"];
+  EXPECT_GT(ref, f_int);
+  EXPECT_GT(ref, f_ext);
+  EXPECT_NEAR(res["relative"].get<double>(), res["force_residual"].get<double>() / std::max({f_ext, f_int, h, ref}),
+              1e-12 * res["relative"].get<double>());
+  EXPECT_NE(res["definition"].get<std::string>().find("reference"), std::string::npos);
 }

@@ -56,7 +56,7 @@ TEST(StepsMode, LostBalanceIsFlaggedDiverged) {
   EXPECT_TRUE(r.completed);
   EXPECT_TRUE(r.diverged);
   EXPECT_FALSE(r.converged);
-  EXPECT_EQ(r.status, "diverged");
+  EXPECT_EQ(r.status.rfind("diverged", 0), 0u) << r.status;
   EXPECT_EQ(r.diverged_goal, 9);
   EXPECT_NE(r.divergence.find("force balance was lost"), std::string::npos) << r.divergence;
 }

@@ -406,7 +406,7 @@ TEST(DesignSweep, BellowsGeometryAndResume) {
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(a[i].size(), b[i].size());
     for (std::size_t k = 0; k < a[i].size(); ++k) {
-      if (i == 0 || k < 2) {
+      if (i == 0 || k < 2 || a[0][k] == "qp") {
         EXPECT_EQ(a[i][k], b[i][k]);
         continue;
       }
