@@ -78,8 +78,10 @@ void report(benchmark::State& bs, const std::vector<BatchResult>& r) {
   int conv = 0;
   long iters = 0;
   for (const auto& b : r) conv += b.converged, iters += b.iterations;
-  bs.counters["equilibria_per_s"] = benchmark::Counter(double(r.size()), benchmark::Counter::kIsIterationInvariantRate);
+  // only converged samples are equilibria; the failed ones are counted apart
+  bs.counters["equilibria_per_s"] = benchmark::Counter(double(conv), benchmark::Counter::kIsIterationInvariantRate);
   bs.counters["converged"] = conv;
+  bs.counters["failed"] = double(r.size()) - conv;
   bs.counters["mean_iterations"] = double(iters) / r.size();
 }
 
@@ -131,7 +133,8 @@ void BM_ShippedSweep(benchmark::State& bs) {
              file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
 }
 
-// N separate processes, one `tendril run` each (the Finger workspace scene at one value).
+// N separate processes, one `tendril run` each of scenes/finger/finger.yaml (the direct Finger
+// scene: one forward solve, cable shortened 10 mm), the per-process baseline for a batch.
 void BM_SeparateProcesses(benchmark::State& bs) {
   const std::string tendril = TENDRIL_CLI;  // the CLI built with this benchmark
   const std::string bin = std::getenv("TENDRIL_BIN") ? std::getenv("TENDRIL_BIN") : tendril;

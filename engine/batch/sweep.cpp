@@ -674,8 +674,9 @@ void scatter_outputs(const SceneDef& scene, const fs::path& dir, const std::stri
   if (scene.effectors.empty()) return;
   const std::string name = scene.effectors[0].name;
   const std::vector<std::string> h = split(header);
-  const int e0 = column(h, name + ".x"), cc = column(h, color_column);
+  const int e0 = column(h, name + ".x"), cc = column(h, color_column), cv = column(h, "converged");
   std::vector<double> px, py, pz, color;
+  std::vector<char> failed;
   for (const auto& [id, line] : rows) {
     const std::vector<std::string> c = split(line);
     if (c.size() != h.size() || e0 < 0) continue;
@@ -683,18 +684,22 @@ void scatter_outputs(const SceneDef& scene, const fs::path& dir, const std::stri
     py.push_back(std::strtod(c[e0 + 1].c_str(), nullptr));
     pz.push_back(std::strtod(c[e0 + 2].c_str(), nullptr));
     color.push_back(cc >= 0 ? std::strtod(c[cc].c_str(), nullptr) : NAN);
+    failed.push_back(cv >= 0 && c[cv] != "1");
   }
+  int n_ok = 0;
+  for (char f : failed) n_ok += !f;
   const char* axes[3][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}};
   const std::vector<double>* data[3][2] = {{&px, &py}, {&px, &pz}, {&py, &pz}};
   for (int k = 0; k < 3; ++k) {
     ScatterPlot p;
-    p.title = what + " of " + name + " (" + std::to_string(px.size()) + " equilibria), " + axes[k][0] + "-" + axes[k][1];
+    p.title = what + " of " + name + " (" + std::to_string(n_ok) + " equilibria), " + axes[k][0] + "-" + axes[k][1];
     p.x_label = name + "." + axes[k][0];
     p.y_label = name + "." + axes[k][1];
     p.color_label = color_label;
     p.x = *data[k][0];
     p.y = *data[k][1];
     p.color = color;
+    p.failed = failed;
     write_scatter_svg((dir / (prefix + "_" + std::string(axes[k][0]) + axes[k][1] + ".svg")).string(), p);
   }
 }
@@ -873,19 +878,25 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     }
   }
   std::string text = plan.header + "\n";
+  // iterations of the converged samples by count; the failed ones (not converged, or a row that
+  // is not finite) in a bucket of their own, never counted as equilibria
   std::map<int, int> histogram;
+  int failed = 0;
   std::map<int, int> iterations;
   std::map<int, bool> converged;
+  const std::vector<std::string> head = split(plan.header);
+  const int c_conv = column(head, "converged"), c_iter = column(head, "iterations");
   for (const auto& [id, line] : rows) {
     text += line + "\n";
     const std::vector<std::string> cols = split(line);
-    const bool conv = cols.size() >= 3 && cols[cols.size() - 3] == "1";
+    const bool conv = c_conv >= 0 && int(cols.size()) > c_conv && cols[c_conv] == "1";
     out.converged += conv;
     converged[id] = conv;
-    if (cols.size() >= 2) {
-      iterations[id] = std::atoi(cols[cols.size() - 2].c_str());
+    if (c_iter >= 0 && int(cols.size()) > c_iter) iterations[id] = std::atoi(cols[c_iter].c_str());
+    if (conv)
       ++histogram[iterations[id]];
-    }
+    else
+      ++failed;
   }
   write_file_atomic(csv.string(), text);
   if (parallel)
@@ -954,6 +965,9 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   nlohmann::json hist = nlohmann::json::object();
   for (const auto& [k, v] : histogram) hist[std::to_string(k)] = v;
   j["iterations_histogram"] = hist;
+  j["iterations_histogram_note"] = "converged samples by their iteration count; failed samples are counted in "
+                                   "failed_samples, not here";
+  j["failed_samples"] = failed;
   j["converged"] = out.converged;
   j["complete"] = true;
   out.samples = total;

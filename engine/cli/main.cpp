@@ -84,6 +84,13 @@ int mesh_bellows_command(const std::vector<std::string>& sets, const std::string
 
 }  // namespace
 
+// A sweep with failed samples (not converged, or not finite) still exits 0, but says so on stderr.
+static void warn_failed_samples(const std::string& scene, const tendril::SweepOutcome& o) {
+  if (o.converged < o.samples)
+    std::fprintf(stderr, "warning: %s: %d of %d samples did not converge (results.csv: converged 0; sweep.json: "
+                 "failed_samples)\n", scene.c_str(), o.samples - o.converged, o.samples);
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"Tendril: finite-element modeling and control of soft continuum robots"};
   app.require_subcommand(1);
@@ -155,10 +162,12 @@ int main(int argc, char** argv) {
       }
       try {
         const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet, ranks);
-        if (ranks.rank == 0)
+        if (ranks.rank == 0) {
           std::printf("%s: %d samples (%d computed, %d resumed), %d converged, %.2f s, %d rank(s); results in %s/results.csv\n",
                       sweep_scene.c_str(), o.samples, o.computed, o.resumed, o.converged, o.seconds, ranks.size,
                       sweep_out.c_str());
+          warn_failed_samples(sweep_scene, o);
+        }
         return kOk;
       } catch (const std::exception& e) {
         if (ranks.size > 1) {  // the other ranks would wait at a barrier forever
@@ -171,6 +180,7 @@ int main(int argc, char** argv) {
       const tendril::SweepOutcome o = tendril::run_sweep(sweep_scene, sweep_out, !quiet, ranks);
       std::printf("%s: %d samples (%d computed, %d resumed), %d converged, %.2f s; results in %s/results.csv\n",
                   sweep_scene.c_str(), o.samples, o.computed, o.resumed, o.converged, o.seconds, sweep_out.c_str());
+      warn_failed_samples(sweep_scene, o);
       return kOk;
     }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);

@@ -60,7 +60,8 @@ void write_scatter_svg(const std::string& path, const ScatterPlot& p) {
   for (std::size_t i = 0; i < p.x.size(); ++i) {
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i])) continue;
     x0 = std::min(x0, p.x[i]), x1 = std::max(x1, p.x[i]), y0 = std::min(y0, p.y[i]), y1 = std::max(y1, p.y[i]);
-    if (i < p.color.size() && std::isfinite(p.color[i])) c0 = std::min(c0, p.color[i]), c1 = std::max(c1, p.color[i]);
+    const bool bad = i < p.failed.size() && p.failed[i];
+    if (!bad && i < p.color.size() && std::isfinite(p.color[i])) c0 = std::min(c0, p.color[i]), c1 = std::max(c1, p.color[i]);
   }
   if (!std::isfinite(x0)) x0 = y0 = 0, x1 = y1 = 1;
   // equal scales: pad the shorter range
@@ -89,11 +90,23 @@ void write_scatter_svg(const std::string& path, const ScatterPlot& p) {
   s += "<text transform=\"translate(22," + fmt(top + ph / 2) + ") rotate(-90)\" text-anchor=\"middle\">" + escape(p.y_label) +
        "</text>\n";
   const bool colored = std::isfinite(c0);
+  int n_failed = 0;
   for (std::size_t i = 0; i < p.x.size(); ++i) {
+    if (i < p.failed.size() && p.failed[i]) {
+      ++n_failed;
+      if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i])) continue;
+      s += "<path class=\"failed\" d=\"M" + fmt(X(p.x[i]) - 3) + " " + fmt(Y(p.y[i]) - 3) + "l6 6m0 -6l-6 6\" stroke=\"black\" "
+           "stroke-width=\"1.2\"/>\n";
+      continue;
+    }
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i])) continue;
     const double t = colored && c1 > c0 && i < p.color.size() ? (p.color[i] - c0) / (c1 - c0) : 0.5;
     s += "<circle cx=\"" + fmt(X(p.x[i])) + "\" cy=\"" + fmt(Y(p.y[i])) + "\" r=\"2.5\" fill=\"" + ramp(t) + "\"/>\n";
   }
+  if (n_failed > 0)  // legend for the failed points
+    s += "<path d=\"M" + fmt(left + 6) + " " + fmt(H - 12) + "l6 6m0 -6l-6 6\" stroke=\"black\" stroke-width=\"1.2\"/>"
+         "<text x=\"" + fmt(left + 18) + "\" y=\"" + fmt(H - 3) + "\">not converged (" + std::to_string(n_failed) +
+         ", last state shown where finite)</text>\n";
   if (colored) {  // color bar
     const double bx = W - right + 25, bw = 16;
     for (int k = 0; k < 50; ++k)

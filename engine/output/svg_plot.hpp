@@ -9,6 +9,9 @@ namespace tendril {
 struct ScatterPlot {
   std::string title, x_label, y_label, color_label;
   std::vector<double> x, y, color;  ///< one entry per point (color may be empty)
+  /// per point (may be empty: all good): a failed point (not converged) is drawn as a black
+  /// cross, left out of the color range, and counted in the legend
+  std::vector<char> failed;
 };
 
 /// Writes the plot as an SVG file (atomically). Equal x/y scales, so shapes are not distorted.

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "engine/batch/batch.hpp"
@@ -473,4 +474,37 @@ TEST(Sweep, TwoMpiRanksResumeAfterAKill) {
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read(two / "log.txt");
   EXPECT_EQ(read(two / "results.csv"), read(one / "results.csv"));
   for (const auto& e : fs::directory_iterator(two)) EXPECT_NE(e.path().extension(), ".part") << e.path();
+}
+
+// Failed samples are accounted apart: a sweep whose far samples cannot converge in 5
+// iterations puts only the converged ones in the iteration histogram (their counts sum to the
+// converged rows), counts the others in failed_samples (the rows with converged 0), and draws
+// them as crosses in the workspace pictures, not as equilibria.
+TEST(Sweep, FailedSamplesHaveTheirOwnBucketAndMarker) {
+  std::string scene = small_sweep_scene("sweep-failed", kSweep);
+  {
+    std::ifstream in(scene);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::size_t at = text.find("maxIterations: 100");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 18, "maxIterations: 5");
+    test::write_text(scene, text);
+  }
+  const fs::path out = test::temp_dir("sweep-failed-out");
+  const SweepOutcome o = run_sweep(scene, out.string(), false);
+  const auto rows = csv_rows(out / "results.csv");
+  const int conv = col(rows[0], "converged");
+  int failed_rows = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) failed_rows += rows[i][conv] != "1";
+  ASSERT_GT(failed_rows, 0);
+  ASSERT_LT(failed_rows, int(rows.size()) - 1);
+  const nlohmann::json meta = nlohmann::json::parse(read(out / "sweep.json"));
+  EXPECT_EQ(meta["failed_samples"].get<int>(), failed_rows);
+  int in_histogram = 0;
+  for (const auto& [k, v] : meta["iterations_histogram"].items()) in_histogram += v.get<int>();
+  EXPECT_EQ(in_histogram, int(rows.size()) - 1 - failed_rows);
+  EXPECT_EQ(o.converged, in_histogram);
+  const std::string svg = read(out / "workspace_xy.svg");
+  EXPECT_NE(svg.find("class=\"failed\""), std::string::npos);
+  EXPECT_NE(svg.find("not converged (" + std::to_string(failed_rows)), std::string::npos);
 }
