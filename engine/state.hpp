@@ -49,6 +49,8 @@ struct State {
   std::unique_ptr<solvers::JacobiPreconditioner> jacobi;
   std::unique_ptr<solvers::SymCscOperator> csc_operator;  ///< assembled product (stale-factor PCG)
   int last_pcg_iterations = 0;    ///< drives the refactorization of a stale preconditioner
+  int64_t pcg_refinement_failures = 0;  ///< real-time mode: PCG refinements that did not converge
+                                        ///< (each refactored and solved directly instead)
   double pcg_absolute_target = 0; ///< inexact Newton: PCG may stop once ||r|| is below this
 
   step::StageTimes times;         ///< accumulated per-stage timings

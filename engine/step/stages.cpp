@@ -9,6 +9,7 @@
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
+#include "engine/step/constraint_stages.hpp"
 #include "kernels/assemble.hpp"
 
 namespace tendril::step {
@@ -187,6 +188,17 @@ int free_motion(const Model& m, State& st) {
     st.last_pcg_iterations = res.iterations;
     st.times.linear_iterations += res.iterations;
     if (res.iterations > kStaleRefactorIterations) st.refactor_due = true;
+    if (!res.converged) {
+      // the refinement failed: counted (the task reports it) and never passed on; this step
+      // refactors the tangent at the current x and solves with the fresh factor instead
+      ++st.pcg_refinement_failures;
+      st.refactor_due = true;
+      tangent(m, st);
+      cable_curvature(m, st);
+      factorize(m, st);
+      if (!st.factor_valid) throw SolveError("the tangent could not be factorized after a failed PCG refinement");
+      st.factor->solve(st.residual.data(), st.dx.data(), 1);
+    }
     return res.iterations;
   }
   if (direct(m)) {

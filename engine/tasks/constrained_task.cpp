@@ -207,6 +207,9 @@ std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
       case solvers::QpStatus::Unbounded: out += "; a QP was unbounded: its last feasible iterate was used"; break;
       case solvers::QpStatus::MaxIterations: out += "; a QP hit its iteration limit: its last iterate was used"; break;
     }
+  if (r.pcg_refinement_failures > 0)
+    out += "; " + std::to_string(r.pcg_refinement_failures) +
+           " stale-factor PCG refinement(s) did not converge: those steps refactored and solved directly";
   return out;
 }
 
@@ -381,6 +384,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   ConstrainedResult r;
   st.residual_reference = 0;
   st.pcg_absolute_target = 0;
+  const int64_t pcg_failures_before = st.pcg_refinement_failures;
   st.qp_warm = false;
   step::apply_prescribed(m, st, 1.0);
   const int goals = n_goals(c);
@@ -490,6 +494,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       }
     }
   }
+  r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());

@@ -77,6 +77,8 @@ struct ConstrainedResult : StaticResult {
                               ///< steps: the fraction of the steps taken
   std::string divergence;     ///< why the last attempt failed
   int load_increments = 0;    ///< converged: load increments tried after a goal's first attempt failed
+  int64_t pcg_refinement_failures = 0;  ///< real-time mode: stale-factor PCG refinements that failed
+                                        ///< (each step refactored and solved directly instead)
 };
 
 /// Runs the scene's forward or inverse task from the State's current displacement. A solve that

@@ -95,6 +95,24 @@ TEST(RealTime, StaleFactorTracksTheExactMode) {
   EXPECT_LT(rt.result.residual, 10 * exact.result.residual + 1e-8);
 }
 
+// A PCG refinement capped below what it needs (one iteration to a 1e-14 residual) fails at
+// every stale step that moves: each failure is counted and reported, and that step refactors and solves
+// directly, so the trajectory is the exact mode's (1e-9 of the travel), where passing the
+// unconverged refinement on would not be.
+TEST(RealTime, FailedPcgRefinementIsReportedAndRefactors) {
+  SceneDef s = diamond();
+  s.solver.pcg_max_iterations = 1;
+  const test::Solved exact = run(s, 0), rt = run(s, 0.05, 1e-14);
+  ASSERT_TRUE(rt.result.completed) << rt.result.status;
+  EXPECT_GT(rt.result.pcg_refinement_failures, 0);
+  EXPECT_NE(rt.result.status.find("PCG refinement"), std::string::npos) << rt.result.status;
+  const auto [error, travel] = effector_error(rt.result, exact.result);
+  EXPECT_LT(error, 1e-9 * travel);
+  // each failure refactored (measured: 19 failures, 23 factorizations; the other stale steps
+  // sit at a settled goal, where the stale factor is exact and one PCG iteration converges)
+  EXPECT_GE(rt.factorizations, rt.result.pcg_refinement_failures + 1);
+}
+
 // refactorDrift needs mode steps and the direct solver, and is an angle in [0, pi).
 TEST(RealTime, BadDriftSettingsAreClearErrors) {
   const std::string base = read_text(test::source_path("scenes/diamond/diamond.yaml"));
