@@ -33,6 +33,14 @@ if(TENDRIL_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   endif()
 endif()
 
+# Sanitizer build (CI's clang build in build-asan, see .ci/run and docs/hardening.md): every
+# target built here is compiled and linked with ASan + UBSan; UBSan findings abort.
+option(TENDRIL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(TENDRIL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_library(tendril_warnings INTERFACE)
 target_compile_options(tendril_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter
                        $<$<BOOL:${TENDRIL_WERROR}>:-Werror>)
@@ -47,6 +55,10 @@ if(TENDRIL_BUILD_TESTS)
 endif()
 if(TENDRIL_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(TENDRIL_SANITIZE)
+  # an installed sanitized library needs the sanitizer runtimes in whatever links it
+  target_link_options(tendril_mesh_io INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
 endif()
 
 # ---- install and CMake package export (find_package(Tendril)) ----

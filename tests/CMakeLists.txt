@@ -23,7 +23,11 @@ else()
 endif()
 tendril_add_test_folder(mesh_io tendril_mesh_io Gmsh::Gmsh ZLIB::ZLIB)
 tendril_add_test_folder(engine tendril_engine yaml-cpp nlohmann_json::nlohmann_json Gmsh::Gmsh)
-tendril_add_test_folder(alloc tendril_engine)
+if(NOT TENDRIL_SANITIZE)
+  # test_alloc replaces malloc and operator new to count allocations; AddressSanitizer replaces
+  # them too (its own allocator), so the sanitized build leaves this folder to the Release tests.
+  tendril_add_test_folder(alloc tendril_engine)
+endif()
 if(TARGET test_engine)
   add_dependencies(test_engine tendril_cli)
   target_compile_definitions(test_engine PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
