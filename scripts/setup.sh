@@ -8,7 +8,8 @@ PKGS=(build-essential cmake ninja-build pkg-config git
       libeigen3-dev libsuitesparse-dev libmetis-dev libopenblas0-pthread libopenblas-dev
       libtbb-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
       zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev
-      libgmsh-dev gmsh libcgal-dev libgmp-dev libopenmpi-dev openmpi-bin)
+      libgmsh-dev gmsh libcgal-dev libgmp-dev libopenmpi-dev openmpi-bin
+      clang libclang-rt-14-dev)   # clang: CI's sanitizer build and the fuzz targets (.ci/run)
 
 missing=()
 for p in "${PKGS[@]}"; do
