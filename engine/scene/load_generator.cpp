@@ -26,6 +26,8 @@ MeshGeneratorDef parse_mesh_generator(const YAML::Node& node, const std::string&
   if (g.kind != "bellows")
     throw InputError(where(file, node["generator"], field + ".generator") + ": '" + g.kind + "' is not one of: bellows");
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar() && !kv.first.IsNull())
+      throw InputError(where(file, kv.first, field) + ": a key must be a name, not a list or a mapping");
     const std::string key = kv.first.as<std::string>();
     if (key == "generator") continue;
     const std::string w = where(file, kv.first, field + "." + key);

@@ -38,6 +38,9 @@ struct Field {
     if (!node.IsMap()) fail("expected a mapping of keys");
     std::set<std::string> ok(allowed.begin(), allowed.end());
     for (const auto& kv : node) {
+      // a list or mapping as a key (`? [a, b]`) has no text: as<std::string> would throw
+      if (!kv.first.IsScalar() && !kv.first.IsNull())
+        Field{file, kv.first, path}.fail("a key must be a name, not a list or a mapping");
       const std::string k = kv.first.as<std::string>();
       if (!ok.count(k)) {
         Field f{file, kv.first, path.empty() ? k : path + "." + k};

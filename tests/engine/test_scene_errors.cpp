@@ -1,0 +1,41 @@
+// Scene files that once escaped load_scene's InputError (found by fuzz/fuzz_scene): each must
+// give an InputError naming the file and line, which the command line turns into exit code 1,
+// never another exception (exit code 4, "internal error").
+#include <gtest/gtest.h>
+
+#include "engine/error.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "support/test_support.hpp"
+
+namespace tendril {
+namespace {
+
+// The InputError message load_scene gives for text, or "" when it gives none.
+std::string scene_error(const std::string& text) {
+  const auto dir = test::temp_dir("scene-errors");
+  test::write_text(dir / "box.msh", "");  // load_scene only checks that the mesh exists
+  const std::string path = test::write_text(dir / "scene.yaml", text);
+  std::string msg;
+  try {
+    load_scene(path);
+  } catch (const InputError& e) {
+    msg = e.what();
+    EXPECT_EQ(msg.rfind(path + ":", 0), 0u) << msg;
+    msg = msg.substr(path.size());
+  }
+  std::filesystem::remove_all(dir);
+  return msg;
+}
+
+// A list or a mapping as a key (YAML's `? key`) threw YAML::TypedBadConversion.
+TEST(SceneErrors, KeyThatIsNotAName) {
+  EXPECT_EQ(scene_error("mesh: box.msh\n? [a, b]\n: 1\n"), ":2: : a key must be a name, not a list or a mapping");
+  EXPECT_EQ(scene_error("mesh: box.msh\nmaterial: {? {a: 1} : 2}\n"),
+            ":2: material: a key must be a name, not a list or a mapping");
+  EXPECT_EQ(scene_error("mesh: {generator: bellows, ? [a] : 1}\n"), ":1: mesh: a key must be a name, not a list or a mapping");
+  // a null key is an unknown key named "null", as before
+  EXPECT_EQ(scene_error("mesh: box.msh\n~: 1\n"), ":2: null: unknown key (see docs/scene-format.md)");
+}
+
+}  // namespace
+}  // namespace tendril
