@@ -174,8 +174,29 @@ TEST(Constraints, RowsMatchFiniteDifferences) {
     }
   }
   EXPECT_LT(max_err, 1e-6 * max_ref);
-  // signs: the cable is shortened by pulling its attachment back towards the pull point
-  EXPECT_NEAR(d[m->constraints.actuator_row(0)], 0.0, 0.2);
+  // second method for the cable row's value and sign: its shortening L0 - L(x), with L the
+  // polyline from the pull point through the mapped points at x, recomputed here; moving the
+  // attachment towards the pull point shortens it (delta grows)
+  const ActuatorModel& cab = m->constraints.actuators[0];
+  auto length = [&](const std::vector<double>& uu) {
+    std::array<double, 3> prev = cab.def.pull_point;
+    double len = 0;
+    for (const MappedPoint& p : cab.points) {
+      const std::array<double, 3> x = mapped_position(*m, p, uu.data());
+      len += std::sqrt(std::pow(x[0] - prev[0], 2) + std::pow(x[1] - prev[1], 2) + std::pow(x[2] - prev[2], 2));
+      prev = x;
+    }
+    return len;
+  };
+  const int row = m->constraints.actuator_row(0);
+  const double len = length(st.u);
+  EXPECT_NEAR(d[row], cab.rest_measure - len, 1e-12 * len);
+  std::vector<double> pulled = st.u;
+  for (int32_t n = 0; n < m->n_nodes; ++n) pulled[3 * n] -= 0.05;  // the body towards the pull point (-x)
+  std::vector<double> d2(k);
+  evaluate_constraints(*m, pulled.data(), d2.data(), meas.data(), scratch.data());
+  EXPECT_GT(d2[row], d[row] + 0.01);
+  EXPECT_NEAR(d2[row], cab.rest_measure - length(pulled), 1e-12 * len);
 }
 
 // Second method: W = H K^-1 H^T from the factor's forward solves equals the dense response

@@ -61,6 +61,7 @@ TEST(Batch, EqualsSingleRuns) {
   req.chains = {{0, 1, 2, 3, 4}};
   const std::vector<BatchResult> batch = run_batch(*model, req);
   ASSERT_EQ(batch.size(), 5u);
+  int cold = 0;
   for (int k = 0; k < 5; ++k) {
     SceneDef single = s;
     single.actuators[0].value = req.values[k][0];
@@ -70,11 +71,40 @@ TEST(Batch, EqualsSingleRuns) {
     ASSERT_TRUE(r.converged && batch[k].converged);
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(batch[k].last.effector[0][a], r.samples.back().effector[0][a], 1e-6);
     EXPECT_NEAR(batch[k].last.delta[0], req.values[k][0], 1e-8);
+    if (k > 0) cold += r.iterations;
   }
-  // the warm start saves iterations against the cold first sample of the chain
+  // strokes 2-4.5 mm apart: the warm start saves nothing here (measured 10 iterations a sample
+  // both ways: the lambda and effector tests, not the start, set the count)
   int warm = 0;
   for (int k = 1; k < 5; ++k) warm += batch[k].iterations;
   RecordProperty("mean_warm_iterations", std::to_string(warm / 4.0));
+  RecordProperty("mean_cold_iterations", std::to_string(cold / 4.0));
+  EXPECT_LE(warm, cold);
+}
+
+// The warm start saves iterations at a sweep's own spacing (the shipped grid: 0.3 mm): chained
+// samples after the first three (the quadratic predictor's history) take at most half the
+// iterations of the same samples solved from rest, with the same answers (1e-6 mm).
+TEST(Batch, WarmStartSavesIterationsAtSweepSpacing) {
+  const SceneDef s = load_scene(small_sweep_scene("batch-warm", kSweep));
+  auto model = build_model(s);
+  BatchRequest chained, cold;
+  chained.actuators = cold.actuators = {0};
+  for (int k = 0; k < 8; ++k) chained.values.push_back({5.0 + 0.3 * k});
+  cold.values = chained.values;
+  chained.chains = {{0, 1, 2, 3, 4, 5, 6, 7}};
+  for (int k = 0; k < 8; ++k) cold.chains.push_back({k});
+  const std::vector<BatchResult> w = run_batch(*model, chained), c = run_batch(*model, cold);
+  int warm_it = 0, cold_it = 0;
+  for (int k = 3; k < 8; ++k) {
+    ASSERT_TRUE(w[k].converged && c[k].converged);
+    warm_it += w[k].iterations;
+    cold_it += c[k].iterations;
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(w[k].last.effector[0][a], c[k].last.effector[0][a], 1e-6);
+  }
+  RecordProperty("warm_iterations", std::to_string(warm_it));
+  RecordProperty("cold_iterations", std::to_string(cold_it));
+  EXPECT_LE(2 * warm_it, cold_it) << warm_it << " vs " << cold_it;
 }
 
 // Invariant: chains fix the results; 1 and 2 threads give bitwise identical rows.
