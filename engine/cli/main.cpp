@@ -4,6 +4,7 @@
 //   tendril mesh box ... --out FILE     write a structured tetrahedral box mesh
 //   tendril mesh bellows [--set NAME=VALUE ...] --out FILE.msh   the parametric bellows
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
@@ -134,6 +135,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kOk : kUsage;
   }
+  spdlog::set_default_logger(spdlog::stderr_color_mt("tendril"));  // warnings and notes go to stderr
   spdlog::set_level(verbose ? spdlog::level::info : spdlog::level::warn);
   spdlog::set_pattern("%^%l%$: %v");
   std::unique_ptr<tbb::global_control> limit;

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <set>
 #include <string>
 
@@ -232,7 +235,7 @@ void parse_effectors(const Field& list, SceneDef& s) {
   }
 }
 
-void parse_actuators(const Field& list, SceneDef& s) {
+void parse_actuators(const Field& list, SceneDef& s, bool has_sweep) {
   if (!list.node.IsSequence()) list.fail("expected a list of actuators");
   for (std::size_t i = 0; i < list.node.size(); ++i) {
     const Field f = list.at(i);
@@ -276,6 +279,7 @@ void parse_actuators(const Field& list, SceneDef& s) {
         const fs::path surf = f["surface"].text();
         a.surface_path = (surf.is_absolute() ? surf : fs::path(s.path).parent_path() / surf).lexically_normal().string();
         if (!fs::exists(a.surface_path)) fail(f["surface"], "surface file not found: " + a.surface_path);
+        if (!fs::is_regular_file(a.surface_path)) fail(f["surface"], "not a regular file: " + a.surface_path);
       } else {
         a.surface_region = f["surfaceRegion"].text();
         a.surface_region_where = f["surfaceRegion"].where() + " (actuator '" + a.name + "')";
@@ -303,6 +307,9 @@ void parse_actuators(const Field& list, SceneDef& s) {
       if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of values");
       for (std::size_t k = 0; k < t.node.size(); ++k) a.trajectory.push_back(t.at(k).number());
     }
+    // a controlled actuator needs its value (a sweep sets the swept ones)
+    if (a.value_type != ValueType::Free && !f.has("value") && !f.has("trajectory") && !has_sweep)
+      f["valueType"].fail("needs a value (or a trajectory): without one nothing says what to impose");
     std::vector<double> values = a.trajectory;
     if (values.empty()) values.push_back(a.value);
     for (double v : values) {
@@ -525,18 +532,66 @@ void parse_sweep(const Field& f, SceneDef& s) {
   }
 }
 
+// A scene file, mesh or surface must be a regular file: a directory is refused, and a FIFO or
+// device would block in open() or never end.
+void check_regular_file(const std::string& path, const char* what) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw InputError(path + ": " + what + " not found");
+  if (fs::is_directory(st)) throw InputError(path + ": is a directory, not a " + std::string(what));
+  if (!fs::is_regular_file(st)) throw InputError(path + ": not a regular file (a FIFO or device?)");
+}
+
+// yaml-cpp keeps one of two equal keys of a mapping without a word: refused, naming both lines.
+void check_duplicate_keys(const std::string& file, const YAML::Node& node, const std::string& where, int depth) {
+  if (depth > 64) throw InputError(file + ":" + std::to_string(node.Mark().line + 1) + ": nested more than 64 levels deep");
+  if (node.IsMap()) {
+    std::map<std::string, int> seen;
+    for (const auto& kv : node) {
+      if (kv.first.IsScalar()) {
+        const std::string k = kv.first.Scalar();
+        const int line = kv.first.Mark().line + 1;
+        const auto [it, fresh] = seen.emplace(k, line);
+        if (!fresh)
+          throw InputError(file + ":" + std::to_string(line) + ": " + (where.empty() ? k : where + "." + k) +
+                           ": duplicate key (first given on line " + std::to_string(it->second) + ")");
+        check_duplicate_keys(file, kv.second, where.empty() ? k : where + "." + k, depth + 1);
+      } else {
+        check_duplicate_keys(file, kv.second, where, depth + 1);
+      }
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      check_duplicate_keys(file, node[i], where + "[" + std::to_string(i) + "]", depth + 1);
+  }
+}
+
 }  // namespace
 
 SceneDef load_scene(const std::string& path) {
   SceneDef s;
   s.path = path;
-  if (!fs::exists(path)) throw InputError(path + ": scene file not found");
+  check_regular_file(path, "scene file");
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (!in.good() && !in.eof()) throw InputError(path + ": the scene file cannot be read");
+    text = ss.str();
+  }
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (docs.empty()) throw InputError(path + ": the scene file is empty");
+    if (docs.size() > 1)
+      throw InputError(path + ":" + std::to_string(docs[1].Mark().line + 1) +
+                       ": a second YAML document ('---'): a scene file holds one");
+    root = docs[0];
   } catch (const YAML::Exception& e) {
     throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }
+  check_duplicate_keys(path, root, "", 0);
   const Field top{&s.path, root, ""};
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
@@ -552,6 +607,7 @@ SceneDef load_scene(const std::string& path) {
     const fs::path mesh = top["mesh"].text();
     s.mesh_path = (mesh.is_absolute() ? mesh : fs::path(path).parent_path() / mesh).lexically_normal().string();
     if (!fs::exists(s.mesh_path)) top["mesh"].fail("mesh file not found: " + s.mesh_path);
+    if (!fs::is_regular_file(s.mesh_path)) top["mesh"].fail("not a regular file: " + s.mesh_path);
   }
   if (top.has("transform")) {
     const Field t = top["transform"];
@@ -632,7 +688,7 @@ SceneDef load_scene(const std::string& path) {
                                          : TaskKind::Static;
   }
   if (top.has("effectors")) parse_effectors(top["effectors"], s);
-  if (top.has("actuators")) parse_actuators(top["actuators"], s);
+  if (top.has("actuators")) parse_actuators(top["actuators"], s, top.has("sweep"));
   if (top.has("sensors")) parse_sensors(top["sensors"], s);
   if (top.has("epsilon")) {
     s.epsilon = top["epsilon"].number();

@@ -1,6 +1,7 @@
 // The command-line tool end to end: outputs of `tendril run`, and bad input turned into a
 // clear message naming the file, line or field, with a non-zero exit.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <fstream>
@@ -150,8 +151,69 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"newton_fails",
                 "mesh: box.msh\nmaterial: {youngModulus: 1, poissonRatio: 0.3, massDensity: 1}\n"
                 "gravity: [0, 0, -1]\nfixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\nsolver: {maxIterations: 2}\n",
-                3, "Newton did not converge in 2 iterations"}),
+                3, "Newton did not converge in 2 iterations"},
+        BadCase{"duplicate_key",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "material: {youngModulus: -5, poissonRatio: 0.3}\n",
+                1, "scene.yaml:4: material: duplicate key (first given on line 2)"},
+        BadCase{"duplicate_nested_key",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3, youngModulus: -5}\n"
+                "fixed: [{box: [-1,-1,-1,0,2,2]}]\n",
+                1, "scene.yaml:2: material.youngModulus: duplicate key"},
+        BadCase{"second_document",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "---\ntask: inverse\n",
+                1, "a second YAML document"},
+        BadCase{"value_type_without_value",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "task: forward\nactuators: [{name: c, type: cable, pullPoint: [-1, 0.5, 0.5], points: [[3.9, 0.5, 0.5]], "
+                "valueType: force}]\n",
+                1, "valueType: needs a value"},
+        BadCase{"null_value",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "task: forward\nactuators: [{name: c, type: cable, pullPoint: [-1, 0.5, 0.5], points: [[3.9, 0.5, 0.5]], "
+                "valueType: force, value: null}]\n",
+                1, "valueType: needs a value"}),
     [](const auto& info) { return std::string(info.param.name); });
+
+// Scene paths that are not regular files: a directory and a FIFO (which would block in open()
+// forever) are refused at once with exit 1; a mesh that is a directory likewise.
+TEST(Cli, NonRegularFilesAreRefused) {
+  const fs::path dir = make_scene("cli-nonregular", kGood);
+  const CliResult d = run_cli("run " + dir.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(d.exit_code, 1) << d.output;
+  EXPECT_NE(d.output.find("is a directory"), std::string::npos) << d.output;
+  const fs::path fifo = dir / "fifo.yaml";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const CliResult f = run_cli("run " + fifo.string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(f.exit_code, 1) << f.output;
+  EXPECT_NE(f.output.find("not a regular file"), std::string::npos) << f.output;
+  fs::create_directory(dir / "meshdir.msh");
+  tendril::test::write_text(dir / "m.yaml", "mesh: meshdir.msh\nmaterial: {youngModulus: 1, poissonRatio: 0.3}\n");
+  const CliResult m = run_cli("run " + (dir / "m.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(m.exit_code, 1) << m.output;
+  EXPECT_NE(m.output.find("m.yaml:1: mesh: not a regular file"), std::string::npos) << m.output;
+}
+
+// Warnings go to stderr, results to stdout: a scene that warns (gravity without mass) prints
+// the warning on stderr only.
+TEST(Cli, WarningsGoToStderr) {
+  const fs::path dir = make_scene("cli-stderr", "mesh: box.msh\nmaterial: {youngModulus: 1000, poissonRatio: 0.3}\n"
+                                                "gravity: [0, 0, -1]\nfixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\n");
+  const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
+  const std::string cmd = std::string(TENDRIL_CLI) + " run " + (dir / "scene.yaml").string() + " --out " +
+                          (dir / "out").string() + " > " + out + " 2> " + err;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  auto read = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  EXPECT_NE(read(err).find("no weight"), std::string::npos) << read(err);
+  EXPECT_EQ(read(out).find("no weight"), std::string::npos) << read(out);
+  EXPECT_NE(read(out).find("converged"), std::string::npos) << read(out);
+}
 
 // An inverse run prints the actuation it found and writes the constraint results; an
 // unreachable goal is not an error: exit 0, a flagged status and a warning.
