@@ -262,6 +262,25 @@ void build_loads(Model& m, const SceneDef& s) {
   }
 }
 
+// Finite but absurd parameters (a modulus of 1e300, gravity 1e308) overflow the solve's
+// arithmetic (norms square the forces, the factorization multiplies stiffnesses) into NaN rows.
+// Refused at load: the element force scale (lambda + 2 mu) V / L and the external forces must
+// stay below 1e150, where their squares are still finite.
+void check_arithmetic_range(const Model& m, const SceneDef& s) {
+  constexpr double kLimit = 1e150;
+  double k = 0;
+  for (int32_t e = 0; e < m.n_tets; ++e)
+    k = std::max(k, std::abs(m.lambda[e] + 2 * m.mu[e]) * m.volume[e] / std::max(m.length_scale, 1e-300));
+  if (!(k < kLimit))
+    throw InputError(s.path + ": material.youngModulus (or a materials entry): the stiffness is too large for double "
+                     "arithmetic (element force scale " + std::to_string(k) + " > 1e150): check the value and the units");
+  double f = 0;
+  for (double v : m.f_ext) f = std::max(f, std::abs(v));
+  if (!(f < kLimit))
+    throw InputError(s.path + ": gravity or loads: the external forces are too large for double arithmetic (" +
+                     std::to_string(f) + " > 1e150 per node): check the values and the units");
+}
+
 solvers::CholeskyOptions cholesky_options(const SolverDef& s) {
   solvers::CholeskyOptions o;
   o.kind = solvers::parse_factor_kind(s.factor.empty() ? "auto" : s.factor);
@@ -326,6 +345,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   m->coloring = kernels::color_elements(m->n_nodes, m->tets.data(), m->n_tets);
   build_dofs(*m, scene);
   build_loads(*m, scene);
+  check_arithmetic_range(*m, scene);
   const bool matrix_free = scene.solver.linear == LinearSolverKind::Pcg &&
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
   // the constraints first: the cable curvature adds pattern entries between their points' nodes

@@ -152,6 +152,13 @@ INSTANTIATE_TEST_SUITE_P(
                 "mesh: box.msh\nmaterial: {youngModulus: 1, poissonRatio: 0.3, massDensity: 1}\n"
                 "gravity: [0, 0, -1]\nfixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\nsolver: {maxIterations: 2}\n",
                 3, "Newton did not converge in 2 iterations"},
+        BadCase{"overflowing_modulus",
+                "mesh: box.msh\nmaterial: {youngModulus: 1.0e300, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n",
+                1, "material.youngModulus (or a materials entry): the stiffness is too large"},
+        BadCase{"overflowing_gravity",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3, massDensity: 1}\n"
+                "gravity: [0, 0, -1.0e308]\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n",
+                1, "gravity or loads: the external forces are too large"},
         BadCase{"duplicate_key",
                 "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
                 "material: {youngModulus: -5, poissonRatio: 0.3}\n",
