@@ -1,9 +1,12 @@
 #include "engine/model.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <atomic>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <mutex>
 #include <numeric>
 #include <spdlog/spdlog.h>
@@ -114,6 +117,58 @@ void assign_materials(Model& m, const SceneDef& s) {
   }
 }
 
+// The quasi-static problem is singular when some connected part of the mesh can still move
+// rigidly: its fixed DOFs must remove all 6 rigid motions u = t + w x (x - c). Per component
+// (tetrahedra sharing nodes), the fixed DOFs' rows of that 6-parameter map must have rank 6,
+// judged by the eigenvalues of their normal matrix (coordinates centred and scaled by the body
+// size, tolerance 1e-10 of the largest).
+void check_rigid_modes(const Model& m, const SceneDef& s, const std::vector<char>& fixed, const std::vector<char>& used) {
+  std::vector<int32_t> parent(m.n_nodes);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int32_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  for (int32_t e = 0; e < m.n_tets; ++e)
+    for (int k = 1; k < 4; ++k) {
+      const int32_t a = find(m.tets[4 * e]), b = find(m.tets[4 * e + k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::map<int32_t, std::vector<int32_t>> parts;
+  for (int32_t n = 0; n < m.n_nodes; ++n)
+    if (used[n]) parts[find(n)].push_back(n);
+  const double scale = std::max(m.length_scale, 1e-300);
+  int index = 0;
+  for (const auto& [root, nodes] : parts) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int32_t n : nodes) c += Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * n]);
+    c /= double(nodes.size());
+    Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+    for (int32_t n : nodes) {
+      const Eigen::Vector3d x = (Eigen::Map<const Eigen::Vector3d>(&m.rest[3 * n]) - c) / scale;
+      const double rows[3][6] = {{1, 0, 0, 0, x[2], -x[1]}, {0, 1, 0, -x[2], 0, x[0]}, {0, 0, 1, x[1], -x[0], 0}};
+      for (int a = 0; a < 3; ++a) {
+        if (!fixed[3 * n + a]) continue;
+        Eigen::Map<const Eigen::Matrix<double, 6, 1>> r(rows[a]);
+        ata += r * r.transpose();
+      }
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(ata);
+    const double top = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+    int free_modes = 0;
+    for (int k = 0; k < 6; ++k) free_modes += !(eig.eigenvalues()[k] > 1e-10 * top) || top == 0;
+    if (free_modes > 0) {
+      char where[160];
+      std::snprintf(where, sizeof where, "%zu nodes around (%.4g, %.4g, %.4g)", nodes.size(), c[0], c[1], c[2]);
+      throw InputError(s.path + ": fixed: " + (parts.size() > 1 ? "part " + std::to_string(index) + " of the mesh (" : "the body (") +
+                       where + ") can still move rigidly: its fixed nodes and axes leave " + std::to_string(free_modes) +
+                       " of its 6 rigid motions free, so the static problem is singular; fix more nodes or axes "
+                       "(at least three non-collinear nodes in all axes, or equivalent)");
+    }
+    ++index;
+  }
+}
+
 void build_dofs(Model& m, const SceneDef& s) {
   std::vector<char> fixed(3 * std::size_t(m.n_nodes), 0);
   for (const FixedDef& f : s.fixed) {
@@ -135,6 +190,16 @@ void build_dofs(Model& m, const SceneDef& s) {
   if (std::none_of(fixed.begin(), fixed.end(), [](char c) { return c != 0; }))
     throw InputError(s.path + ": fixed: no node is fixed, so the body is free to move and the static "
                      "problem is singular (an unfixed body); add a `fixed:` entry");
+  // nodes that no tetrahedron uses (meshers leave them) carry no stiffness: held at rest, with a note
+  std::vector<char> used(m.n_nodes, 0);
+  for (int32_t t : m.tets) used[t] = 1;
+  const int unused = int(std::count(used.begin(), used.end(), 0));
+  if (unused > 0) {
+    for (int32_t n = 0; n < m.n_nodes; ++n)
+      if (!used[n]) fixed[3 * n] = fixed[3 * n + 1] = fixed[3 * n + 2] = 1;
+    spdlog::warn("{}: {} mesh node(s) are used by no tetrahedron: ignored (held at rest, no mass)", s.path, unused);
+  }
+  check_rigid_modes(m, s, fixed, used);
   m.free_index.assign(fixed.size(), -1);
   for (std::size_t d = 0; d < fixed.size(); ++d)
     if (!fixed[d]) {
@@ -243,7 +308,10 @@ void build_pattern(Model& m) {
 void build_loads(Model& m, const SceneDef& s) {
   m.node_mass.assign(m.n_nodes, 0.0);
   if (s.material.total_mass) {
-    std::fill(m.node_mass.begin(), m.node_mass.end(), *s.material.total_mass / m.n_nodes);
+    std::vector<char> used(m.n_nodes, 0);
+    for (int32_t t : m.tets) used[t] = 1;
+    const double n_used = double(std::count(used.begin(), used.end(), 1));
+    for (int32_t n = 0; n < m.n_nodes; ++n) m.node_mass[n] = used[n] ? *s.material.total_mass / n_used : 0.0;
   } else if (s.material.mass_density) {
     for (int32_t e = 0; e < m.n_tets; ++e)
       for (int k = 0; k < 4; ++k) m.node_mass[m.tets[4 * e + k]] += 0.25 * *s.material.mass_density * m.volume[e];

@@ -306,3 +306,45 @@ TEST(Cli, ResidualIsRecomputableFromResultJson) {
               1e-12 * res["relative"].get<double>());
   EXPECT_NE(res["definition"].get<std::string>().find("reference"), std::string::npos);
 }
+
+// Under-constrained bodies are refused at load (exit 1, naming `fixed` and how many rigid
+// motions are left): one node fixed (3 rotations free), a face held only along x (3 free), and a
+// tetrahedron floating beside a clamped body (6 free). A mesh node that no tetrahedron uses is
+// ignored with a note, and the run converges.
+TEST(Cli, RigidMotionsLeftFreeAreRefused) {
+  struct Case {
+    const char* name;
+    std::string fixed;
+    bool floating;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"one-node", "fixed: [{nodes: [0]}]\n", false, "leave 3 of its 6 rigid motions free"},
+      {"x-only", "fixed: [{box: [-0.1, -1, -1, 0.01, 2, 2], axes: [x]}]\n", false, "leave 3 of its 6 rigid motions free"},
+      {"floating", "fixed: [{box: [-0.1, -1, -1, 0.01, 2, 2]}]\n", true, "part 1 of the mesh (4 nodes"},
+  };
+  for (const Case& c : cases) {
+    const fs::path dir = tendril::test::temp_dir(std::string("cli-rigid-") + c.name);
+    tendril::TetMesh mesh = tendril::box_mesh({4, 1, 1}, {8, 2, 2});
+    if (c.floating) {
+      const int32_t b = int32_t(mesh.n_nodes());
+      for (double v : {10.0, 0.0, 0.0, 11.0, 0.0, 0.0, 10.0, 1.0, 0.0, 10.0, 0.0, 1.0}) mesh.nodes.push_back(v);
+      for (int k = 0; k < 4; ++k) mesh.tets.push_back(b + k);
+      mesh.region.push_back(0);
+    }
+    tendril::write_msh22((dir / "box.msh").string(), mesh);
+    tendril::test::write_text(dir / "scene.yaml", "mesh: box.msh\nmaterial: {youngModulus: 1000, poissonRatio: 0.3}\n" + c.fixed);
+    const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+    EXPECT_EQ(r.exit_code, 1) << c.name << "\n" << r.output;
+    EXPECT_NE(r.output.find("fixed:"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.name << "\n" << r.output;
+  }
+  const fs::path dir = tendril::test::temp_dir("cli-unused-node");
+  tendril::TetMesh mesh = tendril::box_mesh({4, 1, 1}, {8, 2, 2});
+  for (double v : {20.0, 20.0, 20.0}) mesh.nodes.push_back(v);
+  tendril::write_msh22((dir / "box.msh").string(), mesh);
+  tendril::test::write_text(dir / "scene.yaml", std::string(kGood));
+  const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 mesh node(s) are used by no tetrahedron"), std::string::npos) << r.output;
+}

@@ -222,8 +222,9 @@ TEST(Static, StepsModeApproachesConverged) {
   EXPECT_NEAR(tb / ta, 1.0, 0.02);
 }
 
-// An unfixed body is rejected when the model is built; a body held on one axis only is
-// singular and fails in the factorization with a message, never a NaN.
+// An unfixed body, and a body held on one axis only (3 rigid motions left: y, z translations and
+// the rotation about x), are rejected when the model is built, naming `fixed`; the roller
+// supports of roller_bar below (x, y, z each on one face) hold all 6 and pass.
 TEST(Static, UnderConstrainedBodiesFailClearly) {
   SceneDef s = test::cantilever_scene(1, 1, 1000, 0.3);
   const TetMesh mesh = box_mesh({1, 1, 1}, {2, 2, 2});
@@ -232,15 +233,12 @@ TEST(Static, UnderConstrainedBodiesFailClearly) {
   EXPECT_THROW(build_model(unfixed, mesh), InputError);
   SceneDef one_axis = s;
   one_axis.fixed[0].axes = {true, false, false};
-  test::add_body_load(one_axis, 1.0);
-  one_axis.gravity = {0, -1, 0};
-  auto m = build_model(one_axis, mesh);
-  State st = m->make_state();
   try {
-    solve_static(*m, st);
-    FAIL() << "a singular tangent was not detected";
-  } catch (const SolveError& e) {
-    EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
+    build_model(one_axis, mesh);
+    FAIL() << "a body free to move was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("fixed: the body"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("leave 3 of its 6 rigid motions free"), std::string::npos) << e.what();
   }
 }
 
