@@ -28,6 +28,33 @@ inline void add_body_load(SceneDef& s, double force_per_volume) {
   s.gravity = {0, 0, -force_per_volume};
 }
 
+/// A body clamped on its x <= 0 face (E 100, nu 0.3), for meshes built in code.
+inline SceneDef clamped_at_x0_scene(const std::string& path) {
+  SceneDef s;
+  s.path = path;
+  s.material.young = 100;
+  s.material.poisson = 0.3;
+  FixedDef clamp;
+  clamp.select.kind = Selector::Kind::Box;
+  clamp.select.box = {-1, -1, -1, 1e-9, 2, 2};
+  clamp.select.where = "fixed[0]";
+  s.fixed.push_back(clamp);
+  return s;
+}
+
+/// A constrained task run from rest, with the Model kept for inspection.
+struct TaskRun {
+  std::shared_ptr<const Model> model;
+  ConstrainedResult result;
+};
+inline TaskRun run_task(const SceneDef& s) {
+  TaskRun r;
+  r.model = build_model(s);
+  State st = r.model->make_state();
+  r.result = solve_constrained(*r.model, st);
+  return r;
+}
+
 /// A forward or inverse scene solved from rest on a fresh State, with the factorizations it took.
 struct Solved {
   ConstrainedResult result;

@@ -17,6 +17,7 @@
 #include "engine/step/constraint_stages.hpp"
 #include "engine/step/stages.hpp"
 #include "kernels/constraint_geometry.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
@@ -44,18 +45,7 @@ std::string write_box_stl(const std::filesystem::path& path, const std::array<do
   return path.string();
 }
 
-SceneDef base_scene() {
-  SceneDef s;
-  s.path = "constraints (test)";
-  s.material.young = 100;
-  s.material.poisson = 0.3;
-  FixedDef clamp;
-  clamp.select.kind = Selector::Kind::Box;
-  clamp.select.box = {-1, -1, -1, 1e-9, 2, 2};
-  clamp.select.where = "fixed[0]";
-  s.fixed.push_back(clamp);
-  return s;
-}
+SceneDef base_scene() { return test::clamped_at_x0_scene("constraints (test)"); }
 
 // A 4 x 1 x 1 bar with an effector, a cable, a cavity and a sensor.
 SceneDef full_scene(const std::string& cavity_stl) {

@@ -12,24 +12,15 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-struct TaskRun {
-  std::shared_ptr<const Model> model;
-  ConstrainedResult result;
-};
-
-TaskRun run(const SceneDef& s) {
-  TaskRun r;
-  r.model = build_model(s);
-  State st = r.model->make_state();
-  r.result = solve_constrained(*r.model, st);
-  return r;
-}
+using test::TaskRun;
+TaskRun run(const SceneDef& s) { return test::run_task(s); }
 
 SceneDef finger_inverse() { return load_scene(test::source_path("scenes/finger/inverse-test.yaml")); }
 

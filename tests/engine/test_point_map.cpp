@@ -16,24 +16,14 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/engine_fixtures.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-SceneDef clamped_scene() {
-  SceneDef s;
-  s.path = "point map (test)";
-  s.material.young = 100;
-  s.material.poisson = 0.3;
-  FixedDef clamp;
-  clamp.select.kind = Selector::Kind::Box;
-  clamp.select.box = {-1, -1, -1, 1e-9, 2, 2};
-  clamp.select.where = "fixed[0]";
-  s.fixed.push_back(clamp);
-  return s;
-}
+SceneDef clamped_scene() { return test::clamped_at_x0_scene("point map (test)"); }
 
 Eigen::Vector4d reference_weights(const Model& m, int e, const std::array<double, 3>& p) {
   Eigen::Matrix4d a;
