@@ -718,6 +718,7 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   const std::string definition = read_text(scene_path);
   const std::size_t fingerprint = std::hash<std::string>{}(definition);
   const fs::path dir(out_dir), csv = dir / "results.csv", meta = dir / "sweep.json";
+  if (fs::exists(dir) && !fs::is_directory(dir)) throw InputError(out_dir + ": --out names a file, not a folder");
   fs::create_directories(dir);
   if (fs::exists(meta)) {
     nlohmann::json old;
@@ -726,6 +727,8 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     } catch (const std::exception&) {
       throw InputError(meta.string() + ": not a Tendril sweep.json; refusing to overwrite " + out_dir);
     }
+    if (!old.is_object() || !old.contains("fingerprint") || !old["fingerprint"].is_string())
+      throw InputError(meta.string() + ": not a Tendril sweep.json (no fingerprint); refusing to overwrite " + out_dir);
     if (old.value("fingerprint", std::string()) != std::to_string(fingerprint))
       throw InputError(out_dir + " holds a different sweep (" + old.value("scene", std::string("?")) +
                        "); choose another --out folder or remove it");

@@ -21,6 +21,22 @@ namespace {
 namespace fs = std::filesystem;
 
 // A YAML node together with the dotted field path that reached it, for messages.
+// A value echoed back in a message: at most 80 characters, the rest elided.
+std::string echo(const std::string& v) { return v.size() <= 80 ? v : v.substr(0, 80) + "... (" + std::to_string(v.size()) + " characters)"; }
+
+bool valid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = s[i];
+    const int n = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : -1;
+    if (n < 0 || i + n >= s.size()) return false;
+    for (int k = 1; k <= n; ++k)
+      if (i + k >= s.size() || (static_cast<unsigned char>(s[i + k]) >> 6) != 2) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
 struct Field {
   const std::string* file;
   YAML::Node node;
@@ -58,9 +74,9 @@ struct Field {
     try {
       v = node.as<double>();
     } catch (const YAML::Exception&) {
-      fail("expected a number, got '" + node.Scalar() + "'");
+      fail("expected a number, got '" + echo(node.Scalar()) + "'");
     }
-    if (!std::isfinite(v)) fail("must be a finite number, got '" + node.Scalar() + "'");
+    if (!std::isfinite(v)) fail("must be a finite number, got '" + echo(node.Scalar()) + "'");
     return v;
   }
   int integer() const {
@@ -68,7 +84,7 @@ struct Field {
     try {
       return node.as<int>();
     } catch (const YAML::Exception&) {
-      fail("expected an integer, got '" + node.Scalar() + "'");
+      fail("expected an integer, got '" + echo(node.Scalar()) + "'");
     }
   }
   std::string text() const {
@@ -95,11 +111,11 @@ struct Field {
       if (v == o) return v;
     std::string list;
     for (const char* o : options) list += std::string(list.empty() ? "" : ", ") + o;
-    fail("'" + v + "' is not one of: " + list);
+    fail("'" + echo(v) + "' is not one of: " + list);
   }
   double positive() const {
     const double v = number();
-    if (!(v > 0)) fail("must be positive, got " + node.Scalar());
+    if (!(v > 0)) fail("must be positive, got " + echo(node.Scalar()));
     return v;
   }
 };
@@ -207,8 +223,19 @@ std::vector<std::array<double, 3>> point_list(const Field& f) {
   return out;
 }
 
+// A name goes into CSV headers (name.lambda, ...), the trajectory's `limits` field and messages:
+// valid UTF-8, not empty, none of , " ; : or control characters.
 std::string constraint_name(const Field& f, const char* kind, std::size_t i) {
-  return f.has("name") ? f["name"].text() : std::string(kind) + std::to_string(i);
+  if (!f.has("name")) return std::string(kind) + std::to_string(i);
+  const std::string n = f["name"].text();
+  if (n.empty()) f["name"].fail("must not be empty");
+  if (n.size() > 200) f["name"].fail("is longer than 200 characters");
+  for (unsigned char c : n)
+    if (c < 0x20 || c == 0x7f || c == ',' || c == '"' || c == ';' || c == ':')
+      f["name"].fail("'" + echo(n) + "' contains a character that CSV headers and limit lists reserve (, \" ; : or a "
+                     "control character)");
+  if (!valid_utf8(n)) f["name"].fail("is not valid UTF-8");
+  return n;
 }
 
 void parse_effectors(const Field& list, SceneDef& s) {

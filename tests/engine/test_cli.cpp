@@ -159,6 +159,20 @@ INSTANTIATE_TEST_SUITE_P(
                 "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3, massDensity: 1}\n"
                 "gravity: [0, 0, -1.0e308]\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n",
                 1, "gravity or loads: the external forces are too large"},
+        BadCase{"comma_in_name",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "task: forward\nactuators: [{name: 'a,b', type: cable, pullPoint: [-1, 0.5, 0.5], points: [[3.9, 0.5, 0.5]], "
+                "valueType: force, value: 1}]\n",
+                1, "actuators[0].name: 'a,b' contains a character that CSV headers"},
+        BadCase{"non_utf8_name",
+                "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
+                "task: forward\neffectors: [{name: tip\xff"
+                ", point: [3.9, 0.5, 0.5]}]\n",
+                1, "effectors[0].name: is not valid UTF-8"},
+        BadCase{"huge_value_truncated",
+                "mesh: box.msh\nmaterial: {youngModulus: " + std::string(200000, '7') + "x, poissonRatio: 0.3}\n"
+                "fixed: [{box: [-1,-1,-1,0,2,2]}]\n",
+                1, "... (200001 characters)"},
         BadCase{"duplicate_key",
                 "mesh: box.msh\nmaterial: {youngModulus: 600, poissonRatio: 0.3}\nfixed: [{box: [-1,-1,-1,0,2,2]}]\n"
                 "material: {youngModulus: -5, poissonRatio: 0.3}\n",
@@ -347,4 +361,20 @@ TEST(Cli, RigidMotionsLeftFreeAreRefused) {
   const CliResult r = run_cli("run " + (dir / "scene.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("1 mesh node(s) are used by no tetrahedron"), std::string::npos) << r.output;
+}
+
+// sweep --out naming a file, and a sweep.json that is valid JSON but not Tendril's (an array):
+// clear errors with exit 1, where both were internal errors (exit 4).
+TEST(Cli, SweepOutputFolderMistakes) {
+  const fs::path dir = tendril::test::temp_dir("cli-sweep-out");
+  const std::string scene = tendril::test::source_path("scenes/finger/workspace.yaml");
+  tendril::test::write_text(dir / "a-file", "x");
+  const CliResult f = run_cli("sweep " + scene + " --out " + (dir / "a-file").string());
+  EXPECT_EQ(f.exit_code, 1) << f.output;
+  EXPECT_NE(f.output.find("--out names a file"), std::string::npos) << f.output;
+  fs::create_directory(dir / "o");
+  tendril::test::write_text(dir / "o" / "sweep.json", "[1, 2, 3]");
+  const CliResult a = run_cli("sweep " + scene + " --out " + (dir / "o").string());
+  EXPECT_EQ(a.exit_code, 1) << a.output;
+  EXPECT_NE(a.output.find("not a Tendril sweep.json"), std::string::npos) << a.output;
 }
