@@ -8,6 +8,7 @@
 #include <sstream>
 #include <set>
 #include <string>
+#include <string_view>
 
 #include "engine/error.hpp"
 #include "engine/mesh_gen/generate.hpp"
@@ -607,17 +608,33 @@ SceneDef load_scene(const std::string& path) {
     if (!in.good() && !in.eof()) throw InputError(path + ": the scene file cannot be read");
     text = ss.str();
   }
+  // A second document: a '---' (or '...' then more) at column 0 after content. Found in the
+  // text: yaml-cpp's LoadAll loops forever on some malformed input (found by fuzz_scene).
+  {
+    bool content = false, ended = false;
+    std::size_t line = 0, at = 0;
+    while (at <= text.size()) {
+      const std::size_t end = std::min(text.find('\n', at), text.size());
+      const std::string_view l(text.data() + at, end - at);
+      ++line;
+      const bool marker = l.substr(0, 3) == "---" && (l.size() == 3 || l[3] == ' ' || l[3] == '\t' || l[3] == '\r');
+      const bool blank = l.find_first_not_of(" \t\r") == std::string_view::npos || l.front() == '#';
+      if (marker && content) throw InputError(path + ":" + std::to_string(line) + ": a second YAML document ('---'): a scene file holds one");
+      if (l.substr(0, 3) == "...") ended = content;
+      else if (!blank && !marker) {
+        if (ended) throw InputError(path + ":" + std::to_string(line) + ": content after the end of the YAML document ('...')");
+        content = true;
+      }
+      at = end + 1;
+    }
+  }
   YAML::Node root;
   try {
-    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
-    if (docs.empty()) throw InputError(path + ": the scene file is empty");
-    if (docs.size() > 1)
-      throw InputError(path + ":" + std::to_string(docs[1].Mark().line + 1) +
-                       ": a second YAML document ('---'): a scene file holds one");
-    root = docs[0];
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }
+  if (!root.IsDefined() || root.IsNull()) throw InputError(path + ": the scene file is empty");
   check_duplicate_keys(path, root, "", 0);
   const Field top{&s.path, root, ""};
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");

@@ -3,6 +3,9 @@
 // never another exception (exit code 4, "internal error").
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include "engine/error.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "support/test_support.hpp"
@@ -35,6 +38,24 @@ TEST(SceneErrors, KeyThatIsNotAName) {
   EXPECT_EQ(scene_error("mesh: {generator: bellows, ? [a] : 1}\n"), ":1: mesh: a key must be a name, not a list or a mapping");
   // a null key is an unknown key named "null", as before
   EXPECT_EQ(scene_error("mesh: box.msh\n~: 1\n"), ":2: null: unknown key (see docs/scene-format.md)");
+}
+
+// yaml-cpp's LoadAll (used for a while to find a second document) looped forever on this input
+// (fuzz_scene, a mutated Finger scene): the scene loader must answer at once.
+TEST(SceneErrors, MalformedSceneThatHungYamlLoadAll) {
+  std::ifstream in(test::source_path("tests/data/scene_errors/loadall_hang.yaml"), std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_GT(text.size(), 100u);
+  EXPECT_EQ(scene_error(text), ": a scene file is a YAML mapping of keys");
+}
+
+// Document markers: a leading '---' is fine, a second document or content after '...' is not.
+TEST(SceneErrors, SecondDocumentIsRefused) {
+  const std::string leading = scene_error("---\nmesh: nope.msh\n");
+  EXPECT_EQ(leading.rfind(":2: mesh: mesh file not found", 0), 0u) << leading;
+  EXPECT_EQ(scene_error("mesh: box.msh\n---\nmesh: box.msh\n"), ":2: a second YAML document ('---'): a scene file holds one");
+  EXPECT_EQ(scene_error("mesh: box.msh\n...\nmore: 1\n"), ":3: content after the end of the YAML document ('...')");
+  EXPECT_EQ(scene_error(""), ": the scene file is empty");
 }
 
 }  // namespace
