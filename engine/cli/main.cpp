@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int threads = 0;
   bool verbose = false;
-  app.add_option("-j,--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("-j,--threads", threads, "worker threads (0 or absent: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-v,--verbose", verbose, "print progress details");
 
   CLI::App* run = app.add_subcommand("run", "Run a scene's task (static equilibrium) and write its results");

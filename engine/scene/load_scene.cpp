@@ -571,8 +571,13 @@ void check_regular_file(const std::string& path, const char* what) {
 }
 
 // yaml-cpp keeps one of two equal keys of a mapping without a word: refused, naming both lines.
-void check_duplicate_keys(const std::string& file, const YAML::Node& node, const std::string& where, int depth) {
+// `budget` bounds the nodes visited: aliases share nodes, so a "billion laughs" file of a few
+// lines expands to 10^9 nodes when walked.
+void check_duplicate_keys(const std::string& file, const YAML::Node& node, const std::string& where, int depth,
+                          long& budget) {
   if (depth > 64) throw InputError(file + ":" + std::to_string(node.Mark().line + 1) + ": nested more than 64 levels deep");
+  if (--budget < 0)
+    throw InputError(file + ": more than 1,000,000 YAML nodes once aliases are expanded (an alias bomb?)");
   if (node.IsMap()) {
     std::map<std::string, int> seen;
     for (const auto& kv : node) {
@@ -583,14 +588,14 @@ void check_duplicate_keys(const std::string& file, const YAML::Node& node, const
         if (!fresh)
           throw InputError(file + ":" + std::to_string(line) + ": " + (where.empty() ? k : where + "." + k) +
                            ": duplicate key (first given on line " + std::to_string(it->second) + ")");
-        check_duplicate_keys(file, kv.second, where.empty() ? k : where + "." + k, depth + 1);
+        check_duplicate_keys(file, kv.second, where.empty() ? k : where + "." + k, depth + 1, budget);
       } else {
-        check_duplicate_keys(file, kv.second, where, depth + 1);
+        check_duplicate_keys(file, kv.second, where, depth + 1, budget);
       }
     }
   } else if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i)
-      check_duplicate_keys(file, node[i], where + "[" + std::to_string(i) + "]", depth + 1);
+      check_duplicate_keys(file, node[i], where + "[" + std::to_string(i) + "]", depth + 1, budget);
   }
 }
 
@@ -635,7 +640,8 @@ SceneDef load_scene(const std::string& path) {
     throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }
   if (!root.IsDefined() || root.IsNull()) throw InputError(path + ": the scene file is empty");
-  check_duplicate_keys(path, root, "", 0);
+  long budget = 1000000;
+  check_duplicate_keys(path, root, "", 0, budget);
   const Field top{&s.path, root, ""};
   if (!root.IsMap()) throw InputError(path + ": a scene file is a YAML mapping of keys");
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",

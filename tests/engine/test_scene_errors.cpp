@@ -58,5 +58,21 @@ TEST(SceneErrors, SecondDocumentIsRefused) {
   EXPECT_EQ(scene_error(""), ": the scene file is empty");
 }
 
+// A "billion laughs" file: nine levels of ten aliases each expand to 10^9 nodes when walked.
+// Refused at once (the walk is bounded), with the file named.
+TEST(SceneErrors, AliasBombIsRefused) {
+  std::string text = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int k = 1; k <= 9; ++k) {
+    std::string p = "*a";
+    p += std::to_string(k - 1);
+    ((((text += 'a') += std::to_string(k)) += ": &a") += std::to_string(k)) += " [";
+    text += p;
+    for (int r = 1; r < 10; ++r) (text += ", ") += p;
+    text += "]\n";
+  }
+  text += "mesh: box.msh\n";
+  EXPECT_EQ(scene_error(text), ": more than 1,000,000 YAML nodes once aliases are expanded (an alias bomb?)");
+}
+
 }  // namespace
 }  // namespace tendril
