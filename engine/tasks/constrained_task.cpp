@@ -110,7 +110,7 @@ double norm(const std::vector<double>& v) {
 // Reads the rows that the evaluation at the current x (which always precedes it) computed.
 ConstraintSample sample(const Model& m, const State& st, int index, int iterations, double residual, bool converged,
                         const step::QpOutcome& q) {
-  const bool feasible = q.solved;
+  const bool feasible = !(q.ran && q.status == solvers::QpStatus::Infeasible);
   const ConstraintSet& c = m.constraints;
   ConstraintSample s;
   s.index = index;
@@ -160,7 +160,7 @@ int qp_severity(const step::QpOutcome& q) {
 
 // The result-level flags from one goal's final sample.
 void account_goal(const Model& m, const ConstraintSample& s, ConstrainedResult& r) {
-  r.qp_feasible &= !(s.qp.ran && s.qp.status == solvers::QpStatus::Infeasible);
+  r.qp_feasible &= s.qp_feasible;
   if (qp_severity(s.qp) > qp_severity(r.worst_qp)) r.worst_qp = s.qp;
   if (m.scene.task != TaskKind::Inverse) return;
   ++r.goals_total;

@@ -28,7 +28,7 @@ struct ConstraintSample {
   double residual = 0;  ///< relative force residual after the last update
   bool converged = false;
   step::QpOutcome qp;          ///< the last QP of this goal or step
-  bool qp_feasible = true;     ///< qp.solved: the last QP ended optimal (or none ran)
+  bool qp_feasible = true;     ///< the last QP was not infeasible (qp says which outcome it had)
   bool limits_active = false;  ///< a force or displacement limit bounds the answer
   std::vector<step::ActiveLimit> limit;  ///< per actuator, the limit holding it at the answer
   /// inverse: the largest |position - goal| over the controlled directions of every effector,
