@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -228,8 +229,32 @@ int n_segments(const ActuatorModel& a) {
   return a.def.type == ActuatorType::Cable ? int(a.points.size()) + (a.def.has_pull_point ? 1 : 0) - 1 : 0;
 }
 
+int n_cavity_triangles(const ActuatorModel& a) {
+  return a.def.type == ActuatorType::Cavity ? int(a.triangles.size() / 3) : 0;
+}
+
+// The 12 nodes of cavity triangle t's three mapped vertices, in the order of
+// kernels::triangle_volume_hessian.
+std::array<int32_t, 12> triangle_nodes(const Model& m, const ActuatorModel& a, int t) {
+  std::array<int32_t, 12> n;
+  for (int v = 0; v < 3; ++v)
+    for (int k = 0; k < 4; ++k) n[4 * v + k] = m.tets[4 * a.vertices[a.triangles[3 * t + v]].tet + k];
+  return n;
+}
+
+// The load-stiffness blocks of the tangent (cable segments, cavity triangles): for each actuator
+// its blocks' node lists, visited in order.
+template <int N, class Nodes>
+void for_each_block(const Model& m, bool enabled, int (*count)(const ActuatorModel&), const Nodes& nodes,
+                    const std::function<void(const std::array<int32_t, N>&)>& visit) {
+  if (!enabled) return;
+  for (const ActuatorModel& a : m.constraints.actuators)
+    for (int j = 0; j < count(a); ++j) visit(nodes(m, a, j));
+}
+
 // Upper-triangle CSC pattern over the free DOFs and the element scatter map; with the cable
-// curvature also the node pairs of consecutive cable points and their slots.
+// curvature also the node pairs of consecutive cable points, with the pressure stiffness those of
+// each cavity triangle's vertices, and their slots.
 void build_pattern(Model& m) {
   std::vector<uint64_t> pairs;
   pairs.reserve(16 * std::size_t(m.n_tets));
@@ -237,14 +262,13 @@ void build_pattern(Model& m) {
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
         pairs.push_back(uint64_t(m.tets[4 * e + i]) << 32 | uint32_t(m.tets[4 * e + j]));
-  if (m.cable_stiffness)
-    for (const ActuatorModel& a : m.constraints.actuators)
-      for (int j = 0; j < n_segments(a); ++j) {
-        const std::array<int32_t, 8> n = segment_nodes(m, a, j);
-        for (int32_t p : n)
-          for (int32_t q : n)
-            if (p >= 0 && q >= 0) pairs.push_back(uint64_t(p) << 32 | uint32_t(q));
-      }
+  auto add_pairs = [&](const auto& n) {
+    for (int32_t p : n)
+      for (int32_t q : n)
+        if (p >= 0 && q >= 0) pairs.push_back(uint64_t(p) << 32 | uint32_t(q));
+  };
+  for_each_block<8>(m, m.cable_stiffness, n_segments, segment_nodes, add_pairs);
+  for_each_block<12>(m, m.pressure_stiffness, n_cavity_triangles, triangle_nodes, add_pairs);
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   std::vector<int64_t> adj_ptr(m.n_nodes + 1, 0);  // pairs are (q, p) sorted by q then p
@@ -286,23 +310,34 @@ void build_pattern(Model& m) {
   m.diag_slot.resize(m.n_free);
   for (int32_t c = 0; c < m.n_free; ++c) m.diag_slot[c] = slot_of(c, c);
 
-  if (!m.cable_stiffness) return;
-  const std::vector<ActuatorModel>& acts = m.constraints.actuators;
-  m.cable_segment_begin.assign(acts.size() + 1, 0);
-  for (std::size_t i = 0; i < acts.size(); ++i) m.cable_segment_begin[i + 1] = m.cable_segment_begin[i] + n_segments(acts[i]);
-  m.cable_slots.assign(std::size_t(24 * 24) * m.cable_segment_begin.back(), -1);
-  for (std::size_t i = 0; i < acts.size(); ++i)
-    for (int j = 0; j < n_segments(acts[i]); ++j) {
-      const std::array<int32_t, 8> n = segment_nodes(m, acts[i], j);
-      int32_t* slots = &m.cable_slots[std::size_t(24 * 24) * (m.cable_segment_begin[i] + j)];
-      for (int r = 0; r < 24; ++r)
-        for (int c = 0; c < 24; ++c) {
-          if (n[r / 3] < 0 || n[c / 3] < 0) continue;
+  // a block's (3N x 3N, node-major) value slots: each unordered pair of free DOFs once (the block is
+  // symmetric, its mirror entry adds the other half); -1 for fixed DOFs and the lower triangle
+  auto block_slots = [&](const auto& n, std::vector<int32_t>& slots) {
+    const int d = 3 * int(n.size());
+    for (int r = 0; r < d; ++r)
+      for (int c = 0; c < d; ++c) {
+        int32_t slot = -1;
+        if (n[r / 3] >= 0 && n[c / 3] >= 0) {
           const int32_t fr = m.free_index[3 * n[r / 3] + r % 3], fc = m.free_index[3 * n[c / 3] + c % 3];
-          // each unordered pair once: the block is symmetric, its mirror entry adds the other half
-          if (fr >= 0 && fc >= 0 && fr <= fc) slots[24 * r + c] = slot_of(fr, fc);
+          if (fr >= 0 && fc >= 0 && fr <= fc) slot = slot_of(fr, fc);
         }
-    }
+        slots.push_back(slot);
+      }
+  };
+  const std::vector<ActuatorModel>& acts = m.constraints.actuators;
+  if (m.cable_stiffness) {
+    m.cable_segment_begin.assign(acts.size() + 1, 0);
+    for (std::size_t i = 0; i < acts.size(); ++i) m.cable_segment_begin[i + 1] = m.cable_segment_begin[i] + n_segments(acts[i]);
+    m.cable_slots.reserve(std::size_t(24 * 24) * m.cable_segment_begin.back());
+    for_each_block<8>(m, true, n_segments, segment_nodes, [&](const auto& n) { block_slots(n, m.cable_slots); });
+  }
+  if (m.pressure_stiffness) {
+    m.cavity_triangle_begin.assign(acts.size() + 1, 0);
+    for (std::size_t i = 0; i < acts.size(); ++i)
+      m.cavity_triangle_begin[i + 1] = m.cavity_triangle_begin[i] + n_cavity_triangles(acts[i]);
+    m.cavity_slots.reserve(std::size_t(36 * 36) * m.cavity_triangle_begin.back());
+    for_each_block<12>(m, true, n_cavity_triangles, triangle_nodes, [&](const auto& n) { block_slots(n, m.cavity_slots); });
+  }
 }
 
 void build_loads(Model& m, const SceneDef& s) {
@@ -418,7 +453,18 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
                            scene.solver.preconditioner == PcgPreconditionerKind::Jacobi;
   // the constraints first: the cable curvature adds pattern entries between their points' nodes
   m->constraints = build_constraints(*m, scene, surfaces);
-  m->cable_stiffness = !matrix_free && scene.solver.cable_stiffness.value_or(false);
+  // opt-in until it is measured faster on every bundled scene (docs/nonlinear.md): the Trunk under
+  // gravity and warm-started design sweeps on method large still fail with it
+  const bool consistent = scene.solver.consistent_tangent.value_or(false);
+  m->tangent.consistent = consistent && scene.formulation == Formulation::Corotational;
+  m->tangent.method = scene.method;
+  // a direct solve tries the exact tangent first (factorize_tangent falls back on the projected
+  // one where it is indefinite); PCG needs a definite operator: always projected
+  m->tangent.project = scene.solver.linear != LinearSolverKind::Cholmod;
+  m->cable_stiffness = !matrix_free && scene.solver.cable_stiffness.value_or(consistent);
+  m->pressure_stiffness = !matrix_free && consistent &&
+                          std::any_of(m->constraints.actuators.begin(), m->constraints.actuators.end(),
+                                      [](const ActuatorModel& a) { return a.def.type == ActuatorType::Cavity; });
   if (!matrix_free) build_pattern(*m);
   if (scene.task == TaskKind::Inverse) {
     int used = 0, free_actuators = 0;
@@ -463,6 +509,10 @@ State Model::make_state() const {
   s.residual.assign(n_free, 0.0);
   s.dx.assign(n_free, 0.0);
   s.u_base.assign(3 * std::size_t(n_nodes), 0.0);
+  s.ls_u0.assign(3 * std::size_t(n_nodes), 0.0);
+  s.ls_du.assign(3 * std::size_t(n_nodes), 0.0);
+  s.ls_lambda0.assign(constraints.n_actuators(), 0.0);
+  s.ls_dlambda.assign(constraints.n_actuators(), 0.0);
   s.full_a.assign(3 * std::size_t(n_nodes), 0.0);
   s.full_b.assign(3 * std::size_t(n_nodes), 0.0);
   s.diag.assign(n_free, 0.0);

@@ -8,6 +8,7 @@
 
 #include "engine/constraints/constraints.hpp"
 #include "engine/scene/scene_def.hpp"
+#include "kernels/assemble.hpp"
 #include "kernels/element_arrays.hpp"
 #include "solvers/cholesky.hpp"
 #include "solvers/sparse.hpp"
@@ -57,12 +58,18 @@ struct Model {
   std::vector<int32_t> scatter;      ///< n_tets x 78 slots into the values (-1: fixed DOF)
   std::vector<int32_t> diag_slot;    ///< n_free, slot of each diagonal entry
   std::shared_ptr<const solvers::CholeskySymbolic> symbolic;  ///< null unless needed
-  // cable tension curvature lambda d2L/dx2 in the tangent (solver.cableStiffness); the pattern then
-  // also couples the nodes of consecutive cable points
+  kernels::TangentSpec tangent;      ///< the element tangent (solver.tangent, resolved)
+  // cable tension curvature lambda d2L/dx2 in the tangent (solver.cableStiffness, on with the
+  // consistent tangent); the pattern then also couples the nodes of consecutive cable points
   bool cable_stiffness = false;
   std::vector<int32_t> cable_segment_begin;  ///< n_actuators + 1: first segment of each actuator (cavities: none)
   std::vector<int32_t> cable_slots;          ///< n_segments x 24 x 24: value slot of each entry of the segment's
                                              ///< block over its two points' 8 nodes (-1: fixed DOF or lower triangle)
+  // cavity pressure stiffness -p d2V/dx2 (consistent tangent): the pattern couples the nodes of
+  // each cavity triangle's three mapped vertices
+  bool pressure_stiffness = false;
+  std::vector<int32_t> cavity_triangle_begin;  ///< n_actuators + 1: first triangle of each actuator (cables: none)
+  std::vector<int32_t> cavity_slots;           ///< n_triangles x 36 x 36, as cable_slots over the 12 nodes
 
   // ---- loads ----
   std::vector<double> node_mass;     ///< n_nodes

@@ -35,6 +35,7 @@ struct State {
   bool refactor_due = true;          ///< the next factorize stage refactors (set by rotations)
   bool factor_fresh = false;         ///< the last factorize stage refactored
   int64_t refactorizations = 0;      ///< factorizations done by the factorize stage
+  int64_t tangent_fallbacks = 0;     ///< factorize_tangent: reassemblies after an indefinite tangent
   bool hold_factor = false;          ///< modified Newton: factorize keeps the valid factor it has
   double factor_contraction = INFINITY;  ///< modified Newton: residual ratio of the last iteration
                                          ///< on the current factor (a new goal keeps it when small)
@@ -43,6 +44,8 @@ struct State {
   std::vector<double> residual;   ///< F_ext - F(x) on the free DOFs
   std::vector<double> dx;         ///< Newton increment
   std::vector<double> u_base;     ///< n_nodes x 3, displacement before a line search
+  std::vector<double> ls_u0, ls_du;          ///< n_nodes x 3: constrained line search start and full step
+  std::vector<double> ls_lambda0, ls_dlambda;  ///< na: the multipliers' start and full step
   std::vector<double> full_a, full_b;   ///< n_nodes x 3, matrix-free product buffers
   std::vector<double> diag;       ///< n_free, Jacobi diagonal
   solvers::PcgWorkspace pcg;

@@ -170,6 +170,37 @@ void element_forces_lanes(const ElementArrays& el, const double* u, const double
     }
 }
 
+// The consistent tangent of method large on a direct solve: the symmetric part of the large forces'
+// exact Jacobian (kernels/tet_element.hpp large_force_jacobian).
+inline bool uses_large_jacobian(const TangentSpec& spec, const double* rot) {
+  return spec.consistent && !spec.project && spec.method == RotationMethod::Large && rot;
+}
+
+inline Eigen::Matrix<double, 12, 12> symmetric_large_jacobian(const ElementArrays& el, const double* u, int32_t e,
+                                                             const Mat34& g) {
+  const int32_t* t = el.tets + 4 * e;
+  const Mat34 x = gather(t, el.rest) + gather(t, u);
+  const Eigen::Matrix<double, 12, 12> j = large_force_jacobian(
+      x, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(el.rest_frame_t + 9 * e), g, el.volume[e],
+      el.lambda[e], el.mu[e]);
+  return 0.5 * (j + j.transpose());
+}
+
+// The tangent's rotation r and, for a consistent spec, the rotational stiffness n of element e
+// at displacement u (rot: the stored rotations, null for the linear formulation).
+inline bool element_tangent_frame(const ElementArrays& el, const TangentSpec& spec, const double* u,
+                                  const double* rot, int32_t e, const Mat34& g, Mat3& r, Mat3& n) {
+  r = load_rotation(rot, e);
+  if (!spec.consistent || !rot) {
+    n.setZero();
+    return false;
+  }
+  const Mat3 h = displacement_gradient(gather(el.tets + 4 * e, u), g);
+  if (spec.method == RotationMethod::Large) r = polar_rotation(Mat3::Identity() + h);
+  n = rotational_stiffness(r, corotated_strain_from_h(r, h), el.lambda[e], el.mu[e], spec.project);
+  return true;
+}
+
 }  // namespace
 
 SerialKernelsScope::SerialKernelsScope() : previous_(t_serial) { t_serial = true; }
@@ -197,7 +228,8 @@ void compute_rotations(const ElementArrays& el, RotationMethod method, const dou
 
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
                              const ScatterMap& scatter, const double* u, const double* rot,
-                             int32_t n_nodes, double* force, double* values, int64_t nnz) {
+                             int32_t n_nodes, double* force, double* values, int64_t nnz,
+                             const TangentSpec& spec) {
   if (force) parallel_zero(force, int64_t(n_nodes) * 3);
   if (values) parallel_zero(values, nnz);
   // forces kLanes elements at a time (lane groups fixed within each block), scattered in element
@@ -219,7 +251,13 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
         if (!values) continue;
         const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
         alignas(64) double entries[kTetEntries];
-        tangent_entries(load_rotation(rot, e) * g, el.volume[e], el.lambda[e], el.mu[e], entries);
+        if (uses_large_jacobian(spec, rot)) {
+          symmetric_part_entries(symmetric_large_jacobian(el, u, e, g), entries);
+        } else {
+          Mat3 r, n;
+          const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
+          tangent_entries(r * g, el.volume[e], el.lambda[e], el.mu[e], entries, rotational ? &n : nullptr);
+        }
         const int32_t* s = scatter.slot + int64_t(kTetEntries) * e;
         for (int k = 0; k < kTetEntries; ++k)
           if (s[k] >= 0) values[s[k]] += entries[k];
@@ -240,15 +278,33 @@ double elastic_energy(const ElementArrays& el, const double* u, const double* ro
 }
 
 void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                      int32_t n_nodes, const double* v, double* y) {
-  // K_e v_e: with r_i = R g_i and G = sum_j v_j r_j^T, node i gets V [lambda tr(G) + mu (G + G^T)] r_i.
+                      int32_t n_nodes, const double* v, double* y, const double* u, const TangentSpec& spec) {
+  // K_e v_e: with r_i = R g_i and G = sum_j v_j r_j^T, node i gets V [lambda tr(G) + mu (G + G^T)] r_i;
+  // the rotational blocks add V (N w) x r_i with w = sum_j r_j x v_j.
   parallel_zero(y, int64_t(n_nodes) * 3);
   for_each_colored(colors, el.n_tets, [&](int32_t e) {
     const int32_t* t = el.tets + 4 * e;
-    const Mat34 rg = load_rotation(rot, e) * tet_gradients(el.inv_dm + 9 * e);
-    const Mat3 grad = gather(t, v) * rg.transpose();
+    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+    const Mat34 ve = gather(t, v);
+    if (uses_large_jacobian(spec, rot)) {
+      const Eigen::Matrix<double, 12, 1> ye = symmetric_large_jacobian(el, u, e, g) *
+                                              Eigen::Map<const Eigen::Matrix<double, 12, 1>>(ve.data());
+      for (int i = 0; i < 4; ++i)
+        for (int a = 0; a < 3; ++a) y[3 * t[i] + a] += ye(3 * i + a);
+      return;
+    }
+    Mat3 r, n;
+    const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
+    const Mat34 rg = r * g;
+    const Mat3 grad = ve * rg.transpose();
     const Mat3 s = el.lambda[e] * grad.trace() * Mat3::Identity() + el.mu[e] * (grad + grad.transpose());
-    const Mat34 ye = (el.volume[e] * s) * rg;
+    Mat34 ye = (el.volume[e] * s) * rg;
+    if (rotational) {
+      Vec3 w = Vec3::Zero();
+      for (int j = 0; j < 4; ++j) w += rg.col(j).cross(ve.col(j));
+      const Vec3 nw = el.volume[e] * (n * w);
+      for (int i = 0; i < 4; ++i) ye.col(i) += nw.cross(rg.col(i));
+    }
     for (int i = 0; i < 4; ++i) {
       double* yi = y + 3 * t[i];
       yi[0] += ye(0, i);
@@ -259,16 +315,29 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
 }
 
 void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                      int32_t n_nodes, double* diag) {
+                      int32_t n_nodes, double* diag, const double* u, const TangentSpec& spec) {
   parallel_zero(diag, int64_t(n_nodes) * 3);
   for_each_colored(colors, el.n_tets, [&](int32_t e) {
     const int32_t* t = el.tets + 4 * e;
-    const Mat34 rg = load_rotation(rot, e) * tet_gradients(el.inv_dm + 9 * e);
+    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+    if (uses_large_jacobian(spec, rot)) {
+      const Eigen::Matrix<double, 12, 12> k = symmetric_large_jacobian(el, u, e, g);
+      for (int i = 0; i < 4; ++i)
+        for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += k(3 * i + a, 3 * i + a);
+      return;
+    }
+    Mat3 r, n;
+    const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
+    const Mat34 rg = r * g;
     const double v = el.volume[e], lam = el.lambda[e], mu = el.mu[e];
     for (int i = 0; i < 4; ++i) {
       const Vec3 ri = rg.col(i);
       const double sq = ri.squaredNorm();
       for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += v * ((lam + mu) * ri(a) * ri(a) + mu * sq);
+      if (rotational) {
+        const Mat3 b = rotational_block(ri, ri, v, n);
+        for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += b(a, a);
+      }
     }
   });
 }

@@ -20,6 +20,18 @@ class SerialKernelsScope {
   bool previous_;
 };
 
+/// Which element tangent the loops build. Elastic: R K0 R^T with the element's rotation (SOFA's
+/// tangent). Consistent: the exact Hessian of the polar-corotational energy (the elastic blocks
+/// with the polar rotation plus rotational_stiffness, kernels/tet_element.hpp), each element's
+/// projected to positive semi-definite unless `project` is false. For method large the forces keep
+/// SOFA's edge-frame rotation and the consistent tangent is that of the polar energy (the large
+/// forces have no energy and no symmetric Jacobian): a close quasi-Newton matrix.
+struct TangentSpec {
+  bool consistent = false;
+  bool project = true;
+  RotationMethod method = RotationMethod::Polar;
+};
+
 /// Stage `rotations`: R per element (n_tets x 9, row-major) from displacements u (n_nodes x 3).
 /// Corotational off (linear formulation) is R = I and needs no call.
 void compute_rotations(const ElementArrays& el, RotationMethod method, const double* u, double* rot);
@@ -40,19 +52,22 @@ double max_rotation_drift(const double* rot, const double* rot_ref, int64_t n_te
 /// Parallel over the elements of each color; the result is independent of the thread count.
 void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& colors,
                              const ScatterMap& scatter, const double* u, const double* rot,
-                             int32_t n_nodes, double* force, double* values, int64_t nnz);
+                             int32_t n_nodes, double* force, double* values, int64_t nnz,
+                             const TangentSpec& spec = {});
 
 /// Elastic energy sum_e V_e/2 sigma:eps at displacement u (deterministic order).
 double elastic_energy(const ElementArrays& el, const double* u, const double* rot);
 
 /// Matrix-free tangent product y = K v over the full DOF vector (n_nodes x 3): the same
 /// element blocks as the assembled tangent, never stored. Entries of v at fixed DOFs must be
-/// zero; y is overwritten on all DOFs (the caller reads the free ones).
+/// zero; y is overwritten on all DOFs (the caller reads the free ones). A consistent `spec` needs
+/// the displacement u the tangent belongs to.
 void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                      int32_t n_nodes, const double* v, double* y);
+                      int32_t n_nodes, const double* v, double* y, const double* u = nullptr,
+                      const TangentSpec& spec = {});
 
 /// Diagonal of the tangent over the full DOF vector (n_nodes x 3, overwritten).
 void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                      int32_t n_nodes, double* diag);
+                      int32_t n_nodes, double* diag, const double* u = nullptr, const TangentSpec& spec = {});
 
 }  // namespace tendril::kernels

@@ -24,6 +24,14 @@ void segment_length_hessian(const double* pa, const double* pb, const double* wa
 /// receives dV/dp_i = 1/6 sum over the triangles at i of the cross product of the other two.
 double surface_volume(const double* vertices, int n_vertices, const int32_t* triangles, int n_triangles, double* grad);
 
+/// Second derivative of one triangle's volume term v = 1/6 p_a . (p_b x p_c), each vertex a
+/// barycentric map of four nodes (w: 3 x 4 weights, vertex-major; nodes y_0..y_11 in that order):
+/// out (36 x 36, row-major, node-major xyz) = scale sum_(s != t) (w_s w_t^T) (x) d2v/dp_s dp_t, with
+/// d2v/dp_a dp_b = -[p_c]x / 6 and its cyclic permutations (the diagonal blocks vanish). Summed over
+/// a closed surface it is d2V/dx2, symmetric; a cavity's pressure stiffness is scale = -p.
+void triangle_volume_hessian(const double* pa, const double* pb, const double* pc, const double* w, double scale,
+                             double* out);
+
 /// "" when every edge is shared by exactly two triangles traversing it in opposite directions
 /// (closed and consistently oriented); else what is wrong, naming an edge.
 std::string check_closed_surface(const int32_t* triangles, int n_triangles, int n_vertices);

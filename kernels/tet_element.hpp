@@ -9,9 +9,14 @@
 // Rest stiffness block K0_ij = V [lambda g_i g_j^T + mu g_j g_i^T + mu (g_i . g_j) I], so the
 // corotational tangent block R K0_ij R^T is the same formula with r_i = R g_i in place of g_i:
 // the four gradients and the Lame pair are the whole precomputed rest stiffness (V B^T C B).
-// The tangent leaves out the derivative of R (the usual corotational approximation).
+// The elastic tangent R K0 R^T leaves out the derivative of R (the usual corotational
+// approximation). With the polar rotation the element is hyperelastic, Psi(F) = mu |S - I|^2 +
+// lambda/2 tr(S - I)^2 with F = R S, and its exact Hessian adds the rotational (geometric)
+// stiffness of rotational_stiffness below: K_ij += -V [r_i]x N [r_j]x ("consistent" tangent).
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <cmath>
 
 namespace tendril::kernels {
@@ -85,18 +90,119 @@ inline Mat3 tangent_block(const Vec3& ri, const Vec3& rj, double volume, double 
   return k;
 }
 
+/// Skew matrix [v]x with [v]x w = v x w.
+inline Mat3 cross_matrix(const Vec3& v) {
+  Mat3 c;
+  c << 0, -v(2), v(1), v(2), 0, -v(0), -v(1), v(0), 0;
+  return c;
+}
+
+/// The rotational stiffness N (3x3 symmetric, in the current frame) of a polar-corotational
+/// element: the part of the Hessian of Psi(F) = mu |S - I|^2 + lambda/2 tr(S - I)^2 that comes
+/// from dR/dF. Derivation: with F = R S, R^T dR = [w]x where (tr(S) I - S) w = axial(R^T dF -
+/// dF^T R) (McAdams et al. 2011). dP = elastic part + 2 mu R skew(R^T dF) + (lambda tr(S - I) -
+/// 2 mu) dR, and both extra terms act only on the infinitesimal rotations R [b]x, where they
+/// reduce to the 3x3 matrix N_0 = M^-1 ((lambda + mu) tr(eps) I - mu eps) with eps = S - I and
+/// M = tr(S) I - S (M and eps commute; the 2 mu terms cancel exactly, so N_0 keeps its relative
+/// precision near rest, where it vanishes). Returned rotated: N = R N_0 R^T. Eigenvalues of N_0
+/// are (lambda tr(eps) + mu (eps_j + eps_k)) / (2 + eps_j + eps_k): negative under compression.
+/// `project`: clamp them at 0 (the element Hessian is then positive semi-definite; an element
+/// crushed to eps_j + eps_k <= -2, where M is singular, gets no rotational stiffness).
+/// r: the polar rotation of F = I + h; eps: the corotated strain sym(R^T F) - I.
+inline Mat3 rotational_stiffness(const Mat3& r, const Mat3& eps, double lambda, double mu, bool project) {
+  const double tr = eps.trace();
+  Mat3 a = -mu * eps;
+  a.diagonal().array() += (lambda + mu) * tr;
+  Mat3 mm = -eps;
+  mm.diagonal().array() += 2 + tr;
+  Mat3 n0;
+  // sufficient test for a positive semi-definite numerator (no eigen-decomposition): every
+  // eigenvalue of a is at least (lambda + mu) tr - mu |eps|_F; and M is then definite too
+  const double en = eps.norm();
+  if (!project || ((lambda + mu) * tr - mu * en >= 0 && en < 1)) {
+    n0 = mm.inverse() * a;
+    n0 = 0.5 * (n0 + n0.transpose());
+  } else {
+    Eigen::SelfAdjointEigenSolver<Mat3> es;
+    es.computeDirect(eps);
+    const Vec3 e = es.eigenvalues();
+    Vec3 d;
+    for (int i = 0; i < 3; ++i) {
+      const double jk = tr - e(i);
+      const double m = 2 + jk, num = lambda * tr + mu * jk;
+      d(i) = m > 0 && num > 0 ? num / m : 0.0;
+    }
+    n0 = es.eigenvectors() * d.asDiagonal() * es.eigenvectors().transpose();
+  }
+  return r * n0 * r.transpose();
+}
+
+/// Rotational stiffness block -V [r_i]x N [r_j]x (r = R g, N from rotational_stiffness).
+inline Mat3 rotational_block(const Vec3& ri, const Vec3& rj, double volume, const Mat3& n) {
+  return -volume * (cross_matrix(ri) * n * cross_matrix(rj));
+}
+
+/// The exact Jacobian d f / d x (12 x 12, node-major xyz; f = V R sigma g_i, the element_forces
+/// of the corotated stress) with SOFA's `large` rotation R = frame(x) rest_frame_t, whose frame is
+/// built from the edges a = x1 - x0, b = x2 - x0 (ex = a / |a|, ez = a x b / |a x b|, ey = ez x ex).
+/// df = V (dR sigma + R dsigma) g with dsigma = C : sym(dR^T F + R^T dF). Not symmetric: the large
+/// forces are not the gradient of an energy. x: current positions; r: R at x; f_mat = R^T F.
+inline Eigen::Matrix<double, 12, 12> large_force_jacobian(const Eigen::Matrix<double, 3, 4>& x,
+                                                         const Mat3& rest_frame_t,
+                                                         const Eigen::Matrix<double, 3, 4>& g, double volume,
+                                                         double lambda, double mu) {
+  const Vec3 a = x.col(1) - x.col(0), b = x.col(2) - x.col(0);
+  const double na = a.norm();
+  const Vec3 ex = a / na;
+  const Vec3 c = a.cross(b);
+  const double nc = c.norm();
+  const Vec3 ez = c / nc, ey = ez.cross(ex);
+  Mat3 frame;
+  frame << ex, ey, ez;
+  const Mat3 r = frame * rest_frame_t;
+  const Mat3 f = x * g.transpose();  // F = sum x_i g_i^T
+  const Mat3 rtf = r.transpose() * f;
+  const Mat3 eps = 0.5 * (rtf + rtf.transpose()) - Mat3::Identity();
+  const Mat3 sigma = lambda * eps.trace() * Mat3::Identity() + 2 * mu * eps;
+  const Mat3 px = Mat3::Identity() - ex * ex.transpose(), pz = Mat3::Identity() - ez * ez.transpose();
+  Eigen::Matrix<double, 12, 12> jac;
+  for (int col = 0; col < 12; ++col) {
+    const int node = col / 3, axis = col % 3;
+    Vec3 dxn = Vec3::Zero();
+    dxn(axis) = 1;
+    // edge variations of this unit node motion
+    const Vec3 da = node == 1 ? dxn : node == 0 ? Vec3(-dxn) : Vec3::Zero();
+    const Vec3 db = node == 2 ? dxn : node == 0 ? Vec3(-dxn) : Vec3::Zero();
+    const Vec3 dex = px * da / na;
+    const Vec3 dez = pz * (da.cross(b) + a.cross(db)) / nc;
+    const Vec3 dey = dez.cross(ex) + ez.cross(dex);
+    Mat3 dframe;
+    dframe << dex, dey, dez;
+    const Mat3 dr = dframe * rest_frame_t;
+    const Mat3 df = dxn * g.col(node).transpose();
+    const Mat3 drtf = dr.transpose() * f + r.transpose() * df;
+    const Mat3 deps = 0.5 * (drtf + drtf.transpose());
+    const Mat3 dsigma = lambda * deps.trace() * Mat3::Identity() + 2 * mu * deps;
+    const Eigen::Matrix<double, 3, 4> dfe = (volume * (dr * sigma + r * dsigma)) * g;
+    jac.col(col) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(dfe.data());
+  }
+  return jac;
+}
+
 /// Number of unique entries of a symmetric 12x12 element matrix (upper triangle).
 inline constexpr int kTetEntries = 78;
 
 /// Writes the 78 upper-triangle entries of the element tangent, in the order used by the
 /// scatter map: node pairs (i <= j) in row-major order; within a diagonal block (a <= b),
 /// within an off-diagonal block all 9 (a, b).
+/// `rot_n` (not null): the consistent tangent, adding rotational_block with that N.
 inline void tangent_entries(const Eigen::Matrix<double, 3, 4>& rg, double volume, double lambda,
-                            double mu, double* out) {
+                            double mu, double* out, const Mat3* rot_n = nullptr) {
   int k = 0;
   for (int i = 0; i < 4; ++i) {
     for (int j = i; j < 4; ++j) {
-      const Mat3 b = tangent_block(rg.col(i), rg.col(j), volume, lambda, mu);
+      Mat3 b = tangent_block(rg.col(i), rg.col(j), volume, lambda, mu);
+      if (rot_n) b += rotational_block(rg.col(i), rg.col(j), volume, *rot_n);
       if (i == j) {
         for (int a = 0; a < 3; ++a)
           for (int c = a; c < 3; ++c) out[k++] = b(a, c);
@@ -106,6 +212,15 @@ inline void tangent_entries(const Eigen::Matrix<double, 3, 4>& rg, double volume
       }
     }
   }
+}
+
+/// The 78 upper-triangle entries (tangent_entries order) of the symmetric part of a 12 x 12 matrix.
+inline void symmetric_part_entries(const Eigen::Matrix<double, 12, 12>& k12, double* out) {
+  int k = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i; j < 4; ++j)
+      for (int a = 0; a < 3; ++a)
+        for (int c = i == j ? a : 0; c < 3; ++c) out[k++] = 0.5 * (k12(3 * i + a, 3 * j + c) + k12(3 * j + c, 3 * i + a));
 }
 
 /// (node_i, axis_a, node_j, axis_b) of entry k of tangent_entries, for building the scatter map.

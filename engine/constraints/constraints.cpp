@@ -264,4 +264,27 @@ void add_cable_curvature(const Model& m, const double* u, const double* lambda, 
   }
 }
 
+void add_pressure_curvature(const Model& m, const double* u, const double* lambda, double* values) {
+  const ConstraintSet& c = m.constraints;
+  TENDRIL_CHECK(m.pressure_stiffness && m.cavity_triangle_begin.size() == c.actuators.size() + 1,
+                "the pressure stiffness needs the pattern built with it");
+  double block[36 * 36], w[12];
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    const ActuatorModel& a = c.actuators[i];
+    if (a.def.type != ActuatorType::Cavity || lambda[i] == 0) continue;
+    for (std::size_t t = 0; t < a.triangles.size() / 3; ++t) {
+      std::array<double, 3> p[3];
+      for (int v = 0; v < 3; ++v) {
+        const MappedPoint& mp = a.vertices[a.triangles[3 * t + v]];
+        p[v] = mapped_position(m, mp, u);
+        std::copy_n(mp.w.data(), 4, w + 4 * v);
+      }
+      kernels::triangle_volume_hessian(p[0].data(), p[1].data(), p[2].data(), w, -lambda[i], block);
+      const int32_t* slots = &m.cavity_slots[std::size_t(36 * 36) * (m.cavity_triangle_begin[i] + t)];
+      for (int e = 0; e < 36 * 36; ++e)
+        if (slots[e] >= 0) values[slots[e]] += block[e];
+    }
+  }
+}
+
 }  // namespace tendril

@@ -78,4 +78,10 @@ void evaluate_constraints(const Model& m, const double* u, double* delta, double
 /// positive semi-definite; a pushing cable (lambda < 0) is left out so the tangent stays definite.
 void add_cable_curvature(const Model& m, const double* u, const double* lambda, double* values);
 
+/// Adds the cavities' pressure stiffness -sum_i lambda_i d2V_i/dx2 at displacement u to the tangent
+/// values (Model::cavity_slots; needs Model::pressure_stiffness). This is -d(H^T lambda)/dx for the
+/// cavities (H = dV/dx): symmetric (pressure times volume is a potential) and indefinite, so it
+/// lowers the tangent's definiteness as the pressure grows. Allocation-free.
+void add_pressure_curvature(const Model& m, const double* u, const double* lambda, double* values);
+
 }  // namespace tendril

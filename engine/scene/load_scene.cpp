@@ -184,7 +184,7 @@ std::array<bool, 3> parse_axes(const Field& f) {
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
-               "refactorPcgTolerance", "newton"});
+               "refactorPcgTolerance", "newton", "tangent"});
   if (f.has("linear")) s.linear = f["linear"].choice({"cholmod", "pcg"}) == "pcg" ? LinearSolverKind::Pcg : LinearSolverKind::Cholmod;
   if (f.has("tolerance")) s.tolerance = f["tolerance"].positive();
   if (f.has("incrementTolerance")) s.increment_tolerance = f["incrementTolerance"].positive();
@@ -208,6 +208,7 @@ void parse_solver(const Field& f, SolverDef& s) {
   if (f.has("factorization")) s.factor = f["factorization"].choice({"auto", "native", "supernodal", "simplicial"});
   if (f.has("ordering")) s.ordering = f["ordering"].choice({"auto", "amd", "metis", "natural"});
   if (f.has("cableStiffness")) s.cable_stiffness = f["cableStiffness"].boolean();
+  if (f.has("tangent")) s.consistent_tangent = f["tangent"].choice({"elastic", "consistent"}) == "consistent";
   if (f.has("refactorDrift")) {
     s.refactor_drift = f["refactorDrift"].number();
     if (!(s.refactor_drift >= 0 && s.refactor_drift < 3.2))

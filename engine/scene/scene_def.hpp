@@ -139,6 +139,10 @@ struct SolverDef {
   /// cableStiffness: add the cable tension curvature lambda d2L/dx2 (positive semi-definite for
   /// lambda >= 0) to the tangent of constrained tasks. Unset: the mode's default (build_model).
   std::optional<bool> cable_stiffness;
+  /// tangent: elastic (R K0 R^T, SOFA's) or consistent (the exact Hessian of the polar energy plus
+  /// the cable curvature and the cavities' pressure stiffness). Unset: elastic, in converged
+  /// mode too for now (opt-in: see docs/nonlinear.md for where it wins and where it still fails).
+  std::optional<bool> consistent_tangent;
   /// Real-time mode (steps mode, direct solver): refactor the tangent only when some element
   /// has rotated more than this many radians since the last factorization; in between the
   /// stale factor solves the free motion and the correction and gives the compliance. 0: refactor

@@ -69,11 +69,43 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool
   return n;
 }
 
-void cable_curvature(const Model& m, State& st) {
-  if (!m.cable_stiffness) return;
+void constraint_curvature(const Model& m, State& st, bool pressure) {
+  if (!m.cable_stiffness && !m.pressure_stiffness) return;
   int64_t calls = 0;  // timed as assembly, not counted as another internal_forces call
   ScopedStageTimer t{st.times.internal_forces, calls};
-  add_cable_curvature(m, st.u.data(), st.lambda.data(), st.values.data());
+  if (m.cable_stiffness) add_cable_curvature(m, st.u.data(), st.lambda.data(), st.values.data());
+  if (m.pressure_stiffness && pressure) add_pressure_curvature(m, st.u.data(), st.lambda.data(), st.values.data());
+}
+
+void factorize_tangent(const Model& m, State& st) {
+  const bool exact = m.tangent.consistent && !m.tangent.project;
+  kernels::TangentSpec projected = m.tangent;
+  projected.project = true;
+  constraint_curvature(m, st);
+  if (!exact && !m.pressure_stiffness) {
+    factorize(m, st);
+    return;
+  }
+  try {
+    factorize(m, st);
+    return;
+  } catch (const SolveError&) {
+  }
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    ++st.tangent_fallbacks;
+    tangent(m, st, projected);
+    constraint_curvature(m, st, attempt == 0);
+    if (attempt == 1) {
+      factorize(m, st);
+      return;
+    }
+    try {
+      factorize(m, st);
+      return;
+    } catch (const SolveError&) {
+      if (!m.pressure_stiffness) throw;
+    }
+  }
 }
 
 void constraints(const Model& m, State& st) {

@@ -54,11 +54,21 @@ struct ConstraintForceNorms {
 /// lambda_a = 0. Call after internal_forces.
 ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown);
 
-/// Adds the cable tension curvature lambda d2L/dx2 at the current x to the assembled tangent
-/// (st.values), with the multipliers of the last evaluation: call after
-/// add_known_constraint_forces and before factorize, once per assembly. No-op unless
-/// Model::cable_stiffness.
-void cable_curvature(const Model& m, State& st);
+/// Adds the load terms of the consistent tangent at the current x to the assembled tangent
+/// (st.values), with the multipliers of the last evaluation: the cable tension curvature
+/// lambda d2L/dx2 (Model::cable_stiffness) and the cavities' pressure stiffness -p d2V/dx2
+/// (Model::pressure_stiffness). Call after add_known_constraint_forces and before factorize,
+/// once per assembly. No-op when neither is on.
+void constraint_curvature(const Model& m, State& st, bool pressure = true);
+
+/// The constraint curvature, then stage factorize, made robust to an indefinite consistent
+/// tangent: where the exact tangent (elements unprojected, pressure stiffness included) does not
+/// factor, the tangent is reassembled with each element's Hessian projected to semi-definite, and
+/// then also without the pressure stiffness (the cable curvature is semi-definite); each fallback
+/// is counted in State::tangent_fallbacks. Away from a limit point the exact tangent is definite
+/// near the solution, so Newton converges quadratically there. Throws SolveError when the last
+/// tangent does not factor either (an unfixed body, inverted elements).
+void factorize_tangent(const Model& m, State& st);
 
 /// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
 void constraints(const Model& m, State& st);

@@ -47,7 +47,8 @@ class ElementTangentOperator final : public solvers::LinearOperator {
     std::fill(st_.full_a.begin(), st_.full_a.end(), 0.0);
     for (int32_t i = 0; i < m_.n_free; ++i) full[m_.free_dofs[i]] = x[i];
     const double* rot = m_.scene.formulation == Formulation::Linear ? nullptr : st_.rot.data();
-    kernels::tangent_multiply(m_.elements(), m_.coloring, rot, m_.n_nodes, full, st_.full_b.data());
+    kernels::tangent_multiply(m_.elements(), m_.coloring, rot, m_.n_nodes, full, st_.full_b.data(), st_.u.data(),
+                              m_.tangent);
     for (int32_t i = 0; i < m_.n_free; ++i) y[i] = st_.full_b[m_.free_dofs[i]];
   }
 
@@ -114,16 +115,18 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   const bool assemble = tangent && !m.pattern.colptr.empty() && st.refactor_due;
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
-                                   int64_t(st.values.size()));
+                                   int64_t(st.values.size()), m.tangent);
   return residual_from_forces(m, st);
 }
 
-void tangent(const Model& m, State& st) {
+void tangent(const Model& m, State& st) { tangent(m, st, m.tangent); }
+
+void tangent(const Model& m, State& st, const kernels::TangentSpec& spec) {
   if (m.pattern.colptr.empty()) return;
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
   const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
-                                   rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()));
+                                   rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()), spec);
 }
 
 ResidualNorms residual_from_forces(const Model& m, State& st) {
@@ -194,7 +197,7 @@ int free_motion(const Model& m, State& st) {
       ++st.pcg_refinement_failures;
       st.refactor_due = true;
       tangent(m, st);
-      cable_curvature(m, st);
+      constraint_curvature(m, st);
       factorize(m, st);
       if (!st.factor_valid) throw SolveError("the tangent could not be factorized after a failed PCG refinement");
       st.factor->solve(st.residual.data(), st.dx.data(), 1);
@@ -224,7 +227,7 @@ int free_motion(const Model& m, State& st) {
     res = solvers::pcg_solve(*st.csc_operator, pre, st.residual.data(), st.dx.data(), opt, st.pcg);
   } else {
     const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
-    kernels::tangent_diagonal(m.elements(), m.coloring, rot, m.n_nodes, st.full_a.data());
+    kernels::tangent_diagonal(m.elements(), m.coloring, rot, m.n_nodes, st.full_a.data(), st.u.data(), m.tangent);
     for (int32_t i = 0; i < m.n_free; ++i) st.diag[i] = st.full_a[m.free_dofs[i]];
     st.jacobi->set_diagonal(st.diag.data(), m.n_free);
     res = solvers::pcg_solve(ElementTangentOperator(m, st), *st.jacobi, st.residual.data(), st.dx.data(), opt, st.pcg);

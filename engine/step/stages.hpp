@@ -10,6 +10,8 @@
 // constraints, compliance, qp and correction join when actuators do (engine/constraints/).
 #include <cstdint>
 
+#include "kernels/assemble.hpp"
+
 namespace tendril {
 struct Model;
 struct State;
@@ -64,6 +66,8 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
 /// The tangent values at x alone (forces, residual and rotations as they are): for an iteration
 /// that decides to refactor after its forces were evaluated (modified Newton).
 void tangent(const Model& m, State& st);
+/// The same with an explicit element tangent (the definiteness fallbacks of factorize_tangent).
+void tangent(const Model& m, State& st, const kernels::TangentSpec& spec);
 
 /// The residual st.residual = s F_ext - F(x) from the internal forces already in st.force
 /// (no assembly): for a new goal at an unchanged x.

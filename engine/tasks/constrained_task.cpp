@@ -63,6 +63,8 @@ Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = tr
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
   it.relative = it.norms.relative();
+  if (!std::isfinite(it.relative))
+    throw SolveError("the constrained force balance is not finite (NaN or inf multipliers): the step diverged");
   return it;
 }
 
@@ -79,8 +81,7 @@ Iterate refresh(const Model& m, State& st, bool keep_unknown) {
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
 step::QpOutcome linearized_step(const Model& m, State& st, bool steps) {
-  step::cable_curvature(m, st);
-  step::factorize(m, st);
+  step::factorize_tangent(m, st);
   step::free_motion(m, st);
   step::constraints(m, st);
   step::compliance(m, st);
@@ -219,6 +220,7 @@ std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
 struct GoalRamp {
   std::vector<std::array<double, 3>> goal_from, goal_to;
   std::vector<double> imposed_from, imposed_to, sensor_from, sensor_to;
+  double load_from = 1;  ///< the load scale (gravity, payloads, prescribed motion) of the last good state
 
   // st holds the goal's targets (set_goal) and the last good state, with `applied` its
   // force-controlled multipliers.
@@ -240,8 +242,9 @@ struct GoalRamp {
       if (!std::isnan(sensor_to[i])) sensor_from[i] = st.measure[c.sensor_row(int(i))];
   }
 
-  void apply(State& st, double t) const {
+  void apply(const Model& m, State& st, double t) const {
     auto lerp = [t](double a, double b) { return t >= 1 ? b : a + t * (b - a); };
+    step::apply_prescribed(m, st, lerp(load_from, 1.0));
     for (std::size_t e = 0; e < goal_to.size(); ++e)
       for (int k = 0; k < 3; ++k) st.goals[e][k] = lerp(goal_from[e][k], goal_to[e][k]);
     for (std::size_t i = 0; i < imposed_to.size(); ++i) st.imposed[i] = lerp(imposed_from[i], imposed_to[i]);
@@ -265,6 +268,49 @@ struct Attempt {
 // Converged mode: linearized steps at the current targets until the force residual, the change
 // of lambda and the effector motion settle. A failed solve (SolveError: a non-finite state, a
 // singular tangent) or no convergence within solver.maxIterations is returned as !ok.
+// Backtracking line search on the constrained step just taken (st.u and st.lambda hold the full
+// step's end, st.ls_u0 / st.ls_lambda0 its start, `current` the balance there): the merit is the
+// relative force residual with all multipliers applied. The full step is kept when it reduces the
+// merit by the Armijo fraction (or the start was already within tolerance); otherwise the step is
+// halved, up to kLineSearchHalvings times, and the best trial is kept. Returns the step length and
+// leaves `accepted` evaluated at the point kept (forces, rows and residual, no tangent).
+constexpr int kLineSearchHalvings = 6;
+// An attempt whose line search shortened more steps than this is abandoned for a smaller increment.
+constexpr int kMaxShortenedSteps = 4;
+double line_search(const Model& m, State& st, const Iterate& current, Iterate& accepted) {
+  const double tol = m.scene.solver.tolerance;
+  accepted = evaluate(m, st, true, false);
+  if (current.relative <= tol || accepted.relative <= (1 - 1e-4) * current.relative) return 1.0;
+  for (std::size_t i = 0; i < st.u.size(); ++i) st.ls_du[i] = st.u[i] - st.ls_u0[i];
+  for (std::size_t i = 0; i < st.lambda.size(); ++i) st.ls_dlambda[i] = st.lambda[i] - st.ls_lambda0[i];
+  auto move_to = [&](double alpha) {
+    for (int32_t i = 0; i < m.n_free; ++i) {
+      const int32_t d = m.free_dofs[i];
+      st.u[d] = st.ls_u0[d] + alpha * st.ls_du[d];
+    }
+    for (std::size_t i = 0; i < st.lambda.size(); ++i) st.lambda[i] = st.ls_lambda0[i] + alpha * st.ls_dlambda[i];
+  };
+  double best_alpha = 1, alpha = 1;
+  Iterate best = accepted;
+  for (int h = 0; h < kLineSearchHalvings; ++h) {
+    alpha *= 0.5;
+    move_to(alpha);
+    const Iterate trial = evaluate(m, st, true, false);
+    if (trial.relative < best.relative) best = trial, best_alpha = alpha;
+    if (trial.relative <= (1 - 1e-4 * alpha) * current.relative) break;
+  }
+  if (best_alpha != alpha) {
+    move_to(best_alpha);
+    best = evaluate(m, st, true, false);
+  }
+  accepted = best;
+  return best_alpha;
+}
+
+// Converged mode: linearized steps at the current targets until the force residual, the change
+// of lambda and the effector motion settle, each step globalized by a line search on the force
+// residual. A failed solve (SolveError: a non-finite state, a singular tangent) or no convergence
+// within solver.maxIterations is returned as !ok.
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
@@ -291,10 +337,15 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i);
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
+  bool evaluated = false;  // the line search left the forces and rows at st.u in a.it
+  int shortened = 0;       // steps the line search shortened
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
-      a.it = evaluate(m, st, true, with_tangent);
+      if (!evaluated)
+        a.it = evaluate(m, st, true, with_tangent);
+      else if (with_tangent)
+        step::tangent(m, st);
       if (modified && k > 0) {
         st.factor_contraction = a.it.relative / std::max(previous, 1e-300);
         st.hold_factor = st.factor_contraction <= kModifiedNewtonContraction;
@@ -314,16 +365,46 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
+      std::copy(st.u.begin(), st.u.end(), st.ls_u0.begin());
+      std::copy(st.lambda.begin(), st.lambda.end(), st.ls_lambda0.begin());
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       a.q = linearized_step(m, st, false);
       last_step_fresh = st.factor_fresh;
+      double step_norm = 0;
       if (test_increment) {
-        double du = 0, un = 0;
-        for (int32_t i = 0; i < m.n_free; ++i) {
-          du += std::pow(st.dx[i] + st.correction[i], 2);
-          un += std::pow(st.u[m.free_dofs[i]], 2);
+        double du = 0;
+        for (int32_t i = 0; i < m.n_free; ++i) du += std::pow(st.dx[i] + st.correction[i], 2);
+        step_norm = std::sqrt(du);
+      }
+      // the line search's merit is the force residual: the right measure under load control; with
+      // unknown multipliers (displacement control, inverse tasks) a good step may raise it while it
+      // enforces the constraints, so those take full steps and rely on the load cut-back
+      // (modified Newton keeps its own safeguard: a factor that contracts too little is replaced)
+      double alpha = 1;
+      if (!any_unknown && !modified) {
+        const Iterate start = a.it;
+        alpha = line_search(m, st, start, a.it);
+        evaluated = true;
+      } else {
+        evaluated = false;
+      }
+      if (alpha < 1) {
+        ++r.line_search_trials;
+        // Newton on the consistent tangent shortens its steps only far from the solution (on the
+        // elastic tangent, an inexact one, shortened steps are common and no such sign): an
+        // attempt that keeps doing so is a load step too large for it, and a smaller increment
+        // (the cut-back below) gets there in fewer linear solves than creeping on
+        if (++shortened > kMaxShortenedSteps && m.tangent.consistent) {
+          a.failure = "the line search shortened " + std::to_string(shortened) +
+                      " steps: the load increment is too large for Newton's basin";
+          st.factor_contraction = INFINITY;
+          return a;
         }
-        d_u = std::sqrt(du) / std::max(std::sqrt(un), 1e-12 * m.length_scale);
+      }
+      if (test_increment) {
+        double un = 0;
+        for (int32_t i = 0; i < m.n_free; ++i) un += std::pow(st.u[m.free_dofs[i]], 2);
+        d_u = alpha * step_norm / std::max(std::sqrt(un), 1e-12 * m.length_scale);
       }
       effector_positions(m, st, after);
       double dl = 0;
@@ -442,6 +523,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
     r.converged = r.completed = true;
     GoodState good;
     GoalRamp ramp;
+    // a State at rest has none of the loads yet: a cut-back of its first goal ramps them up too
+    bool loads_applied = false;
+    for (int32_t d : m.free_dofs) loads_applied |= st.u[d] != 0;
     for (int g = 0; g < goals; ++g) {
       set_goal(m, st, g);
       good.save(st);
@@ -452,13 +536,16 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         // increment after a failure and doubling it after a success, down to kSmallestIncrement.
         good.restore(st);
         ramp.capture(m, st, good.lambda);
+        // the loads ramp with the targets while the state is still the unloaded one it started from
+        ramp.load_from = loads_applied ? 1.0 : 0.0;
         double reached = 0, inc = 0.5;
         while (reached < 1) {
-          ramp.apply(st, reached + inc);
+          ramp.apply(m, st, reached + inc);
           a = converge(m, st, g, r, before, after);
           iters += a.iterations;
           ++r.load_increments;
           if (a.ok) {
+            loads_applied = true;
             reached += inc;
             good.save(st);
             inc = std::min(2 * inc, 1 - reached);
@@ -470,7 +557,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         }
         if (reached < 1) {
           // out of reach: the last good state, at the targets it holds, is the answer
-          ramp.apply(st, reached);
+          ramp.apply(m, st, reached);
           a.it = evaluate(m, st, true);
           r.diverged = true;
           r.diverged_goal = g;
@@ -478,6 +565,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           r.divergence = a.failure;
         }
       }
+      if (a.ok) loads_applied = true;
       ConstraintSample s = sample(m, st, g, iters, a.it.relative, a.ok, a.q);
       if (r.diverged) {
         s.goals = ramp.goal_to;

@@ -7,6 +7,7 @@
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
+#include "engine/step/constraint_stages.hpp"
 #include "kernels/assemble.hpp"
 
 namespace tendril {
@@ -101,7 +102,7 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
         break;
       }
       if (it == sol.max_iterations) break;
-      if (needs_factor(m)) step::factorize(m, st);
+      if (needs_factor(m)) step::factorize_tangent(m, st);
       // the inner solve need not beat a tenth of the Newton tolerance in absolute terms
       st.pcg_absolute_target = 0.1 * sol.tolerance * std::max({norms.f_ext, norms.f_int, norms.h_lambda, norms.reference});
       NewtonRecord rec;

@@ -58,15 +58,72 @@ Eigen::MatrixXd dense_from_csc(const Model& m, const std::vector<double>& values
 }  // namespace
 
 // Reference: the dense sum of element blocks, accumulated independently of the pattern,
-// the scatter map and the coloring. Tolerance: rounding of the summation order.
+// the scatter map and the coloring. Tolerance: rounding of the summation order. The elastic
+// tangent here; the consistent one is checked against finite differences below.
 TEST(Assembly, TangentEqualsDenseElementSum) {
-  auto m = deformed_box_model(3);
+  SceneDef s = test::cantilever_scene(1, 0.5, 100, 0.3);
+  s.solver.consistent_tangent = false;
+  auto m = deformed_box_model(3, s);
   State st = m->make_state();
   perturb(*m, st, 0.05, 11);
   step::rotations(*m, st);
   step::internal_forces(*m, st, true);
   const Eigen::MatrixXd ref = dense_reference(*m, st);
   EXPECT_LT((dense_from_csc(*m, st.values) - ref).norm(), 1e-12 * ref.norm());
+}
+
+// Reference: central finite differences (h = 1e-6) of the assembled internal forces over the free
+// DOFs, at a strongly deformed state (displacements of 20% of the element size on a rotated
+// cantilever): the consistent tangent (solver.tangent: consistent) is their derivative, for
+// polar (the Hessian of its energy) and large (the symmetric part of the exact Jacobian, whose
+// skew part is reported beside it: nonzero, as the large forces have no energy).
+TEST(Assembly, ConsistentTangentMatchesFiniteDifferencesOfForces) {
+  for (auto method : {kernels::RotationMethod::Polar, kernels::RotationMethod::Large}) {
+    SceneDef s = test::cantilever_scene(1, 0.5, 100, 0.3);
+    s.method = method;
+    s.solver.consistent_tangent = true;
+    auto m = deformed_box_model(2, s);
+    ASSERT_TRUE(m->tangent.consistent && !m->tangent.project);
+    State st = m->make_state();
+    for (int32_t n = 0; n < m->n_nodes; ++n) {  // a bend: rotations of up to 0.6 rad along x
+      const double x = m->rest[3 * n], z = m->rest[3 * n + 2], a = 0.6 * x;
+      if (m->free_index[3 * n] < 0) continue;
+      st.u[3 * n] = (x * std::cos(a) - z * std::sin(a)) - x;
+      st.u[3 * n + 2] = (x * std::sin(a) + z * std::cos(a)) - z;
+    }
+    perturb(*m, st, 0.05, 21);
+    step::rotations(*m, st);
+    step::internal_forces(*m, st, true);
+    const Eigen::MatrixXd k = dense_from_csc(*m, st.values);
+    Eigen::MatrixXd fd(m->n_free, m->n_free);
+    const double h = 1e-6;
+    State probe = m->make_state();
+    for (int32_t j = 0; j < m->n_free; ++j) {
+      Eigen::VectorXd fp(m->n_free), fm(m->n_free);
+      for (int sign : {1, -1}) {
+        probe.u = st.u;
+        probe.u[m->free_dofs[j]] += sign * h;
+        step::rotations(*m, probe);
+        step::internal_forces(*m, probe, false);
+        Eigen::VectorXd& f = sign > 0 ? fp : fm;
+        for (int32_t i = 0; i < m->n_free; ++i) f[i] = probe.force[m->free_dofs[i]];
+      }
+      fd.col(j) = (fp - fm) / (2 * h);
+    }
+    const Eigen::MatrixXd sym = 0.5 * (fd + fd.transpose());
+    EXPECT_LT((sym - k).norm(), 1e-6 * k.norm()) << "method " << int(method);
+    if (method == kernels::RotationMethod::Polar) EXPECT_LT((fd - fd.transpose()).norm(), 1e-6 * k.norm());
+    if (method == kernels::RotationMethod::Large) EXPECT_GT((fd - fd.transpose()).norm(), 1e-3 * k.norm());
+    // the elastic tangent misses it by far more than the tolerance
+    SceneDef se = s;
+    se.solver.consistent_tangent = false;
+    auto me = deformed_box_model(2, se);
+    State ste = me->make_state();
+    ste.u = st.u;
+    step::rotations(*me, ste);
+    step::internal_forces(*me, ste, true);
+    EXPECT_GT((sym - dense_from_csc(*me, ste.values)).norm(), 1e-2 * k.norm());
+  }
 }
 
 // Invariant: linear formulation, F(x) = K0 (x - X) exactly on the free rows.
@@ -117,7 +174,8 @@ TEST(Assembly, MatrixFreeProductEqualsAssembled) {
   std::vector<double> v(m->n_free), y_csc(m->n_free), full(3 * m->n_nodes, 0.0), y_full(3 * m->n_nodes);
   for (int32_t i = 0; i < m->n_free; ++i) full[m->free_dofs[i]] = v[i] = u(rng);
   solvers::sym_csc_multiply(solvers::SymCsc{&m->pattern, st.values.data()}, v.data(), y_csc.data());
-  kernels::tangent_multiply(m->elements(), m->coloring, st.rot.data(), m->n_nodes, full.data(), y_full.data());
+  kernels::tangent_multiply(m->elements(), m->coloring, st.rot.data(), m->n_nodes, full.data(), y_full.data(),
+                            st.u.data(), m->tangent);
   double err = 0, ref = 0;
   for (int32_t i = 0; i < m->n_free; ++i) {
     err += std::pow(y_full[m->free_dofs[i]] - y_csc[i], 2);
@@ -125,7 +183,8 @@ TEST(Assembly, MatrixFreeProductEqualsAssembled) {
   }
   EXPECT_LT(std::sqrt(err), 1e-12 * std::sqrt(ref));
   // diagonal
-  kernels::tangent_diagonal(m->elements(), m->coloring, st.rot.data(), m->n_nodes, y_full.data());
+  kernels::tangent_diagonal(m->elements(), m->coloring, st.rot.data(), m->n_nodes, y_full.data(), st.u.data(),
+                            m->tangent);
   for (int32_t i = 0; i < m->n_free; ++i)
     EXPECT_NEAR(y_full[m->free_dofs[i]], st.values[m->diag_slot[i]], 1e-12 * std::abs(st.values[m->diag_slot[i]]));
 }

@@ -271,6 +271,59 @@ TEST(Constraints, CableCurvatureMatchesFiniteDifferencesOfH) {
   EXPECT_TRUE(std::all_of(st.values.begin(), st.values.end(), [](double v) { return v == 0.0; }));
 }
 
+// Reference: the cavity pressure stiffness added to the consistent tangent is -d(H^T p)/dx for
+// the cavity row (H = dV/dx): central finite differences (h = 1e-6) of its H^T column times p at a
+// random deformed state, to 1e-6 relative, through the barycentric maps of the STL vertices. It
+// is symmetric (p V is a potential) and indefinite; the elastic tangent has no such entries.
+TEST(Constraints, PressureStiffnessMatchesFiniteDifferencesOfH) {
+  const auto dir = test::temp_dir("pressure-stiffness");
+  const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});
+  SceneDef s = full_scene(stl);
+  s.task = TaskKind::Forward;
+  s.solver.consistent_tangent = false;
+  const auto off = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
+  EXPECT_FALSE(off->pressure_stiffness);
+  s.solver.consistent_tangent = true;
+  const auto m = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
+  ASSERT_TRUE(m->pressure_stiffness);
+  State st = m->make_state();
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> du(-0.02, 0.02);
+  for (int32_t i = 0; i < m->n_free; ++i) st.u[m->free_dofs[i]] = du(rng);
+  const double pressure = 3.5;
+  std::vector<double> lambda(m->constraints.n_actuators(), 0.0);
+  lambda[1] = pressure;
+  std::fill(st.values.begin(), st.values.end(), 0.0);
+  add_pressure_curvature(*m, st.u.data(), lambda.data(), st.values.data());
+  const int n = m->n_free, k = m->constraints.n_rows(), row = m->constraints.actuator_row(1);
+  Eigen::MatrixXd kp = Eigen::MatrixXd::Zero(n, n);
+  for (int c = 0; c < n; ++c)
+    for (int p = m->pattern.colptr[c]; p < m->pattern.colptr[c + 1]; ++p)
+      kp(m->pattern.rowind[p], c) = kp(c, m->pattern.rowind[p]) = st.values[p];
+  std::vector<double> d(k), meas(k), hp(std::size_t(n) * k), hm(hp.size());
+  const double h = 1e-6;
+  double max_err = 0, max_ref = 0, max_asym = 0;
+  Eigen::MatrixXd fd(n, n);
+  for (int j = 0; j < n; ++j) {
+    std::vector<double> up = st.u, um = st.u;
+    up[m->free_dofs[j]] += h;
+    um[m->free_dofs[j]] -= h;
+    evaluate_constraints(*m, up.data(), d.data(), meas.data(), hp.data());
+    evaluate_constraints(*m, um.data(), d.data(), meas.data(), hm.data());
+    for (int i = 0; i < n; ++i) {
+      fd(i, j) = -pressure * (hp[std::size_t(row) * n + i] - hm[std::size_t(row) * n + i]) / (2 * h);
+      max_err = std::max(max_err, std::abs(fd(i, j) - kp(i, j)));
+      max_ref = std::max(max_ref, std::abs(fd(i, j)));
+    }
+  }
+  max_asym = (fd - fd.transpose()).cwiseAbs().maxCoeff();
+  EXPECT_GT(max_ref, 0);
+  EXPECT_LT(max_err, 1e-6 * max_ref);
+  EXPECT_LT(max_asym, 1e-6 * max_ref);  // the finite differences are symmetric by themselves
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(kp).eigenvalues();
+  EXPECT_LT(ev.minCoeff(), -1e-3 * ev.maxCoeff());
+}
+
 TEST(Constraints, BadConstraintsAreClearErrors) {
   const auto dir = test::temp_dir("cavity-bad");
   const std::string stl = write_box_stl(dir / "c.stl", {1.2, 0.3, 0.25}, {2.6, 0.7, 0.8});

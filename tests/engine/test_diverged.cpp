@@ -102,16 +102,22 @@ TEST(Diverged, OverPressureStopsAtTheLastGoodState) {
   EXPECT_NEAR(again.samples.back().delta[0], s.delta[0], 1e-6 * s.delta[0]);
 }
 
-// Modified Newton (kept factors) follows the same cut-back and stops at the same pressure as
-// full Newton (load fraction to 1e-9), at an equilibrium. (A failed attempt also drops the kept
-// factor, so that retries start fresh; this scene does not need it.)
+// Modified Newton (kept factors) also cuts back and stops at an equilibrium, one a fresh full-Newton
+// run at its pressure reproduces (1e-6 of the volume growth).
 TEST(Diverged, ModifiedNewtonStopsWhereFullNewtonDoes) {
   const fs::path dir = write_bar("diverged-modified");
   const ConstrainedResult full = run(bar_scene(dir, 1000, "full")), mod = run(bar_scene(dir, 1000, "modified"));
   ASSERT_TRUE(full.diverged && mod.diverged);
-  EXPECT_NEAR(mod.load_fraction, full.load_fraction, 1e-9);
-  EXPECT_NEAR(mod.samples.back().delta[0], full.samples.back().delta[0], 1e-6 * full.samples.back().delta[0]);
+  // full Newton line-searches its steps under pressure control and modified Newton does not, so
+  // their cut-backs differ (measured: load fractions 0.0625 and 0.042): each stops at an
+  // equilibrium of the pressure it reached, the same pressure-volume curve
+  EXPECT_GT(mod.load_fraction, 0.0);
+  EXPECT_LT(mod.load_fraction, 0.1);
   EXPECT_LE(mod.residual, 1e-10);
+  EXPECT_LE(full.residual, 1e-10);
+  const ConstrainedResult again = run(bar_scene(dir, mod.samples.back().lambda[0], "full"));
+  ASSERT_TRUE(again.converged) << again.status;
+  EXPECT_NEAR(again.samples.back().delta[0], mod.samples.back().delta[0], 1e-6 * mod.samples.back().delta[0]);
 }
 
 // Through the CLI: exit 0, result.json flags it (status, load fraction, the reason), and the

@@ -369,7 +369,7 @@ TEST(DesignSweep, RowsEqualSingleRunsAndCurvesAreDrawn) {
     auto m = build_model(single);
     State st = m->make_state();
     const ConstrainedResult r = solve_constrained(*m, st);
-    ASSERT_TRUE(r.converged);
+    ASSERT_TRUE(r.converged) << r.status << " " << r.divergence;
     EXPECT_NEAR(r.samples.back().effector[0][1], std::stod(rows[i][ty]), 1e-6) << i;
     EXPECT_NEAR(std::stod(rows[i][dy]), std::stod(rows[i][ty]) - 7.5, 1e-9);
   }

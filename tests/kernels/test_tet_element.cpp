@@ -203,3 +203,91 @@ TEST(TetElement, RestStiffnessEqualsBtCB) {
     EXPECT_DOUBLE_EQ(packed[k], k0(3 * ix.i + ix.a, 3 * ix.j + ix.b));
   }
 }
+
+namespace {
+
+// The consistent tangent of one element at x: elastic blocks with the polar rotation of F plus the
+// rotational blocks (unprojected when !project).
+Eigen::Matrix<double, 12, 12> consistent_tangent(const Element& e, const Mat34& x, bool project) {
+  const Mat3 h = deformation_gradient(x - e.rest, e.g);
+  const Mat3 r = polar_rotation(Mat3::Identity() + h);
+  const Mat3 n = rotational_stiffness(r, corotated_strain_from_h(r, h), e.lambda, e.mu, project);
+  const Mat34 rg = r * e.g;
+  Eigen::Matrix<double, 12, 12> k;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      k.block<3, 3>(3 * i, 3 * j) = tangent_block(rg.col(i), rg.col(j), e.volume, e.lambda, e.mu) +
+                                    rotational_block(rg.col(i), rg.col(j), e.volume, n);
+  return k;
+}
+
+Eigen::Matrix<double, 12, 12> fd_tangent(const Element& e, const Mat34& x, RotationMethod m) {
+  const double h = 1e-6;
+  Eigen::Matrix<double, 12, 12> fd;
+  for (int c = 0; c < 12; ++c) {
+    Mat34 xp = x, xm = x;
+    xp.data()[c] += h;
+    xm.data()[c] -= h;
+    const Mat34 df = (forces(e, xp, m, true) - forces(e, xm, m, true)) / (2 * h);
+    fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
+  }
+  return fd;
+}
+
+}  // namespace
+
+// Reference: central finite differences of the polar-corotational forces. The consistent tangent
+// (unprojected) is their exact derivative, away from rest and on strongly rotated elements, under
+// stretch and under compression; it is symmetric (the element is hyperelastic).
+TEST(TetElement, ConsistentTangentMatchesFiniteDifferences) {
+  std::mt19937 rng(11);
+  const Element e = make_element();
+  std::uniform_real_distribution<double> u(-0.25, 0.25);
+  for (int trial = 0; trial < 20; ++trial) {
+    Mat34 x = e.rest;
+    for (int i = 0; i < 12; ++i) x.data()[i] += u(rng);
+    if (trial % 4 == 1) x *= 0.7;  // compressed
+    if (trial % 4 == 2) x *= 1.4;  // stretched
+    x = random_rotation(rng) * x;
+    if (deformation_gradient(x, e.g).determinant() <= 0.1) continue;
+    const Eigen::Matrix<double, 12, 12> fd = fd_tangent(e, x, RotationMethod::Polar);
+    const Eigen::Matrix<double, 12, 12> k = consistent_tangent(e, x, false);
+    EXPECT_LT((fd - k).norm(), 1e-6 * k.norm()) << "trial " << trial;
+    EXPECT_LT((k - k.transpose()).norm(), 1e-12 * k.norm());
+  }
+}
+
+// Projection: the projected element tangent is positive semi-definite and equals the exact one
+// wherever that is already semi-definite (a stretched element); under compression the exact one
+// has negative eigenvalues that the projection removes.
+TEST(TetElement, ProjectedConsistentTangentIsSemiDefinite) {
+  std::mt19937 rng(12);
+  const Element e = make_element();
+  const Mat3 q = random_rotation(rng);
+  const Mat34 compressed = q * (0.6 * e.rest), stretched = q * (1.3 * e.rest);
+  const auto kc = consistent_tangent(e, compressed, false), kcp = consistent_tangent(e, compressed, true);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> exact(kc), proj(kcp);
+  EXPECT_LT(exact.eigenvalues().minCoeff(), -1e-3 * exact.eigenvalues().maxCoeff());
+  EXPECT_GT(proj.eigenvalues().minCoeff(), -1e-10 * proj.eigenvalues().maxCoeff());
+  const auto ks = consistent_tangent(e, stretched, false), ksp = consistent_tangent(e, stretched, true);
+  EXPECT_LT((ks - ksp).norm(), 1e-12 * ks.norm());
+}
+
+// Reference: central finite differences of SOFA's large-rotation forces. large_force_jacobian is
+// their exact derivative; it is not symmetric away from rest (the large forces have no energy).
+TEST(TetElement, LargeForceJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(13);
+  const Element e = make_element();
+  const Mat3 rest_frame_t = edge_frame(e.rest).transpose();
+  std::uniform_real_distribution<double> u(-0.25, 0.25);
+  for (int trial = 0; trial < 10; ++trial) {
+    Mat34 x = e.rest;
+    for (int i = 0; i < 12; ++i) x.data()[i] += u(rng);
+    x = random_rotation(rng) * x;
+    if (deformation_gradient(x, e.g).determinant() <= 0.1) continue;
+    const Eigen::Matrix<double, 12, 12> fd = fd_tangent(e, x, RotationMethod::Large);
+    const Eigen::Matrix<double, 12, 12> j = large_force_jacobian(x, rest_frame_t, e.g, e.volume, e.lambda, e.mu);
+    EXPECT_LT((fd - j).norm(), 1e-6 * j.norm()) << "trial " << trial;
+    EXPECT_GT((j - j.transpose()).norm(), 1e-3 * j.norm());
+  }
+}
