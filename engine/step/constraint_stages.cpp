@@ -78,24 +78,18 @@ void constraint_curvature(const Model& m, State& st, bool pressure) {
 }
 
 void factorize_tangent(const Model& m, State& st) {
-  const bool exact = m.tangent.consistent && !m.tangent.project;
   kernels::TangentSpec projected = m.tangent;
   projected.project = true;
-  constraint_curvature(m, st);
-  if (!exact && !m.pressure_stiffness) {
-    factorize(m, st);
-    return;
-  }
-  try {
-    factorize(m, st);
-    return;
-  } catch (const SolveError&) {
-  }
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    ++st.tangent_fallbacks;
-    tangent(m, st, projected);
-    constraint_curvature(m, st, attempt == 0);
-    if (attempt == 1) {
+  // the ladder: the tangent as assembled, then projected elements, then without the pressure term;
+  // only rungs that change the matrix are tried, and the last one's failure is thrown
+  const int last = m.pressure_stiffness ? 2 : m.tangent.consistent && !m.tangent.project ? 1 : 0;
+  for (int rung = 0;; ++rung) {
+    if (rung > 0) {
+      ++st.tangent_fallbacks;
+      tangent(m, st, projected);
+    }
+    constraint_curvature(m, st, rung < 2);
+    if (rung == last) {
       factorize(m, st);
       return;
     }
@@ -103,7 +97,6 @@ void factorize_tangent(const Model& m, State& st) {
       factorize(m, st);
       return;
     } catch (const SolveError&) {
-      if (!m.pressure_stiffness) throw;
     }
   }
 }
