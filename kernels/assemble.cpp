@@ -170,22 +170,6 @@ void element_forces_lanes(const ElementArrays& el, const double* u, const double
     }
 }
 
-// The consistent tangent of method large on a direct solve: the symmetric part of the large forces'
-// exact Jacobian (kernels/tet_element.hpp large_force_jacobian).
-inline bool uses_large_jacobian(const TangentSpec& spec, const double* rot) {
-  return spec.consistent && !spec.project && spec.method == RotationMethod::Large && rot;
-}
-
-inline Eigen::Matrix<double, 12, 12> symmetric_large_jacobian(const ElementArrays& el, const double* u, int32_t e,
-                                                             const Mat34& g) {
-  const int32_t* t = el.tets + 4 * e;
-  const Mat34 x = gather(t, el.rest) + gather(t, u);
-  const Eigen::Matrix<double, 12, 12> j = large_force_jacobian(
-      x, Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(el.rest_frame_t + 9 * e), g, el.volume[e],
-      el.lambda[e], el.mu[e]);
-  return 0.5 * (j + j.transpose());
-}
-
 // The tangent's rotation r and, for a consistent spec, the rotational stiffness n of element e
 // at displacement u (rot: the stored rotations, null for the linear formulation).
 inline bool element_tangent_frame(const ElementArrays& el, const TangentSpec& spec, const double* u,
@@ -251,13 +235,9 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
         if (!values) continue;
         const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
         alignas(64) double entries[kTetEntries];
-        if (uses_large_jacobian(spec, rot)) {
-          symmetric_part_entries(symmetric_large_jacobian(el, u, e, g), entries);
-        } else {
-          Mat3 r, n;
-          const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
-          tangent_entries(r * g, el.volume[e], el.lambda[e], el.mu[e], entries, rotational ? &n : nullptr);
-        }
+        Mat3 r, n;
+        const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
+        tangent_entries(r * g, el.volume[e], el.lambda[e], el.mu[e], entries, rotational ? &n : nullptr);
         const int32_t* s = scatter.slot + int64_t(kTetEntries) * e;
         for (int k = 0; k < kTetEntries; ++k)
           if (s[k] >= 0) values[s[k]] += entries[k];
@@ -286,13 +266,6 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
     const int32_t* t = el.tets + 4 * e;
     const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
     const Mat34 ve = gather(t, v);
-    if (uses_large_jacobian(spec, rot)) {
-      const Eigen::Matrix<double, 12, 1> ye = symmetric_large_jacobian(el, u, e, g) *
-                                              Eigen::Map<const Eigen::Matrix<double, 12, 1>>(ve.data());
-      for (int i = 0; i < 4; ++i)
-        for (int a = 0; a < 3; ++a) y[3 * t[i] + a] += ye(3 * i + a);
-      return;
-    }
     Mat3 r, n;
     const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
     const Mat34 rg = r * g;
@@ -320,12 +293,6 @@ void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, co
   for_each_colored(colors, el.n_tets, [&](int32_t e) {
     const int32_t* t = el.tets + 4 * e;
     const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
-    if (uses_large_jacobian(spec, rot)) {
-      const Eigen::Matrix<double, 12, 12> k = symmetric_large_jacobian(el, u, e, g);
-      for (int i = 0; i < 4; ++i)
-        for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += k(3 * i + a, 3 * i + a);
-      return;
-    }
     Mat3 r, n;
     const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
     const Mat34 rg = r * g;

@@ -146,7 +146,10 @@ inline Mat3 rotational_block(const Vec3& ri, const Vec3& rj, double volume, cons
 /// of the corotated stress) with SOFA's `large` rotation R = frame(x) rest_frame_t, whose frame is
 /// built from the edges a = x1 - x0, b = x2 - x0 (ex = a / |a|, ez = a x b / |a x b|, ey = ez x ex).
 /// df = V (dR sigma + R dsigma) g with dsigma = C : sym(dR^T F + R^T dF). Not symmetric: the large
-/// forces are not the gradient of an energy. x: current positions; r: R at x; f_mat = R^T F.
+/// forces are not the gradient of an energy. x: current positions. Not used by the assembly: its
+/// symmetric part as the large tangent was measured slower to converge than the polar Hessian on
+/// the Trunk and the PneuNet at 150 kPa (docs/nonlinear.md); kept, tested, for a nonsymmetric
+/// (LU) Newton on method large.
 inline Eigen::Matrix<double, 12, 12> large_force_jacobian(const Eigen::Matrix<double, 3, 4>& x,
                                                          const Mat3& rest_frame_t,
                                                          const Eigen::Matrix<double, 3, 4>& g, double volume,
@@ -212,15 +215,6 @@ inline void tangent_entries(const Eigen::Matrix<double, 3, 4>& rg, double volume
       }
     }
   }
-}
-
-/// The 78 upper-triangle entries (tangent_entries order) of the symmetric part of a 12 x 12 matrix.
-inline void symmetric_part_entries(const Eigen::Matrix<double, 12, 12>& k12, double* out) {
-  int k = 0;
-  for (int i = 0; i < 4; ++i)
-    for (int j = i; j < 4; ++j)
-      for (int a = 0; a < 3; ++a)
-        for (int c = i == j ? a : 0; c < 3; ++c) out[k++] = 0.5 * (k12(3 * i + a, 3 * j + c) + k12(3 * j + c, 3 * i + a));
 }
 
 /// (node_i, axis_a, node_j, axis_b) of entry k of tangent_entries, for building the scatter map.

@@ -8,6 +8,7 @@
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
+#include "kernels/assemble.hpp"
 
 namespace tendril::step {
 
@@ -99,6 +100,22 @@ void factorize_tangent(const Model& m, State& st) {
     } catch (const SolveError&) {
     }
   }
+}
+
+double potential_energy(const Model& m, const State& st) {
+  const ConstraintSet& c = m.constraints;
+  double e = kernels::elastic_energy(m.elements(), st.u.data(),
+                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+  double work = 0;
+  for (std::size_t d = 0; d < st.u.size(); ++d) work += m.f_ext[d] * st.u[d];
+  e -= st.load_scale * work;
+  for (std::size_t i = 0; i < c.effectors.size(); ++i)
+    for (int a = 0; a < 3; ++a) e -= st.load_scale * c.effectors[i].def.payload[a] * st.measure[3 * i + a];
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    const double measure = st.measure[c.actuator_row(i)];  // L or V
+    e += c.actuators[i].def.type == ActuatorType::Cable ? st.lambda[i] * measure : -st.lambda[i] * measure;
+  }
+  return e;
 }
 
 void constraints(const Model& m, State& st) {

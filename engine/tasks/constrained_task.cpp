@@ -265,22 +265,17 @@ struct Attempt {
   std::string failure;  ///< why not ok
 };
 
-// Converged mode: linearized steps at the current targets until the force residual, the change
-// of lambda and the effector motion settle. A failed solve (SolveError: a non-finite state, a
-// singular tangent) or no convergence within solver.maxIterations is returned as !ok.
-// Backtracking line search on the constrained step just taken (st.u and st.lambda hold the full
-// step's end, st.ls_u0 / st.ls_lambda0 its start, `current` the balance there): the merit is the
-// relative force residual with all multipliers applied. The full step is kept when it reduces the
-// merit by the Armijo fraction (or the start was already within tolerance); otherwise the step is
-// halved, up to kLineSearchHalvings times, and the best trial is kept. Returns the step length and
-// leaves `accepted` evaluated at the point kept (forces, rows and residual, no tangent).
+// Backtracking line search on the load-controlled step just taken (st.u and st.lambda hold the
+// full step's end, st.ls_u0 / st.ls_lambda0 its start, `current` the balance there, `pi0` the total
+// potential there and `slope` its derivative along the step, -r . d). A trial is accepted when the
+// potential decreases by the Armijo fraction of the slope (the merit of a minimization: a projected,
+// definite tangent always gives a descent direction for it) or when the relative force residual
+// does (near the solution, where the potential's changes drown in round-off). The full step is tried
+// first, then halved up to kLineSearchHalvings times; the best residual is kept when none passes.
+// Returns the step length and leaves `accepted` evaluated at the point kept (no tangent).
 constexpr int kLineSearchHalvings = 6;
-// An attempt whose line search shortened more steps than this is abandoned for a smaller increment.
-constexpr int kMaxShortenedSteps = 4;
-double line_search(const Model& m, State& st, const Iterate& current, Iterate& accepted) {
+double line_search(const Model& m, State& st, const Iterate& current, double pi0, double slope, Iterate& accepted) {
   const double tol = m.scene.solver.tolerance;
-  accepted = evaluate(m, st, true, false);
-  if (current.relative <= tol || accepted.relative <= (1 - 1e-4) * current.relative) return 1.0;
   for (std::size_t i = 0; i < st.u.size(); ++i) st.ls_du[i] = st.u[i] - st.ls_u0[i];
   for (std::size_t i = 0; i < st.lambda.size(); ++i) st.ls_dlambda[i] = st.lambda[i] - st.ls_lambda0[i];
   auto move_to = [&](double alpha) {
@@ -290,20 +285,24 @@ double line_search(const Model& m, State& st, const Iterate& current, Iterate& a
     }
     for (std::size_t i = 0; i < st.lambda.size(); ++i) st.lambda[i] = st.ls_lambda0[i] + alpha * st.ls_dlambda[i];
   };
-  double best_alpha = 1, alpha = 1;
-  Iterate best = accepted;
-  for (int h = 0; h < kLineSearchHalvings; ++h) {
-    alpha *= 0.5;
-    move_to(alpha);
+  auto passes = [&](const Iterate& trial, double alpha) {
+    if (current.relative <= tol || trial.relative <= (1 - 1e-4 * alpha) * current.relative) return true;
+    return slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope;
+  };
+  double alpha = 1, best_alpha = 1;
+  Iterate best;
+  best.relative = INFINITY;
+  for (int h = 0; h <= kLineSearchHalvings; ++h, alpha *= 0.5) {
+    if (h > 0) move_to(alpha);
     const Iterate trial = evaluate(m, st, true, false);
+    if (passes(trial, alpha)) {
+      accepted = trial;
+      return alpha;
+    }
     if (trial.relative < best.relative) best = trial, best_alpha = alpha;
-    if (trial.relative <= (1 - 1e-4 * alpha) * current.relative) break;
   }
-  if (best_alpha != alpha) {
-    move_to(best_alpha);
-    best = evaluate(m, st, true, false);
-  }
-  accepted = best;
+  move_to(best_alpha);
+  accepted = evaluate(m, st, true, false);
   return best_alpha;
 }
 
@@ -338,7 +337,6 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
   bool evaluated = false;  // the line search left the forces and rows at st.u in a.it
-  int shortened = 0;       // steps the line search shortened
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
@@ -367,6 +365,16 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       st.lambda_prev = st.lambda;
       std::copy(st.u.begin(), st.u.end(), st.ls_u0.begin());
       std::copy(st.lambda.begin(), st.lambda.end(), st.ls_lambda0.begin());
+      // Line search for the elastic tangent under load control only. With the consistent tangent
+      // full Newton steps and the load cut-back do better (measured on the Trunk under gravity: 18
+      // iterations from rest with full steps; with either merit the line search creeps and cuts
+      // back for hundreds): far from a solution the potential and the residual both rise along a
+      // good Newton step before they fall.
+      const bool search = !any_unknown && !modified && !m.tangent.consistent;
+      const double pi0 = search ? step::potential_energy(m, st) : 0.0;
+      // the residual at this x, kept (in ls_du, free until the line search) before the stages reuse
+      // its buffer: the potential's slope along the step is -r . d
+      if (search) std::copy(st.residual.begin(), st.residual.end(), st.ls_du.begin());
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       a.q = linearized_step(m, st, false);
       last_step_fresh = st.factor_fresh;
@@ -381,26 +389,16 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       // enforces the constraints, so those take full steps and rely on the load cut-back
       // (modified Newton keeps its own safeguard: a factor that contracts too little is replaced)
       double alpha = 1;
-      if (!any_unknown && !modified) {
+      if (search) {
+        double slope = 0;
+        for (int32_t i = 0; i < m.n_free; ++i) slope -= st.ls_du[i] * (st.dx[i] + st.correction[i]);
         const Iterate start = a.it;
-        alpha = line_search(m, st, start, a.it);
+        alpha = line_search(m, st, start, pi0, slope, a.it);
         evaluated = true;
       } else {
         evaluated = false;
       }
-      if (alpha < 1) {
-        ++r.line_search_trials;
-        // Newton on the consistent tangent shortens its steps only far from the solution (on the
-        // elastic tangent, an inexact one, shortened steps are common and no such sign): an
-        // attempt that keeps doing so is a load step too large for it, and a smaller increment
-        // (the cut-back below) gets there in fewer linear solves than creeping on
-        if (++shortened > kMaxShortenedSteps && m.tangent.consistent) {
-          a.failure = "the line search shortened " + std::to_string(shortened) +
-                      " steps: the load increment is too large for Newton's basin";
-          st.factor_contraction = INFINITY;
-          return a;
-        }
-      }
+      if (alpha < 1) ++r.line_search_trials;
       if (test_increment) {
         double un = 0;
         for (int32_t i = 0; i < m.n_free; ++i) un += std::pow(st.u[m.free_dofs[i]], 2);

@@ -110,10 +110,18 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       rec.iteration = it;
       rec.residual = rel;
       rec.linear_iterations = step::free_motion(m, st);
-      // Backtracking line search on the residual norm (the corotational tangent is inexact).
+      // Backtracking line search: a trial passes when the total potential decreases by the Armijo
+      // fraction of its slope -r . dx (the merit of the minimization; a definite tangent always
+      // gives a descent direction for it, an exact one or not) or the residual norm does (near the
+      // solution, where the potential's changes drown in round-off).
+      const double pi0 = step::potential_energy(m, st);
+      double slope = 0;
+      for (int32_t i = 0; i < m.n_free; ++i) slope -= st.residual[i] * st.dx[i];
       std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
       double alpha = 1, best_alpha = 1, best_rel = INFINITY;
-      for (int ls = 0; ls < 8; ++ls) {
+      // with the consistent tangent full Newton steps do better (see the constrained task): one trial
+      const int trials = m.tangent.consistent ? 1 : 8;
+      for (int ls = 0; ls < trials; ++ls) {
         update_displacements(m, st, st.u_base, alpha);
         const double trial = evaluate(m, st, false).relative();
         if (trial < best_rel) {
@@ -121,6 +129,10 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
           best_alpha = alpha;
         }
         if (trial <= (1 - 1e-4 * alpha) * rel || rel <= sol.tolerance) break;
+        if (slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope) {
+          best_alpha = alpha;  // accepted on the potential
+          break;
+        }
         alpha *= 0.5;
       }
       rotations_current = alpha == best_alpha;  // the last trial evaluated is the one kept

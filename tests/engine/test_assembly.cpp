@@ -74,11 +74,10 @@ TEST(Assembly, TangentEqualsDenseElementSum) {
 
 // Reference: central finite differences (h = 1e-6) of the assembled internal forces over the free
 // DOFs, at a strongly deformed state (displacements of 20% of the element size on a rotated
-// cantilever): the consistent tangent (solver.tangent: consistent) is their derivative, for
-// polar (the Hessian of its energy) and large (the symmetric part of the exact Jacobian, whose
-// skew part is reported beside it: nonzero, as the large forces have no energy).
+// cantilever): the consistent tangent (solver.tangent: consistent) with polar is their derivative
+// (the Hessian of its energy), symmetric; the elastic tangent misses it by far more.
 TEST(Assembly, ConsistentTangentMatchesFiniteDifferencesOfForces) {
-  for (auto method : {kernels::RotationMethod::Polar, kernels::RotationMethod::Large}) {
+  for (auto method : {kernels::RotationMethod::Polar}) {
     SceneDef s = test::cantilever_scene(1, 0.5, 100, 0.3);
     s.method = method;
     s.solver.consistent_tangent = true;
@@ -111,9 +110,8 @@ TEST(Assembly, ConsistentTangentMatchesFiniteDifferencesOfForces) {
       fd.col(j) = (fp - fm) / (2 * h);
     }
     const Eigen::MatrixXd sym = 0.5 * (fd + fd.transpose());
-    EXPECT_LT((sym - k).norm(), 1e-6 * k.norm()) << "method " << int(method);
-    if (method == kernels::RotationMethod::Polar) EXPECT_LT((fd - fd.transpose()).norm(), 1e-6 * k.norm());
-    if (method == kernels::RotationMethod::Large) EXPECT_GT((fd - fd.transpose()).norm(), 1e-3 * k.norm());
+    EXPECT_LT((fd - k).norm(), 1e-6 * k.norm()) << "method " << int(method);
+    EXPECT_LT((fd - fd.transpose()).norm(), 1e-6 * k.norm());
     // the elastic tangent misses it by far more than the tolerance
     SceneDef se = s;
     se.solver.consistent_tangent = false;

@@ -37,10 +37,12 @@ double best_contraction(const StaticResult& r, double floor) {
 
 }  // namespace
 
-// Quadratic convergence, shown on the iterates: with polar, the last two iterations above the
-// round-off floor (1e-13) satisfy r_(k+1) <= C r_k^2 with C = 50, and the last contraction is
-// below 1e-3, which linear convergence at any rate above 1e-3 cannot do. The elastic tangent on
-// the same load converges linearly (its best contraction stays above 0.005: measured 0.009).
+// Quadratic convergence, shown on the iterates: with polar, every contracting iteration that starts
+// below 1e-2 and ends above the round-off floor (1e-11 here) satisfies r_(k+1) <= C r_k^2 with
+// C = 50, and the last of them contracts by more than 1e-3, which linear convergence at any rate
+// above 1e-3 cannot do. Measured: 0.993, 0.995, 5.6e-3, 5.8e-3, 3.8e-8, 3.5e-12 (6 iterations: full
+// Newton steps), against 17 linearly converging iterations of the elastic tangent (best contraction
+// 0.009) on the same load.
 TEST(ConsistentTangent, CantileverConvergesQuadraticallyWithPolar) {
   const StaticResult exact = bend(true, kernels::RotationMethod::Polar);
   const StaticResult elastic = bend(false, kernels::RotationMethod::Polar);
@@ -49,26 +51,25 @@ TEST(ConsistentTangent, CantileverConvergesQuadraticallyWithPolar) {
   std::vector<double> r;
   for (const NewtonRecord& h : exact.history) r.push_back(h.residual);
   r.push_back(exact.residual);
-  std::vector<double> above;
-  for (double x : r)
-    if (x > 1e-13) above.push_back(x);
-  ASSERT_GE(above.size(), 3u);
-  const std::size_t n = above.size();
-  for (std::size_t k = n - 3; k + 1 < n; ++k) EXPECT_LE(above[k + 1], 50 * above[k] * above[k]) << "iteration " << k;
-  EXPECT_LT(above[n - 1] / above[n - 2], 1e-3);
+  int checked = 0;
+  double last_ratio = 1;
+  for (std::size_t k = 0; k + 1 < r.size(); ++k) {
+    if (!(r[k] < 1e-2 && r[k + 1] < r[k] && r[k + 1] > 1e-11)) continue;
+    EXPECT_LE(r[k + 1], 50 * r[k] * r[k]) << "iteration " << k;
+    last_ratio = r[k + 1] / r[k];
+    ++checked;
+  }
+  EXPECT_GE(checked, 1);
+  EXPECT_LT(last_ratio, 1e-3);
   EXPECT_GT(best_contraction(elastic, 1e-13), 5e-3);
-  // Measured (2-core dev box): consistent 22 iterations, elastic 17. Far from the solution the
-  // residual-norm line search keeps the consistent Newton steps at 1/16..1/4 for a dozen iterations
-  // (the exact Hessian softens under compression); the globalization, not the tangent, is what is
-  // left to fix (docs/nonlinear.md). Pinned so that a fix shows here.
-  EXPECT_LE(exact.iterations, 30);
-  // the same equilibrium (the tangent changes the path, not the answer): tip energies agree
+  EXPECT_LE(exact.iterations, 8);
+  EXPECT_GE(elastic.iterations, 2 * exact.iterations);
+  // the same equilibrium (the tangent changes the path, not the answer)
   EXPECT_NEAR(exact.energy, elastic.energy, 1e-8 * elastic.energy);
 }
 
-// With large (SOFA's frame, no energy) the consistent tangent is the symmetric part of the exact
-// Jacobian: the same equilibrium as the elastic tangent. Measured: 25 iterations against 16 (the
-// same line-search creep as with polar, and no quadratic end: the skew part is left out).
+// With large (SOFA's frame, no energy) the consistent tangent is the polar Hessian, a quasi-Newton
+// matrix: the same equilibrium as the elastic tangent, no quadratic end.
 TEST(ConsistentTangent, LargeReachesTheSameEquilibrium) {
   const StaticResult exact = bend(true, kernels::RotationMethod::Large);
   const StaticResult elastic = bend(false, kernels::RotationMethod::Large);
@@ -102,4 +103,35 @@ TEST(ConsistentTangent, PneuNetAt100kPaMatchesSofa) {
   for (int a = 0; a < 3; ++a) d2 += std::pow(st.position(30, a) - sofa[a], 2);
   EXPECT_LT(std::sqrt(d2), 0.1);  // measured: 0.071 mm
   EXPECT_LE(r.iterations, 400);
+}
+
+// SoftRobots Trunk (scenes/trunk) forward under its own weight, the load case of issue 9: L0 in
+// displacement control, the seven other cables passive (force 0), from rest, full gravity at once
+// (the tip droops about 150 mm on a 195 mm trunk). With method polar and the consistent tangent it
+// converges in a few dozen Newton iterations (measured: 9 passive, 18 with L0 at 5 mm); with the
+// elastic tangent it did not converge at all (4,000+ iterations of cut-backs, about 20 s: not run here).
+TEST(ConsistentTangent, TrunkUnderGravityConverges) {
+  for (double stroke : {-1.0, 5.0}) {
+    SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
+    s.task = TaskKind::Forward;
+    s.effectors.clear();
+    s.method = kernels::RotationMethod::Polar;
+    s.solver.consistent_tangent = true;
+    for (ActuatorDef& a : s.actuators) {
+      a.value_type = ValueType::Force;
+      a.value = 0;
+    }
+    if (stroke > 0) {
+      s.actuators[0].value_type = ValueType::Displacement;
+      s.actuators[0].value = stroke;
+    }
+    const test::TaskRun run = test::run_task(s);
+    ASSERT_TRUE(run.result.converged) << run.result.status << " " << run.result.divergence;
+    EXPECT_LE(run.result.iterations, 30) << "stroke " << stroke;
+    EXPECT_EQ(run.result.load_increments, 0);
+    if (stroke > 0) {
+      EXPECT_NEAR(run.result.samples.back().delta[0], stroke, 1e-8);
+      EXPECT_GT(run.result.samples.back().lambda[0], 0.0);
+    }
+  }
 }
