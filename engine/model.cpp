@@ -509,10 +509,6 @@ State Model::make_state() const {
   s.residual.assign(n_free, 0.0);
   s.dx.assign(n_free, 0.0);
   s.u_base.assign(3 * std::size_t(n_nodes), 0.0);
-  s.ls_u0.assign(3 * std::size_t(n_nodes), 0.0);
-  s.ls_du.assign(3 * std::size_t(n_nodes), 0.0);
-  s.ls_lambda0.assign(constraints.n_actuators(), 0.0);
-  s.ls_dlambda.assign(constraints.n_actuators(), 0.0);
   s.full_a.assign(3 * std::size_t(n_nodes), 0.0);
   s.full_b.assign(3 * std::size_t(n_nodes), 0.0);
   s.diag.assign(n_free, 0.0);

@@ -44,8 +44,6 @@ struct State {
   std::vector<double> residual;   ///< F_ext - F(x) on the free DOFs
   std::vector<double> dx;         ///< Newton increment
   std::vector<double> u_base;     ///< n_nodes x 3, displacement before a line search
-  std::vector<double> ls_u0, ls_du;          ///< n_nodes x 3: constrained line search start and full step
-  std::vector<double> ls_lambda0, ls_dlambda;  ///< na: the multipliers' start and full step
   std::vector<double> full_a, full_b;   ///< n_nodes x 3, matrix-free product buffers
   std::vector<double> diag;       ///< n_free, Jacobi diagonal
   solvers::PcgWorkspace pcg;

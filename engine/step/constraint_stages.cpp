@@ -102,6 +102,10 @@ void factorize_tangent(const Model& m, State& st) {
   }
 }
 
+bool has_potential(const Model& m) {
+  return m.scene.formulation == Formulation::Linear || m.scene.method == kernels::RotationMethod::Polar;
+}
+
 double potential_energy(const Model& m, const State& st) {
   const ConstraintSet& c = m.constraints;
   double e = kernels::elastic_energy(m.elements(), st.u.data(),

@@ -79,6 +79,10 @@ void factorize_tangent(const Model& m, State& st);
 /// large frame: a close merit, not an exact potential.
 double potential_energy(const Model& m, const State& st);
 
+/// Whether the internal forces are the gradient of the elastic energy (linear or polar), so that
+/// potential_energy is an exact potential and may serve as a line-search merit.
+bool has_potential(const Model& m);
+
 /// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
 void constraints(const Model& m, State& st);
 

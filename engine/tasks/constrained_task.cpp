@@ -265,51 +265,13 @@ struct Attempt {
   std::string failure;  ///< why not ok
 };
 
-// Backtracking line search on the load-controlled step just taken (st.u and st.lambda hold the
-// full step's end, st.ls_u0 / st.ls_lambda0 its start, `current` the balance there, `pi0` the total
-// potential there and `slope` its derivative along the step, -r . d). A trial is accepted when the
-// potential decreases by the Armijo fraction of the slope (the merit of a minimization: a projected,
-// definite tangent always gives a descent direction for it) or when the relative force residual
-// does (near the solution, where the potential's changes drown in round-off). The full step is tried
-// first, then halved up to kLineSearchHalvings times; the best residual is kept when none passes.
-// Returns the step length and leaves `accepted` evaluated at the point kept (no tangent).
-constexpr int kLineSearchHalvings = 6;
-double line_search(const Model& m, State& st, const Iterate& current, double pi0, double slope, Iterate& accepted) {
-  const double tol = m.scene.solver.tolerance;
-  for (std::size_t i = 0; i < st.u.size(); ++i) st.ls_du[i] = st.u[i] - st.ls_u0[i];
-  for (std::size_t i = 0; i < st.lambda.size(); ++i) st.ls_dlambda[i] = st.lambda[i] - st.ls_lambda0[i];
-  auto move_to = [&](double alpha) {
-    for (int32_t i = 0; i < m.n_free; ++i) {
-      const int32_t d = m.free_dofs[i];
-      st.u[d] = st.ls_u0[d] + alpha * st.ls_du[d];
-    }
-    for (std::size_t i = 0; i < st.lambda.size(); ++i) st.lambda[i] = st.ls_lambda0[i] + alpha * st.ls_dlambda[i];
-  };
-  auto passes = [&](const Iterate& trial, double alpha) {
-    if (current.relative <= tol || trial.relative <= (1 - 1e-4 * alpha) * current.relative) return true;
-    return slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope;
-  };
-  double alpha = 1, best_alpha = 1;
-  Iterate best;
-  best.relative = INFINITY;
-  for (int h = 0; h <= kLineSearchHalvings; ++h, alpha *= 0.5) {
-    if (h > 0) move_to(alpha);
-    const Iterate trial = evaluate(m, st, true, false);
-    if (passes(trial, alpha)) {
-      accepted = trial;
-      return alpha;
-    }
-    if (trial.relative < best.relative) best = trial, best_alpha = alpha;
-  }
-  move_to(best_alpha);
-  accepted = evaluate(m, st, true, false);
-  return best_alpha;
-}
-
 // Converged mode: linearized steps at the current targets until the force residual, the change
-// of lambda and the effector motion settle, each step globalized by a line search on the force
-// residual. A failed solve (SolveError: a non-finite state, a singular tangent) or no convergence
-// within solver.maxIterations is returned as !ok.
+// of lambda and the effector motion settle. Full Newton steps: a failed attempt is cut back in load
+// increments by the caller (measured: a line search on the force residual or on the potential makes
+// both tangents slower here: the PneuNet at 50 kPa on the elastic tangent 51 -> 198 iterations, the
+// Trunk under gravity on the consistent one 18 -> hundreds; a good step often raises both merits
+// before they fall). A failed solve (SolveError: a non-finite state, a singular tangent) or no
+// convergence within solver.maxIterations is returned as !ok.
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
@@ -336,14 +298,10 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i);
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
-  bool evaluated = false;  // the line search left the forces and rows at st.u in a.it
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
-      if (!evaluated)
-        a.it = evaluate(m, st, true, with_tangent);
-      else if (with_tangent)
-        step::tangent(m, st);
+      a.it = evaluate(m, st, true, with_tangent);
       if (modified && k > 0) {
         st.factor_contraction = a.it.relative / std::max(previous, 1e-300);
         st.hold_factor = st.factor_contraction <= kModifiedNewtonContraction;
@@ -363,46 +321,16 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
-      std::copy(st.u.begin(), st.u.end(), st.ls_u0.begin());
-      std::copy(st.lambda.begin(), st.lambda.end(), st.ls_lambda0.begin());
-      // Line search for the elastic tangent under load control only. With the consistent tangent
-      // full Newton steps and the load cut-back do better (measured on the Trunk under gravity: 18
-      // iterations from rest with full steps; with either merit the line search creeps and cuts
-      // back for hundreds): far from a solution the potential and the residual both rise along a
-      // good Newton step before they fall.
-      const bool search = !any_unknown && !modified && !m.tangent.consistent;
-      const double pi0 = search ? step::potential_energy(m, st) : 0.0;
-      // the residual at this x, kept (in ls_du, free until the line search) before the stages reuse
-      // its buffer: the potential's slope along the step is -r . d
-      if (search) std::copy(st.residual.begin(), st.residual.end(), st.ls_du.begin());
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       a.q = linearized_step(m, st, false);
       last_step_fresh = st.factor_fresh;
-      double step_norm = 0;
       if (test_increment) {
-        double du = 0;
-        for (int32_t i = 0; i < m.n_free; ++i) du += std::pow(st.dx[i] + st.correction[i], 2);
-        step_norm = std::sqrt(du);
-      }
-      // the line search's merit is the force residual: the right measure under load control; with
-      // unknown multipliers (displacement control, inverse tasks) a good step may raise it while it
-      // enforces the constraints, so those take full steps and rely on the load cut-back
-      // (modified Newton keeps its own safeguard: a factor that contracts too little is replaced)
-      double alpha = 1;
-      if (search) {
-        double slope = 0;
-        for (int32_t i = 0; i < m.n_free; ++i) slope -= st.ls_du[i] * (st.dx[i] + st.correction[i]);
-        const Iterate start = a.it;
-        alpha = line_search(m, st, start, pi0, slope, a.it);
-        evaluated = true;
-      } else {
-        evaluated = false;
-      }
-      if (alpha < 1) ++r.line_search_trials;
-      if (test_increment) {
-        double un = 0;
-        for (int32_t i = 0; i < m.n_free; ++i) un += std::pow(st.u[m.free_dofs[i]], 2);
-        d_u = alpha * step_norm / std::max(std::sqrt(un), 1e-12 * m.length_scale);
+        double du = 0, un = 0;
+        for (int32_t i = 0; i < m.n_free; ++i) {
+          du += std::pow(st.dx[i] + st.correction[i], 2);
+          un += std::pow(st.u[m.free_dofs[i]], 2);
+        }
+        d_u = std::sqrt(du) / std::max(std::sqrt(un), 1e-12 * m.length_scale);
       }
       effector_positions(m, st, after);
       double dl = 0;

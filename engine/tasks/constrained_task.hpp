@@ -76,7 +76,6 @@ struct ConstrainedResult : StaticResult {
   double load_fraction = 1;   ///< converged: the fraction of that goal's change of targets reached;
                               ///< steps: the fraction of the steps taken
   std::string divergence;     ///< why the last attempt failed
-  int line_search_trials = 0; ///< converged: iterations whose full step was shortened by the line search
   int load_increments = 0;    ///< converged: load increments tried after a goal's first attempt failed
   int64_t pcg_refinement_failures = 0;  ///< real-time mode: stale-factor PCG refinements that failed
                                         ///< (each step refactored and solved directly instead)

@@ -18,7 +18,9 @@ std::array<double, 9> point_compliance(const Model& m, State& st, const std::vec
   step::tangent(m, st);
   const bool hold = st.hold_factor;
   st.hold_factor = false;
-  step::factorize(m, st);
+  // the tangent of the equilibrium, load terms included (consistent tangent), made definite the way
+  // the solves make it
+  step::factorize_tangent(m, st);
   st.hold_factor = hold;
   const int nf = m.n_free;
   Eigen::MatrixXd t = Eigen::MatrixXd::Zero(nf, 3);

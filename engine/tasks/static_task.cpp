@@ -114,7 +114,10 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       // fraction of its slope -r . dx (the merit of the minimization; a definite tangent always
       // gives a descent direction for it, an exact one or not) or the residual norm does (near the
       // solution, where the potential's changes drown in round-off).
-      const double pi0 = step::potential_energy(m, st);
+      // (method large has no potential: its forces are not the gradient of the elastic energy, and
+      // accepting steps on it stalls, e.g. the Tripod; it keeps the residual alone)
+      const bool energy_merit = step::has_potential(m);
+      const double pi0 = energy_merit ? step::potential_energy(m, st) : 0.0;
       double slope = 0;
       for (int32_t i = 0; i < m.n_free; ++i) slope -= st.residual[i] * st.dx[i];
       std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
@@ -129,7 +132,7 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
           best_alpha = alpha;
         }
         if (trial <= (1 - 1e-4 * alpha) * rel || rel <= sol.tolerance) break;
-        if (slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope) {
+        if (energy_merit && slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope) {
           best_alpha = alpha;  // accepted on the potential
           break;
         }

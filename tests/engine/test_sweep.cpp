@@ -385,6 +385,32 @@ TEST(DesignSweep, RowsEqualSingleRunsAndCurvesAreDrawn) {
 // A coarse bellows: geometry changes rebuild the Model (one analysis per geometry), pressure
 // lengthens every design, the design goal is named, and a killed design sweep resumes to the
 // same file.
+// With the consistent tangent every design converges too, and the stiffness columns (the point
+// compliance, now factored the way the solves factor the tangent) are finite. Before, the
+// compliance factorized the exact tangent directly: where it was indefinite the sample ended as a
+// NaN row (3 of these 12).
+TEST(DesignSweep, ConsistentTangentConvergesEveryDesign) {
+  std::string scene = small_sweep_scene("design-consistent", kDesign);
+  {
+    std::ifstream in(scene);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::size_t at = text.find("solver: {");
+    ASSERT_NE(at, std::string::npos);
+    text.insert(at + 9, "tangent: consistent, ");
+    test::write_text(fs::path(scene), text);
+  }
+  const fs::path out = test::temp_dir("design-consistent-out");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + out.string() + " -q"), 0);
+  const auto rows = csv_rows(out / "results.csv");
+  ASSERT_EQ(rows.size(), 13u);
+  const int conv = col(rows[0], "converged"), ky = col(rows[0], "tip.ky");
+  ASSERT_TRUE(conv > 0 && ky > 0);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i][conv], "1") << "row " << i;
+    EXPECT_TRUE(std::isfinite(std::stod(rows[i][ky]))) << "row " << i;
+  }
+}
+
 TEST(DesignSweep, BellowsGeometryAndResume) {
   const fs::path dir = test::temp_dir("design-bellows");
   const std::string scene = test::write_text(dir / "design.yaml",

@@ -1,0 +1,130 @@
+// Newton iterations and time per converged equilibrium, elastic vs consistent tangent
+// (solver.tangent), on the bundled scenes and the hard load cases of issue 9 (PneuNet forward at
+// 50/100/150 kPa, Trunk forward under gravity with L0 at 5 and 20 mm, polar and large), each solved
+// cold from rest. The elastic run of a case is the baseline: the consistent run reports
+// `time_vs_elastic` (its time over the elastic one, measured in this process) and both report
+// `newton` (iterations, cut-back increments included) and `converged` (0 or 1). One thread
+// (TBB, BLAS, CHOLMOD OpenMP), wall clock of a quiet 2-core machine.
+//   bench_nonlinear --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "engine/model.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "engine/tasks/static_task.hpp"
+
+#ifndef TENDRIL_SOURCE_DIR
+#define TENDRIL_SOURCE_DIR "."
+#endif
+
+using namespace tendril;
+
+namespace {
+
+struct Case {
+  std::string name;
+  std::string file;                      // relative to scenes/
+  std::function<void(SceneDef&)> edit;   // the load case (null: the bundled scene as it is)
+};
+
+void forward_pressure(SceneDef& s, double kpa) {
+  s.task = TaskKind::Forward;
+  s.effectors.clear();
+  s.actuators[0].value_type = ValueType::Force;
+  s.actuators[0].value = kpa;
+}
+
+void trunk_gravity(SceneDef& s, double stroke, kernels::RotationMethod method) {
+  s.task = TaskKind::Forward;
+  s.effectors.clear();
+  s.method = method;
+  for (ActuatorDef& a : s.actuators) a.value_type = ValueType::Force, a.value = 0;
+  s.actuators[0].value_type = ValueType::Displacement;
+  s.actuators[0].value = stroke;
+}
+
+const std::vector<Case>& cases() {
+  using R = kernels::RotationMethod;
+  static const std::vector<Case> c = {
+      {"finger", "finger/finger.yaml", nullptr},
+      {"finger_inverse", "finger/inverse-test.yaml", nullptr},
+      {"diamond", "diamond/diamond.yaml", nullptr},
+      {"trunk_inverse", "trunk/trunk.yaml", nullptr},
+      {"pneunet_inverse", "pneunet/pneunet.yaml", nullptr},
+      {"cbha_forward", "cbha/cbha-forward.yaml", nullptr},
+      {"bellows", "bellows/bellows.yaml", nullptr},
+      {"accordion", "accordion/accordion.yaml", nullptr},
+      {"tripod", "tripod/tripod.yaml", nullptr},
+      {"beam", "beam/beam.yaml", nullptr},
+      {"pneunet_50kPa", "pneunet/pneunet.yaml", [](SceneDef& s) { forward_pressure(s, 50); }},
+      {"pneunet_100kPa", "pneunet/pneunet.yaml", [](SceneDef& s) { forward_pressure(s, 100); }},
+      {"pneunet_150kPa", "pneunet/pneunet.yaml", [](SceneDef& s) { forward_pressure(s, 150); }},
+      {"trunk_gravity_L0_5_polar", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 5, R::Polar); }},
+      {"trunk_gravity_L0_20_polar", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 20, R::Polar); }},
+      {"trunk_gravity_L0_5_large", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 5, R::Large); }},
+  };
+  return c;
+}
+
+std::map<std::string, double>& elastic_seconds() {
+  static std::map<std::string, double> t;
+  return t;
+}
+
+void BM_Equilibrium(benchmark::State& state, const Case& c, bool consistent) {
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  spdlog::set_level(spdlog::level::err);  // the scenes' mapping warnings would interleave with the table
+  SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/scenes/" + c.file);
+  if (c.edit) c.edit(s);
+  s.solver.consistent_tangent = consistent;
+  s.solver.max_iterations = std::max(s.solver.max_iterations, 200);
+  const auto m = build_model(s);
+  int newton = 0;
+  bool converged = false;
+  int64_t fallbacks = 0, factorizations = 0;
+  double seconds = 0;
+  for (auto _ : state) {
+    State st = m->make_state();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (s.task == TaskKind::Static) {
+      const StaticResult r = solve_static(*m, st);
+      newton = r.iterations, converged = r.converged;
+    } else {
+      const ConstrainedResult r = solve_constrained(*m, st);
+      newton = r.iterations, converged = r.converged;
+    }
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    fallbacks = st.tangent_fallbacks;
+    factorizations = st.refactorizations;
+    benchmark::DoNotOptimize(st.u.data());
+  }
+  state.counters["newton"] = newton;
+  state.counters["converged"] = converged;
+  state.counters["factorizations"] = double(factorizations);
+  state.counters["indefinite"] = double(fallbacks);  // reassemblies after an indefinite tangent
+  if (!consistent) elastic_seconds()[c.name] = seconds;
+  else if (elastic_seconds().count(c.name)) state.counters["time_vs_elastic"] = seconds / elastic_seconds()[c.name];
+}
+
+[[maybe_unused]] const bool registered = [] {
+  for (const Case& c : cases())
+    for (bool consistent : {false, true})
+      benchmark::RegisterBenchmark(("equilibrium/" + c.name + (consistent ? "/consistent" : "/elastic")).c_str(),
+                                   [&c, consistent](benchmark::State& st) { BM_Equilibrium(st, c, consistent); })
+          ->Iterations(1)
+          ->Unit(benchmark::kMillisecond);
+  return true;
+}();
+
+}  // namespace
+
+BENCHMARK_MAIN();
