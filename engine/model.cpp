@@ -229,16 +229,15 @@ int n_segments(const ActuatorModel& a) {
   return a.def.type == ActuatorType::Cable ? int(a.points.size()) + (a.def.has_pull_point ? 1 : 0) - 1 : 0;
 }
 
-int n_cavity_triangles(const ActuatorModel& a) {
-  return a.def.type == ActuatorType::Cavity ? int(a.triangles.size() / 3) : 0;
+int n_cavity_edges(const ActuatorModel& a) {
+  return a.def.type == ActuatorType::Cavity ? int(a.edges.size() / 4) : 0;
 }
 
-// The 12 nodes of cavity triangle t's three mapped vertices, in the order of
-// kernels::triangle_volume_hessian.
-std::array<int32_t, 12> triangle_nodes(const Model& m, const ActuatorModel& a, int t) {
-  std::array<int32_t, 12> n;
-  for (int v = 0; v < 3; ++v)
-    for (int k = 0; k < 4; ++k) n[4 * v + k] = m.tets[4 * a.vertices[a.triangles[3 * t + v]].tet + k];
+// The 8 nodes of cavity edge e's two mapped ends (a's four, then b's).
+std::array<int32_t, 8> edge_nodes(const Model& m, const ActuatorModel& a, int e) {
+  std::array<int32_t, 8> n;
+  for (int v = 0; v < 2; ++v)
+    for (int k = 0; k < 4; ++k) n[4 * v + k] = m.tets[4 * a.vertices[a.edges[4 * e + v]].tet + k];
   return n;
 }
 
@@ -268,7 +267,7 @@ void build_pattern(Model& m) {
         if (p >= 0 && q >= 0) pairs.push_back(uint64_t(p) << 32 | uint32_t(q));
   };
   for_each_block<8>(m, m.cable_stiffness, n_segments, segment_nodes, add_pairs);
-  for_each_block<12>(m, m.pressure_stiffness, n_cavity_triangles, triangle_nodes, add_pairs);
+  for_each_block<8>(m, m.pressure_stiffness, n_cavity_edges, edge_nodes, add_pairs);
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   std::vector<int64_t> adj_ptr(m.n_nodes + 1, 0);  // pairs are (q, p) sorted by q then p
@@ -332,12 +331,22 @@ void build_pattern(Model& m) {
     for_each_block<8>(m, true, n_segments, segment_nodes, [&](const auto& n) { block_slots(n, m.cable_slots); });
   }
   if (m.pressure_stiffness) {
-    m.cavity_triangle_begin.assign(acts.size() + 1, 0);
-    for (std::size_t i = 0; i < acts.size(); ++i)
-      m.cavity_triangle_begin[i + 1] = m.cavity_triangle_begin[i] + n_cavity_triangles(acts[i]);
-    m.cavity_slots.reserve(std::size_t(36 * 36) * m.cavity_triangle_begin.back());
-    for_each_block<12>(m, true, n_cavity_triangles, triangle_nodes, [&](const auto& n) { block_slots(n, m.cavity_slots); });
+    m.cavity_edge_begin.assign(acts.size() + 1, 0);
+    for (std::size_t i = 0; i < acts.size(); ++i) m.cavity_edge_begin[i + 1] = m.cavity_edge_begin[i] + n_cavity_edges(acts[i]);
+    m.cavity_slots.reserve(std::size_t(144) * m.cavity_edge_begin.back());
+    m.cavity_times.reserve(m.cavity_slots.capacity());
+    for_each_block<8>(m, true, n_cavity_edges, edge_nodes, [&](const auto& n) {
+      for (int k = 0; k < 4; ++k)
+        for (int l = 0; l < 4; ++l)
+          for (int r = 0; r < 3; ++r)
+            for (int s2 = 0; s2 < 3; ++s2) {
+              const int32_t fr = m.free_index[3 * n[k] + r], fc = m.free_index[3 * n[4 + l] + s2];
+              m.cavity_slots.push_back(fr >= 0 && fc >= 0 ? slot_of(fr, fc) : -1);
+              m.cavity_times.push_back(fr == fc ? 2 : 1);
+            }
+    });
   }
+
 }
 
 void build_loads(Model& m, const SceneDef& s) {

@@ -66,10 +66,13 @@ struct Model {
   std::vector<int32_t> cable_slots;          ///< n_segments x 24 x 24: value slot of each entry of the segment's
                                              ///< block over its two points' 8 nodes (-1: fixed DOF or lower triangle)
   // cavity pressure stiffness -p d2V/dx2 (consistent tangent): the pattern couples the nodes of
-  // each cavity triangle's three mapped vertices
+  // the two mapped ends of each cavity edge (ActuatorModel::edges)
   bool pressure_stiffness = false;
-  std::vector<int32_t> cavity_triangle_begin;  ///< n_actuators + 1: first triangle of each actuator (cables: none)
-  std::vector<int32_t> cavity_slots;           ///< n_triangles x 36 x 36, as cable_slots over the 12 nodes
+  std::vector<int32_t> cavity_edge_begin;  ///< n_actuators + 1: first edge of each actuator (cables: none)
+  std::vector<int32_t> cavity_slots;       ///< n_edges x 144: slot of entry (node k of a, node l of b, axes r, s) at
+                                           ///< 36 k + 9 l + 3 r + s, in the upper triangle (-1: a fixed DOF)
+  std::vector<uint8_t> cavity_times;       ///< n_edges x 144: 1, or 2 where the entry is on the diagonal (its
+                                           ///< mirror lands on the same slot)
 
   // ---- loads ----
   std::vector<double> node_mass;     ///< n_nodes

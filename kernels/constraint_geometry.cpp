@@ -70,26 +70,11 @@ double surface_volume(const double* v, int n_vertices, const int32_t* tri, int n
   return vol;
 }
 
-void triangle_volume_hessian(const double* pa, const double* pb, const double* pc, const double* w, double scale,
-                             double* out) {
-  const double* p[3] = {pa, pb, pc};
-  std::fill(out, out + 36 * 36, 0.0);
-  for (int s = 0; s < 3; ++s)
-    for (int t = 0; t < 3; ++t) {
-      if (s == t) continue;
-      // d2v/dp_s dp_t = sign [p_o]x / 6, o the third vertex: -1 for (s, t) in cyclic order
-      const int o = 3 - s - t;
-      const double sign = (t == (s + 1) % 3 ? -1.0 : 1.0) * scale / 6;
-      const double* q = p[o];
-      const double h[9] = {0, -q[2], q[1], q[2], 0, -q[0], -q[1], q[0], 0};
-      for (int k = 0; k < 4; ++k)
-        for (int l = 0; l < 4; ++l) {
-          const double ww = sign * w[4 * s + k] * w[4 * t + l];
-          if (ww == 0) continue;
-          for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) out[36 * (12 * s + 3 * k + i) + 12 * t + 3 * l + j] += ww * h[3 * i + j];
-        }
-    }
+void volume_edge_hessian(const double* pc, const double* pd, double* out) {
+  const double v[3] = {(pd[0] - pc[0]) / 6, (pd[1] - pc[1]) / 6, (pd[2] - pc[2]) / 6};
+  out[0] = 0, out[1] = -v[2], out[2] = v[1];
+  out[3] = v[2], out[4] = 0, out[5] = -v[0];
+  out[6] = -v[1], out[7] = v[0], out[8] = 0;
 }
 
 std::string check_closed_surface(const int32_t* tri, int n_triangles, int n_vertices) {

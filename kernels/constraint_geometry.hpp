@@ -24,13 +24,11 @@ void segment_length_hessian(const double* pa, const double* pb, const double* wa
 /// receives dV/dp_i = 1/6 sum over the triangles at i of the cross product of the other two.
 double surface_volume(const double* vertices, int n_vertices, const int32_t* triangles, int n_triangles, double* grad);
 
-/// Second derivative of one triangle's volume term v = 1/6 p_a . (p_b x p_c), each vertex a
-/// barycentric map of four nodes (w: 3 x 4 weights, vertex-major; nodes y_0..y_11 in that order):
-/// out (36 x 36, row-major, node-major xyz) = scale sum_(s != t) (w_s w_t^T) (x) d2v/dp_s dp_t, with
-/// d2v/dp_a dp_b = -[p_c]x / 6 and its cyclic permutations (the diagonal blocks vanish). Summed over
-/// a closed surface it is d2V/dx2, symmetric; a cavity's pressure stiffness is scale = -p.
-void triangle_volume_hessian(const double* pa, const double* pb, const double* pc, const double* w, double scale,
-                             double* out);
+/// The block d2V/dp_a dp_b of a closed surface's volume for the edge (a, b): [p_d - p_c]x / 6, c the
+/// third vertex of the triangle that runs a -> b and d that of the one that runs b -> a (each
+/// triangle (a, b, c) contributes -[p_c]x / 6; the diagonal blocks vanish). out: 3 x 3, row-major.
+/// Through the barycentric maps of a and b it is a cavity's pressure stiffness, times -p.
+void volume_edge_hessian(const double* pc, const double* pd, double* out);
 
 /// "" when every edge is shared by exactly two triangles traversing it in opposite directions
 /// (closed and consistently oriented); else what is wrong, naming an edge.

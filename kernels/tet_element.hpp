@@ -201,11 +201,17 @@ inline constexpr int kTetEntries = 78;
 /// `rot_n` (not null): the consistent tangent, adding rotational_block with that N.
 inline void tangent_entries(const Eigen::Matrix<double, 3, 4>& rg, double volume, double lambda,
                             double mu, double* out, const Mat3* rot_n = nullptr) {
+  // the rotational blocks -V [r_i]x (N [r_j]x): the four products N [r_j]x once, then a cross
+  // product of r_i with each of their columns
+  Mat3 nr[4];
+  if (rot_n)
+    for (int j = 0; j < 4; ++j) nr[j] = (-volume) * (*rot_n * cross_matrix(rg.col(j)));
   int k = 0;
   for (int i = 0; i < 4; ++i) {
     for (int j = i; j < 4; ++j) {
       Mat3 b = tangent_block(rg.col(i), rg.col(j), volume, lambda, mu);
-      if (rot_n) b += rotational_block(rg.col(i), rg.col(j), volume, *rot_n);
+      if (rot_n)
+        for (int c = 0; c < 3; ++c) b.col(c) += rg.col(i).cross(nr[j].col(c));
       if (i == j) {
         for (int a = 0; a < 3; ++a)
           for (int c = a; c < 3; ++c) out[k++] = b(a, c);

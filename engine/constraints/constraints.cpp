@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <unordered_map>
 
 #include "engine/error.hpp"
@@ -170,6 +171,13 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
       if (!(v > 0))
         throw InputError(where + ": the cavity encloses no volume with this orientation (flipNormal?)");
       a.rest_measure = v;
+      // the edges with their two opposite vertices (the surface is a closed, oriented manifold)
+      std::map<std::pair<int32_t, int32_t>, int32_t> opposite;  // directed edge -> third vertex
+      for (int t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k)
+          opposite[{a.triangles[3 * t + k], a.triangles[3 * t + (k + 1) % 3]}] = a.triangles[3 * t + (k + 2) % 3];
+      for (const auto& [e, c_vertex] : opposite)
+        if (e.first < e.second) a.edges.insert(a.edges.end(), {e.first, e.second, c_vertex, opposite.at({e.second, e.first})});
     }
     c.actuators.push_back(std::move(a));
   }
@@ -266,23 +274,31 @@ void add_cable_curvature(const Model& m, const double* u, const double* lambda, 
 
 void add_pressure_curvature(const Model& m, const double* u, const double* lambda, double* values) {
   const ConstraintSet& c = m.constraints;
-  TENDRIL_CHECK(m.pressure_stiffness && m.cavity_triangle_begin.size() == c.actuators.size() + 1,
+  TENDRIL_CHECK(m.pressure_stiffness && m.cavity_edge_begin.size() == c.actuators.size() + 1,
                 "the pressure stiffness needs the pattern built with it");
-  double block[36 * 36], w[12];
+  double h[9];
   for (int i = 0; i < c.n_actuators(); ++i) {
     const ActuatorModel& a = c.actuators[i];
     if (a.def.type != ActuatorType::Cavity || lambda[i] == 0) continue;
-    for (std::size_t t = 0; t < a.triangles.size() / 3; ++t) {
-      std::array<double, 3> p[3];
-      for (int v = 0; v < 3; ++v) {
-        const MappedPoint& mp = a.vertices[a.triangles[3 * t + v]];
-        p[v] = mapped_position(m, mp, u);
-        std::copy_n(mp.w.data(), 4, w + 4 * v);
-      }
-      kernels::triangle_volume_hessian(p[0].data(), p[1].data(), p[2].data(), w, -lambda[i], block);
-      const int32_t* slots = &m.cavity_slots[std::size_t(36 * 36) * (m.cavity_triangle_begin[i] + t)];
-      for (int e = 0; e < 36 * 36; ++e)
-        if (slots[e] >= 0) values[slots[e]] += block[e];
+    for (std::size_t e = 0; e < a.edges.size() / 4; ++e) {
+      const int32_t* ed = &a.edges[4 * e];
+      const std::array<double, 3> pc = mapped_position(m, a.vertices[ed[2]], u), pd = mapped_position(m, a.vertices[ed[3]], u);
+      kernels::volume_edge_hessian(pc.data(), pd.data(), h);
+      const MappedPoint &va = a.vertices[ed[0]], &vb = a.vertices[ed[1]];
+      const std::size_t base = std::size_t(144) * (m.cavity_edge_begin[i] + e);
+      const int32_t* slots = &m.cavity_slots[base];
+      const uint8_t* times = &m.cavity_times[base];
+      // entry (node k of a, axis r; node l of b, axis s) = -p wa_k wb_l h_rs, and its mirror
+      for (int k = 0; k < 4; ++k)
+        for (int l = 0; l < 4; ++l) {
+          const double w = -lambda[i] * va.w[k] * vb.w[l];
+          if (w == 0) continue;
+          for (int r = 0; r < 3; ++r)
+            for (int s2 = 0; s2 < 3; ++s2) {
+              const int q = 36 * k + 9 * l + 3 * r + s2;
+              if (slots[q] >= 0) values[slots[q]] += times[q] * w * h[3 * r + s2];
+            }
+        }
     }
   }
 }

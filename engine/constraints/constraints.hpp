@@ -30,6 +30,9 @@ struct ActuatorModel {
   // cavity: mapped vertices and triangles oriented so that the volume is positive
   std::vector<MappedPoint> vertices;
   std::vector<int32_t> triangles;
+  /// cavity: its edges, n_edges x 4 (a, b, c, d) with a < b, c the third vertex of the triangle that
+  /// runs a -> b and d that of the one that runs b -> a (the volume Hessian's edge blocks)
+  std::vector<int32_t> edges;
   double rest_measure = 0;  ///< L0 or V0
 };
 
@@ -79,7 +82,7 @@ void evaluate_constraints(const Model& m, const double* u, double* delta, double
 void add_cable_curvature(const Model& m, const double* u, const double* lambda, double* values);
 
 /// Adds the cavities' pressure stiffness -sum_i lambda_i d2V_i/dx2 at displacement u to the tangent
-/// values (Model::cavity_slots; needs Model::pressure_stiffness). This is -d(H^T lambda)/dx for the
+/// values (Model::cavity_slots, over the surface's edges; needs Model::pressure_stiffness). This is -d(H^T lambda)/dx for the
 /// cavities (H = dV/dx): symmetric (pressure times volume is a potential) and indefinite, so it
 /// lowers the tangent's definiteness as the pressure grows. Allocation-free.
 void add_pressure_curvature(const Model& m, const double* u, const double* lambda, double* values);
