@@ -135,3 +135,18 @@ TEST(ConsistentTangent, TrunkUnderGravityConverges) {
     }
   }
 }
+
+// The bundled Trunk inverse job with method polar: the elastic tangent diverges there (4,652
+// iterations of cut-backs, measured; not run here), the consistent one converges without a cut-back
+// (measured: 49 iterations) to the same kind of answer as the large/elastic job (goals within 0.2 mm,
+// held by the actuator limits).
+TEST(ConsistentTangent, TrunkInverseWithPolarConverges) {
+  SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
+  s.method = kernels::RotationMethod::Polar;
+  s.solver.consistent_tangent = true;
+  const test::TaskRun run = test::run_task(s);
+  ASSERT_TRUE(run.result.converged) << run.result.status;
+  EXPECT_EQ(run.result.load_increments, 0);
+  EXPECT_LE(run.result.iterations, 80);
+  EXPECT_LT(run.result.worst_goal_error, 0.3);
+}
