@@ -246,6 +246,19 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
   });
 }
 
+void force_magnitudes(const ElementArrays& el, const double* u, const double* rot, int32_t n_nodes, double* absf) {
+  std::fill(absf, absf + 3 * std::size_t(n_nodes), 0.0);
+  for (int32_t e = 0; e < el.n_tets; ++e) {
+    const int32_t* t = el.tets + 4 * e;
+    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
+    const Mat3 r = load_rotation(rot, e);
+    const Mat3 eps = element_strain(r, rot == nullptr, displacement_gradient(gather(t, u), g));
+    const Mat34 f = element_forces(r, stress_from_strain(eps, el.lambda[e], el.mu[e]), el.volume[e], g);
+    for (int i = 0; i < 4; ++i)
+      for (int a = 0; a < 3; ++a) absf[3 * t[i] + a] += std::abs(f(a, i));
+  }
+}
+
 double elastic_energy(const ElementArrays& el, const double* u, const double* rot) {
   double energy = 0;
   for (int32_t e = 0; e < el.n_tets; ++e) {

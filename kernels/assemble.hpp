@@ -55,6 +55,10 @@ void assemble_forces_tangent(const ElementArrays& el, const ElementColoring& col
                              int32_t n_nodes, double* force, double* values, int64_t nnz,
                              const TangentSpec& spec = {});
 
+/// Per DOF the sum of the magnitudes of the element forces that meet there, sum_e |f_e| (n_nodes x 3,
+/// overwritten): the scale of the cancellation in the assembled F(x), hence of its round-off.
+void force_magnitudes(const ElementArrays& el, const double* u, const double* rot, int32_t n_nodes, double* absf);
+
 /// Elastic energy sum_e V_e/2 sigma:eps at displacement u (deterministic order).
 double elastic_energy(const ElementArrays& el, const double* u, const double* rot);
 

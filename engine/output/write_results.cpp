@@ -67,6 +67,11 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                    {"f_int", r.norms.f_int},
                    {"h_lambda", r.norms.h_lambda},
                    {"reference", r.norms.reference},
+                   {"floor", r.norms.floor},
+                   {"floor_definition", "estimated round-off floor of `relative`: 64 eps ||sum_e |f_e| || over the free "
+                                        "DOFs (the magnitudes of the element forces that cancel in F(x)) over the same "
+                                        "denominator; a lower bound of the level where Newton stagnates in double precision (measured 1-100x "
+                                        "above it); reported only, convergence is judged against the tolerance"},
                    {"tolerance", m.scene.solver.tolerance}};
   json hist = json::array();
   for (const NewtonRecord& h : r.history)

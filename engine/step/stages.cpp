@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "engine/error.hpp"
@@ -72,6 +73,15 @@ double ResidualNorms::relative() const {
   const double denom = std::max({f_ext, f_int, h_lambda, reference});
   if (denom == 0) return residual == 0 ? 0 : INFINITY;
   return residual / denom;
+}
+
+double round_off_floor(const Model& m, State& st, const ResidualNorms& n) {
+  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  kernels::force_magnitudes(m.elements(), st.u.data(), rot, m.n_nodes, st.full_a.data());
+  double s = 0;
+  for (int32_t i = 0; i < m.n_free; ++i) s += st.full_a[m.free_dofs[i]] * st.full_a[m.free_dofs[i]];
+  const double denom = std::max({n.f_ext, n.f_int, n.h_lambda, n.reference});
+  return denom > 0 ? 64 * std::numeric_limits<double>::epsilon() * std::sqrt(s) / denom : 0.0;
 }
 
 void apply_prescribed(const Model& m, State& st, double s) {

@@ -34,6 +34,12 @@ struct ResidualNorms {
   double f_ext = 0;     ///< ||F_ext|| over all DOFs
   double f_int = 0;     ///< ||F(x)|| over all DOFs (support reactions included)
   double h_lambda = 0;  ///< ||H^T lambda|| over the free DOFs, all multipliers (0 without constraints)
+  /// The estimated round-off floor of `relative`: 64 eps ||sum_e |f_e| || over the free DOFs (the
+  /// element forces that cancel in F(x), step::round_off_floor) over the same denominator. A lower
+  /// bound: Newton stalls 1-10x above it on the static scenes measured, up to 100x where constraint
+  /// forces cancel too (the PneuNet); 0 until estimated. Reported only: convergence is still judged
+  /// against solver.tolerance.
+  double floor = 0;
   double reference = 0; ///< static task: the largest ||F(x)|| over all DOFs seen right after a
                         ///< prescribed motion was applied (State::residual_reference); 0 otherwise
   /// residual / max(f_ext, f_int, h_lambda, reference), the convergence measure; 0 when all
@@ -43,6 +49,10 @@ struct ResidualNorms {
   /// the measure defined when the motion ends stress-free (a rigid motion).
   double relative() const;
 };
+
+/// The round-off floor of the relative residual at the current x (ResidualNorms::floor), with the
+/// denominator of `n`. Uses st.full_a as scratch.
+double round_off_floor(const Model& m, State& st, const ResidualNorms& n);
 
 /// Sets the fixed and prescribed DOFs of x to their targets at load scale s.
 void apply_prescribed(const Model& m, State& st, double s);

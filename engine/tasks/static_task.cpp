@@ -55,6 +55,7 @@ bool needs_factor(const Model& m) { return m.scene.solver.linear == LinearSolver
 // The final figures; `norms` when the caller has just evaluated the current x.
 double finish(const Model& m, State& st, StaticResult& r, const step::ResidualNorms* norms = nullptr) {
   r.norms = norms ? *norms : evaluate(m, st, false);
+  r.norms.floor = step::round_off_floor(m, st, r.norms);
   r.residual = r.norms.relative();
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());

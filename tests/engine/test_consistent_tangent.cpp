@@ -150,3 +150,27 @@ TEST(ConsistentTangent, TrunkInverseWithPolarConverges) {
   EXPECT_LE(run.result.iterations, 80);
   EXPECT_LT(run.result.worst_goal_error, 0.3);
 }
+
+// The round-off floor estimate (ResidualNorms::floor, result.json residual.floor) against where
+// Newton actually stagnates: asked for an unreachable tolerance (1e-18), the quadratically converging
+// cantilever stops falling at a relative residual above the estimate (it is a lower bound: the
+// element forces' cancellation only) and within a factor 30 of it (measured: 7.1e-14 against 6.2e-14;
+// on the Trunk as a static task 1.1e-12 against 1.4e-13).
+TEST(ConsistentTangent, RoundOffFloorPredictsWhereNewtonStagnates) {
+  SceneDef s = test::cantilever_scene(1, 0.1, 1e4, 0.3);
+  test::add_body_load(s, 30);
+  s.solver.consistent_tangent = true;
+  s.solver.max_iterations = 14;
+  s.solver.tolerance = 1e-18;
+  s.solver.increment_tolerance = 1e-30;
+  auto m = build_model(s, box_mesh({1, 0.1, 0.1}, {20, 2, 2}));
+  State st = m->make_state();
+  const StaticResult r = solve_static(*m, st);
+  ASSERT_FALSE(r.converged);
+  ASSERT_GT(r.norms.floor, 1e-16);
+  // the smallest residual seen in the last iterations (they wander at the floor)
+  double stall = r.residual;
+  for (std::size_t k = r.history.size() - 4; k < r.history.size(); ++k) stall = std::min(stall, r.history[k].residual);
+  EXPECT_LT(stall, 30 * r.norms.floor) << "floor " << r.norms.floor;
+  EXPECT_GE(stall, r.norms.floor) << "floor " << r.norms.floor;
+}
