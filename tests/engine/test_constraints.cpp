@@ -218,6 +218,39 @@ TEST(Constraints, ComplianceMatchesDenseResponse) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(w).eigenvalues().minCoeff(), -1e-12 * w.norm());
 }
 
+namespace {
+
+// The symmetric matrix over the free DOFs of values on the Model's upper-triangle pattern.
+Eigen::MatrixXd dense_from_pattern(const Model& m, const std::vector<double>& values) {
+  const int n = m.n_free;
+  Eigen::MatrixXd k = Eigen::MatrixXd::Zero(n, n);
+  for (int c = 0; c < n; ++c)
+    for (int p = m.pattern.colptr[c]; p < m.pattern.colptr[c + 1]; ++p)
+      k(m.pattern.rowind[p], c) = k(c, m.pattern.rowind[p]) = values[p];
+  return k;
+}
+
+// -scale d(H^T column `row`)/dx at u by central differences (h = 1e-6) over the free DOFs: the
+// stiffness of a constraint force H^T lambda with lambda = scale held fixed.
+Eigen::MatrixXd fd_constraint_stiffness(const Model& m, const std::vector<double>& u, int row, double scale) {
+  const int n = m.n_free, k = m.constraints.n_rows();
+  std::vector<double> d(k), meas(k), hp(std::size_t(n) * k), hm(hp.size());
+  const double h = 1e-6;
+  Eigen::MatrixXd fd(n, n);
+  for (int j = 0; j < n; ++j) {
+    std::vector<double> up = u, um = u;
+    up[m.free_dofs[j]] += h;
+    um[m.free_dofs[j]] -= h;
+    evaluate_constraints(m, up.data(), d.data(), meas.data(), hp.data());
+    evaluate_constraints(m, um.data(), d.data(), meas.data(), hm.data());
+    for (int i = 0; i < n; ++i)
+      fd(i, j) = -scale * (hp[std::size_t(row) * n + i] - hm[std::size_t(row) * n + i]) / (2 * h);
+  }
+  return fd;
+}
+
+}  // namespace
+
 // Reference: the cable tension curvature added to the tangent (solver.cableStiffness) is
 // -d(H^T lambda)/dx: central finite differences (h = 1e-6) of the cable's H^T column times
 // lambda, at a random deformed state, to 1e-6 relative; it is positive semi-definite, and its
@@ -241,26 +274,9 @@ TEST(Constraints, CableCurvatureMatchesFiniteDifferencesOfH) {
   lambda[0] = tension;
   std::fill(st.values.begin(), st.values.end(), 0.0);
   add_cable_curvature(*m, st.u.data(), lambda.data(), st.values.data());
-  const int n = m->n_free, k = m->constraints.n_rows(), row = m->constraints.actuator_row(0);
-  Eigen::MatrixXd kc = Eigen::MatrixXd::Zero(n, n);
-  for (int c = 0; c < n; ++c)
-    for (int p = m->pattern.colptr[c]; p < m->pattern.colptr[c + 1]; ++p)
-      kc(m->pattern.rowind[p], c) = kc(c, m->pattern.rowind[p]) = st.values[p];
-  std::vector<double> d(k), meas(k), hp(std::size_t(n) * k), hm(hp.size());
-  const double h = 1e-6;
-  double max_err = 0, max_ref = 0;
-  for (int j = 0; j < n; ++j) {
-    std::vector<double> up = st.u, um = st.u;
-    up[m->free_dofs[j]] += h;
-    um[m->free_dofs[j]] -= h;
-    evaluate_constraints(*m, up.data(), d.data(), meas.data(), hp.data());
-    evaluate_constraints(*m, um.data(), d.data(), meas.data(), hm.data());
-    for (int i = 0; i < n; ++i) {
-      const double fd = -tension * (hp[std::size_t(row) * n + i] - hm[std::size_t(row) * n + i]) / (2 * h);
-      max_err = std::max(max_err, std::abs(fd - kc(i, j)));
-      max_ref = std::max(max_ref, std::abs(fd));
-    }
-  }
+  const Eigen::MatrixXd kc = dense_from_pattern(*m, st.values);
+  const Eigen::MatrixXd fd = fd_constraint_stiffness(*m, st.u, m->constraints.actuator_row(0), tension);
+  const double max_err = (fd - kc).cwiseAbs().maxCoeff(), max_ref = fd.cwiseAbs().maxCoeff();
   EXPECT_GT(max_ref, 0);
   EXPECT_LT(max_err, 1e-6 * max_ref);
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(kc).eigenvalues().minCoeff(), -1e-12 * kc.norm());
@@ -295,28 +311,10 @@ TEST(Constraints, PressureStiffnessMatchesFiniteDifferencesOfH) {
   lambda[1] = pressure;
   std::fill(st.values.begin(), st.values.end(), 0.0);
   add_pressure_curvature(*m, st.u.data(), lambda.data(), st.values.data());
-  const int n = m->n_free, k = m->constraints.n_rows(), row = m->constraints.actuator_row(1);
-  Eigen::MatrixXd kp = Eigen::MatrixXd::Zero(n, n);
-  for (int c = 0; c < n; ++c)
-    for (int p = m->pattern.colptr[c]; p < m->pattern.colptr[c + 1]; ++p)
-      kp(m->pattern.rowind[p], c) = kp(c, m->pattern.rowind[p]) = st.values[p];
-  std::vector<double> d(k), meas(k), hp(std::size_t(n) * k), hm(hp.size());
-  const double h = 1e-6;
-  double max_err = 0, max_ref = 0, max_asym = 0;
-  Eigen::MatrixXd fd(n, n);
-  for (int j = 0; j < n; ++j) {
-    std::vector<double> up = st.u, um = st.u;
-    up[m->free_dofs[j]] += h;
-    um[m->free_dofs[j]] -= h;
-    evaluate_constraints(*m, up.data(), d.data(), meas.data(), hp.data());
-    evaluate_constraints(*m, um.data(), d.data(), meas.data(), hm.data());
-    for (int i = 0; i < n; ++i) {
-      fd(i, j) = -pressure * (hp[std::size_t(row) * n + i] - hm[std::size_t(row) * n + i]) / (2 * h);
-      max_err = std::max(max_err, std::abs(fd(i, j) - kp(i, j)));
-      max_ref = std::max(max_ref, std::abs(fd(i, j)));
-    }
-  }
-  max_asym = (fd - fd.transpose()).cwiseAbs().maxCoeff();
+  const Eigen::MatrixXd kp = dense_from_pattern(*m, st.values);
+  const Eigen::MatrixXd fd = fd_constraint_stiffness(*m, st.u, m->constraints.actuator_row(1), pressure);
+  const double max_err = (fd - kp).cwiseAbs().maxCoeff(), max_ref = fd.cwiseAbs().maxCoeff();
+  const double max_asym = (fd - fd.transpose()).cwiseAbs().maxCoeff();
   EXPECT_GT(max_ref, 0);
   EXPECT_LT(max_err, 1e-6 * max_ref);
   EXPECT_LT(max_asym, 1e-6 * max_ref);  // the finite differences are symmetric by themselves

@@ -50,6 +50,20 @@ Eigen::Matrix<double, 12, 12> tangent(const Element& e, const Mat3& r) {
   return k;
 }
 
+// Central finite differences (h = 1e-6) of the element forces at x: d f / d x (12 x 12).
+Eigen::Matrix<double, 12, 12> fd_tangent(const Element& e, const Mat34& x, RotationMethod m, bool corotational = true) {
+  const double h = 1e-6;
+  Eigen::Matrix<double, 12, 12> fd;
+  for (int c = 0; c < 12; ++c) {
+    Mat34 xp = x, xm = x;
+    xp.data()[c] += h;
+    xm.data()[c] -= h;
+    const Mat34 df = (forces(e, xp, m, corotational) - forces(e, xm, m, corotational)) / (2 * h);
+    fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
+  }
+  return fd;
+}
+
 Mat3 random_rotation(std::mt19937& rng) {
   std::normal_distribution<double> n;
   return Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
@@ -94,16 +108,8 @@ TEST(TetElement, TangentMatchesFiniteDifferencesWhereRotationDerivativeVanishes)
   const Element e = make_element();
   const Mat3 q = random_rotation(rng);
   const Mat34 x0 = q * e.rest;
-  const double h = 1e-6;
   for (RotationMethod m : {RotationMethod::Polar, RotationMethod::Large}) {
-    Eigen::Matrix<double, 12, 12> fd;
-    for (int c = 0; c < 12; ++c) {
-      Mat34 xp = x0, xm = x0;
-      xp.data()[c] += h;
-      xm.data()[c] -= h;
-      const Mat34 df = (forces(e, xp, m, true) - forces(e, xm, m, true)) / (2 * h);
-      fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
-    }
+    const Eigen::Matrix<double, 12, 12> fd = fd_tangent(e, x0, m);
     const Eigen::Matrix<double, 12, 12> k = tangent(e, q);
     EXPECT_LT((fd - k).norm(), 1e-6 * k.norm()) << "method " << int(m);
   }
@@ -111,14 +117,7 @@ TEST(TetElement, TangentMatchesFiniteDifferencesWhereRotationDerivativeVanishes)
   Mat34 x = e.rest;
   std::uniform_real_distribution<double> u(-0.2, 0.2);
   for (int i = 0; i < 12; ++i) x.data()[i] += u(rng);
-  Eigen::Matrix<double, 12, 12> fd;
-  for (int c = 0; c < 12; ++c) {
-    Mat34 xp = x, xm = x;
-    xp.data()[c] += h;
-    xm.data()[c] -= h;
-    const Mat34 df = (forces(e, xp, RotationMethod::Polar, false) - forces(e, xm, RotationMethod::Polar, false)) / (2 * h);
-    fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
-  }
+  const Eigen::Matrix<double, 12, 12> fd = fd_tangent(e, x, RotationMethod::Polar, false);
   EXPECT_LT((fd - tangent(e, Mat3::Identity())).norm(), 1e-7 * fd.norm());
 }
 
@@ -131,15 +130,7 @@ TEST(TetElement, CorotationalTangentOmitsRotationDerivative) {
   Mat34 x = random_rotation(rng) * e.rest;
   std::uniform_real_distribution<double> u(-0.15, 0.15);
   for (int i = 0; i < 12; ++i) x.data()[i] += u(rng);
-  const double h = 1e-6;
-  Eigen::Matrix<double, 12, 12> fd;
-  for (int c = 0; c < 12; ++c) {
-    Mat34 xp = x, xm = x;
-    xp.data()[c] += h;
-    xm.data()[c] -= h;
-    const Mat34 df = (forces(e, xp, RotationMethod::Polar, true) - forces(e, xm, RotationMethod::Polar, true)) / (2 * h);
-    fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
-  }
+  const Eigen::Matrix<double, 12, 12> fd = fd_tangent(e, x, RotationMethod::Polar);
   const Eigen::Matrix<double, 12, 12> k = tangent(e, polar_rotation(deformation_gradient(x, e.g)));
   EXPECT_GT((fd - k).norm(), 1e-2 * k.norm());
   EXPECT_LT((k - k.transpose()).norm(), 1e-12 * k.norm());
@@ -221,18 +212,6 @@ Eigen::Matrix<double, 12, 12> consistent_tangent(const Element& e, const Mat34& 
   return k;
 }
 
-Eigen::Matrix<double, 12, 12> fd_tangent(const Element& e, const Mat34& x, RotationMethod m) {
-  const double h = 1e-6;
-  Eigen::Matrix<double, 12, 12> fd;
-  for (int c = 0; c < 12; ++c) {
-    Mat34 xp = x, xm = x;
-    xp.data()[c] += h;
-    xm.data()[c] -= h;
-    const Mat34 df = (forces(e, xp, m, true) - forces(e, xm, m, true)) / (2 * h);
-    fd.col(c) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(df.data());
-  }
-  return fd;
-}
 
 }  // namespace
 
