@@ -174,3 +174,25 @@ TEST(ConsistentTangent, RoundOffFloorPredictsWhereNewtonStagnates) {
   EXPECT_LT(stall, 30 * r.norms.floor) << "floor " << r.norms.floor;
   EXPECT_GE(stall, r.norms.floor) << "floor " << r.norms.floor;
 }
+
+// The CBHA (scenes/cbha/cbha-forward.yaml, method polar) with all six chambers ramped together to
+// 1 bar (20, 40, ..., 100 kPa): the elastic tangent stops at 71.8 kPa after 12,759 iterations
+// (measured; not run here); the consistent tangent, with the pressure stiffness, converges in a few
+// dozen (measured: 23 for the five goals; in 10 of them the exact tangent was indefinite and the
+// projected one was factored instead, State::tangent_fallbacks).
+TEST(ConsistentTangent, CbhaAllSixChambersAtOneBar) {
+  SceneDef s = load_scene(test::source_path("scenes/cbha/cbha-forward.yaml"));
+  for (ActuatorDef& a : s.actuators) {
+    a.value_type = ValueType::Force;
+    a.trajectory = {20, 40, 60, 80, 100};
+  }
+  s.solver.consistent_tangent = true;
+  const auto m = build_model(s);
+  State st = m->make_state();
+  const ConstrainedResult r = solve_constrained(*m, st);
+  ASSERT_TRUE(r.converged) << r.status;
+  EXPECT_EQ(r.samples.size(), 5u);
+  EXPECT_LE(r.iterations, 40);
+  EXPECT_EQ(r.load_increments, 0);
+  for (double p : r.samples.back().lambda) EXPECT_EQ(p, 100.0);
+}
