@@ -12,6 +12,7 @@
 #include "engine/output/write_results.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
+#include "engine/step/stages.hpp"
 #include "engine/output/write_constrained.hpp"
 #include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/static_task.hpp"
@@ -52,6 +53,9 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
     cr = solve_constrained(*model, st, observer);
   else
     static_cast<StaticResult&>(cr) = solve_static(*model, st, observer);
+  // the round-off floor for result.json (one more pass over the elements: here, not in the solves,
+  // which sweeps call per sample)
+  cr.norms.floor = step::round_off_floor(*model, st, cr.norms);
   const StaticResult& r = cr;
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -8,7 +8,6 @@
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
-#include "kernels/assemble.hpp"
 
 namespace tendril::step {
 
@@ -85,6 +84,7 @@ void factorize_tangent(const Model& m, State& st) {
   // only rungs that change the matrix are tried, and the last one's failure is thrown
   const int last = m.pressure_stiffness ? 2 : m.tangent.consistent && !m.tangent.project ? 1 : 0;
   for (int rung = 0;; ++rung) {
+    if (rung == 1 && m.tangent.project) continue;  // already projected: rung 1 would repeat rung 0
     if (rung > 0) {
       ++st.tangent_fallbacks;
       tangent(m, st, projected);
@@ -100,26 +100,6 @@ void factorize_tangent(const Model& m, State& st) {
     } catch (const SolveError&) {
     }
   }
-}
-
-bool has_potential(const Model& m) {
-  return m.scene.formulation == Formulation::Linear || m.scene.method == kernels::RotationMethod::Polar;
-}
-
-double potential_energy(const Model& m, const State& st) {
-  const ConstraintSet& c = m.constraints;
-  double e = kernels::elastic_energy(m.elements(), st.u.data(),
-                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
-  double work = 0;
-  for (std::size_t d = 0; d < st.u.size(); ++d) work += m.f_ext[d] * st.u[d];
-  e -= st.load_scale * work;
-  for (std::size_t i = 0; i < c.effectors.size(); ++i)
-    for (int a = 0; a < 3; ++a) e -= st.load_scale * c.effectors[i].def.payload[a] * st.measure[3 * i + a];
-  for (int i = 0; i < c.n_actuators(); ++i) {
-    const double measure = st.measure[c.actuator_row(i)];  // L or V
-    e += c.actuators[i].def.type == ActuatorType::Cable ? st.lambda[i] * measure : -st.lambda[i] * measure;
-  }
-  return e;
 }
 
 void constraints(const Model& m, State& st) {

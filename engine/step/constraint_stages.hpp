@@ -70,19 +70,6 @@ void constraint_curvature(const Model& m, State& st, bool pressure = true);
 /// tangent does not factor either (an unfixed body, inverted elements).
 void factorize_tangent(const Model& m, State& st);
 
-/// The total potential energy at the current x under load control: the elastic energy, minus the
-/// work of the loads at the current load scale (gravity and point loads s F_ext . u, effector
-/// payloads), plus lambda L for every cable and minus p V for every cavity at their current
-/// multipliers (their forces H^T lambda are its negative gradient: known multipliers only make it
-/// a potential). Its gradient over the free DOFs is -st.residual. Reads the rows (st.measure) of
-/// the last evaluation at this x. For method large (no energy) it uses the elastic energy of the
-/// large frame: a close merit, not an exact potential.
-double potential_energy(const Model& m, const State& st);
-
-/// Whether the internal forces are the gradient of the elastic energy (linear or polar), so that
-/// potential_energy is an exact potential and may serve as a line-search merit.
-bool has_potential(const Model& m);
-
 /// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
 void constraints(const Model& m, State& st);
 

@@ -38,7 +38,7 @@ struct ResidualNorms {
   /// element forces that cancel in F(x), step::round_off_floor) over the same denominator. A lower
   /// bound: Newton stalls 1-10x above it on the static scenes measured, up to 100x where constraint
   /// forces cancel too (the PneuNet); 0 until estimated. Reported only: convergence is still judged
-  /// against solver.tolerance.
+  /// against solver.tolerance. Set by the CLI run (engine/run.cpp) for result.json.
   double floor = 0;
   double reference = 0; ///< static task: the largest ||F(x)|| over all DOFs seen right after a
                         ///< prescribed motion was applied (State::residual_reference); 0 otherwise

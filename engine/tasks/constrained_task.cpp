@@ -508,7 +508,6 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       }
     }
   }
-  r.norms.floor = step::round_off_floor(m, st, r.norms);
   r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),

@@ -52,10 +52,26 @@ step::ResidualNorms apply_load_scale(const Model& m, State& st, double s) {
 
 bool needs_factor(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
 
+// Whether the internal forces are the gradient of the elastic energy (linear or polar), so that the
+// total potential is an exact merit for the line search; method large has none (its forces are not
+// that gradient, and accepting steps on it stalled the Tripod).
+bool has_potential(const Model& m) {
+  return m.scene.formulation == Formulation::Linear || m.scene.method == kernels::RotationMethod::Polar;
+}
+
+// The total potential at the current x: elastic energy minus the work of the loads at the current
+// load scale (its gradient over the free DOFs is -st.residual).
+double potential_energy(const Model& m, const State& st) {
+  double work = 0;
+  for (std::size_t d = 0; d < st.u.size(); ++d) work += m.f_ext[d] * st.u[d];
+  return kernels::elastic_energy(m.elements(), st.u.data(),
+                                 m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data()) -
+         st.load_scale * work;
+}
+
 // The final figures; `norms` when the caller has just evaluated the current x.
 double finish(const Model& m, State& st, StaticResult& r, const step::ResidualNorms* norms = nullptr) {
   r.norms = norms ? *norms : evaluate(m, st, false);
-  r.norms.floor = step::round_off_floor(m, st, r.norms);
   r.residual = r.norms.relative();
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
@@ -115,16 +131,15 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       // fraction of its slope -r . dx (the merit of the minimization; a definite tangent always
       // gives a descent direction for it, an exact one or not) or the residual norm does (near the
       // solution, where the potential's changes drown in round-off).
-      // (method large has no potential: its forces are not the gradient of the elastic energy, and
-      // accepting steps on it stalls, e.g. the Tripod; it keeps the residual alone)
-      const bool energy_merit = step::has_potential(m);
-      const double pi0 = energy_merit ? step::potential_energy(m, st) : 0.0;
+      // With the consistent tangent full Newton steps do better (see the constrained task): one
+      // trial, no merit. Method large keeps the residual alone (has_potential).
+      const int trials = m.tangent.consistent ? 1 : 8;
+      const bool energy_merit = trials > 1 && has_potential(m);
+      const double pi0 = energy_merit ? potential_energy(m, st) : 0.0;
       double slope = 0;
-      for (int32_t i = 0; i < m.n_free; ++i) slope -= st.residual[i] * st.dx[i];
+      for (int32_t i = 0; energy_merit && i < m.n_free; ++i) slope -= st.residual[i] * st.dx[i];
       std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
       double alpha = 1, best_alpha = 1, best_rel = INFINITY;
-      // with the consistent tangent full Newton steps do better (see the constrained task): one trial
-      const int trials = m.tangent.consistent ? 1 : 8;
       for (int ls = 0; ls < trials; ++ls) {
         update_displacements(m, st, st.u_base, alpha);
         const double trial = evaluate(m, st, false).relative();
@@ -133,7 +148,7 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
           best_alpha = alpha;
         }
         if (trial <= (1 - 1e-4 * alpha) * rel || rel <= sol.tolerance) break;
-        if (energy_merit && slope < 0 && step::potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope) {
+        if (energy_merit && slope < 0 && potential_energy(m, st) <= pi0 + 1e-4 * alpha * slope) {
           best_alpha = alpha;  // accepted on the potential
           break;
         }

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "engine/scene/scene_def.hpp"
+#include "engine/step/stages.hpp"
 #include "engine/tasks/static_task.hpp"
 #include "engine_fixtures.hpp"
 #include "support/test_support.hpp"
@@ -165,8 +166,9 @@ TEST(ConsistentTangent, RoundOffFloorPredictsWhereNewtonStagnates) {
   s.solver.increment_tolerance = 1e-30;
   auto m = build_model(s, box_mesh({1, 0.1, 0.1}, {20, 2, 2}));
   State st = m->make_state();
-  const StaticResult r = solve_static(*m, st);
+  StaticResult r = solve_static(*m, st);
   ASSERT_FALSE(r.converged);
+  r.norms.floor = step::round_off_floor(*m, st, r.norms);
   ASSERT_GT(r.norms.floor, 1e-16);
   // the smallest residual seen in the last iterations (they wander at the floor)
   double stall = r.residual;
