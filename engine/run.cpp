@@ -1,5 +1,6 @@
 #include "engine/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "engine/step/stages.hpp"
 #include "engine/output/write_constrained.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/tasks/dynamic_task.hpp"
 #include "engine/tasks/static_task.hpp"
 #include "solvers/cholesky.hpp"
 
@@ -37,7 +39,20 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   // run keeps every finished step
   std::vector<std::pair<double, std::string>> series;
   StepObserver observer;
-  if (scene.mode == StaticMode::Steps) {
+  if (scene.task == TaskKind::Dynamic) {
+    // a frame every outputEvery steps (default: about 100 in all), stamped with its time
+    const int every = scene.dynamic.output_every > 0 ? scene.dynamic.output_every
+                                                     : std::max(1, scene.dynamic.steps / 100);
+    std::filesystem::create_directories(dir / "steps");
+    observer = [&, every](int k, int n, const State& s) {
+      if (k % every != 0 && k != n) return;
+      char name[64];
+      std::snprintf(name, sizeof name, "steps/step_%06d.vtu", k);
+      write_deformed_vtu((dir / name).string(), *model, s);
+      series.emplace_back(k * scene.dynamic.dt, name);
+      write_pvd((dir / "steps.pvd").string(), series);
+    };
+  } else if (scene.mode == StaticMode::Steps) {
     std::filesystem::create_directories(dir / "steps");
     observer = [&](int k, int n, const State& s) {
       char name[64];
@@ -48,9 +63,11 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
     };
   }
   const bool constrained = scene.task != TaskKind::Static || !model->constraints.actuators.empty();
-  ConstrainedResult cr;
-  if (constrained)
-    cr = solve_constrained(*model, st, observer);
+  DynamicResult cr;
+  if (scene.task == TaskKind::Dynamic)
+    cr = solve_dynamic(*model, st, observer);
+  else if (constrained)
+    static_cast<ConstrainedResult&>(cr) = solve_constrained(*model, st, observer);
   else
     static_cast<StaticResult&>(cr) = solve_static(*model, st, observer);
   // the round-off floor for result.json (one more pass over the elements: here, not in the solves,
@@ -63,13 +80,36 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   if (constrained) {
     j["task"] = scene.task == TaskKind::Inverse             ? "inverse"
                 : scene.task == TaskKind::ForwardKinematics ? "forward_kinematics"
+                : scene.task == TaskKind::Dynamic           ? "dynamic"
                                                             : "forward";
     add_constrained_json(j, *model, st, cr);
+    if (scene.task == TaskKind::Dynamic) {
+      const DynamicDef& d = scene.dynamic;
+      j["dynamic"] = {{"dt", d.dt},
+                      {"steps", d.steps},
+                      {"steps_taken", cr.steps_taken},
+                      {"time", cr.time},
+                      {"scheme", d.scheme == DynamicScheme::BackwardEuler ? "backwardEuler" : "semiImplicit"},
+                      {"firstOrder", d.first_order},
+                      {"rayleighStiffness", d.rayleigh_stiffness},
+                      {"rayleighMass", d.rayleigh_mass},
+                      {"settled", cr.settled},
+                      {"last_step_motion", cr.last_motion},
+                      {"substeps_added", cr.substeps},
+                      {"note", "last_step_motion: the largest node motion of the last step over the body size; "
+                               "residual: the static force balance of the final state"}};
+      if (!cr.samples.empty()) {
+        const ConstraintSample& s = cr.samples.back();
+        j["dynamic"]["kinetic_energy"] = s.kinetic_energy;
+        j["dynamic"]["load_potential"] = s.load_potential;
+      }
+    }
     write_trajectory_csv((dir / "trajectory.csv").string(), *model, cr);
     // a flagged answer is not an error (exit 0), but says so on stderr
     if (cr.diverged)
       std::fprintf(stderr, "warning: %s: diverged at %s %d (load fraction %.6g reached): %s; the results are the "
-                   "last good state\n", scene_path.c_str(), scene.mode == StaticMode::Steps ? "step" : "goal",
+                   "last good state\n", scene_path.c_str(),
+                   scene.mode == StaticMode::Steps || scene.task == TaskKind::Dynamic ? "step" : "goal",
                    cr.diverged_goal, cr.load_fraction, cr.divergence.c_str());
     else if (!cr.goals_reached || (cr.worst_qp.ran && !cr.worst_qp.solved))
       std::fprintf(stderr, "warning: %s: %s\n", scene_path.c_str(), cr.status.c_str());

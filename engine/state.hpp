@@ -56,6 +56,27 @@ struct State {
 
   step::StageTimes times;         ///< accumulated per-stage timings
 
+  /// The time step a dynamic task is taking (engine/tasks/dynamic_task.hpp), from x_t = rest +
+  /// u_start with velocity v_start: while `on`, the stages solve implicit Euler's equation of the
+  /// step instead of the static balance (step::residual_from_forces, the tangent assembly):
+  ///   residual  F_ext - F(x) + H^T lambda - mass_coef M (u - u_start) + inertia_coef M v_start
+  ///             - D (u - u_start)
+  ///   tangent   stiffness_scale K(x) + D + mass_coef M      (M the lumped mass)
+  /// Second order: mass_coef = (1 + dt rayleighMass) / dt^2, inertia_coef = 1 / dt; first order
+  /// (M v = f): mass_coef = 1 / dt, inertia_coef = 0, no damping. The stiffness damping
+  /// rayleighStiffness / dt K enters one of two ways: semi-implicit, as stiffness_scale
+  /// 1 + rayleighStiffness / dt on the tangent at x_t (the one linearization, where u = u_start:
+  /// SOFA's step exactly); backward Euler, as the fixed matrix D = rayleighStiffness / dt K_el(x_t)
+  /// (`damping`, the elastic tangent at the step's start: positive semi-definite and blind to
+  /// rigid rotations, so it only dissipates), with stiffness_scale 1.
+  struct Inertia {
+    bool on = false;
+    double mass_coef = 0, inertia_coef = 0, stiffness_scale = 1;
+    std::vector<double> u_start, v_start;  ///< n_nodes x 3 each
+    std::vector<double> damping;           ///< nnz over the tangent's pattern, or empty: no D
+    std::vector<double> scratch_a, scratch_b;  ///< n_free each
+  } inertia;
+
   // ---- constraint space (sized when the Model has constraints; k = n_rows, na = actuators) ----
   std::vector<double> lambda;       ///< na, actuator tensions / pressures
   std::vector<double> lambda_prev;  ///< na, at the previous step (per-step variation limits)

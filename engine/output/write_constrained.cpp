@@ -90,10 +90,11 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   j["diverged"] = r.diverged;
   j["load_fraction"] = r.load_fraction;
   if (r.diverged)
-    j["divergence"] = {{m.scene.mode == StaticMode::Steps ? "step" : "goal", r.diverged_goal},
+    j["divergence"] = {{m.scene.mode == StaticMode::Steps || m.scene.task == TaskKind::Dynamic ? "step" : "goal",
+                        r.diverged_goal},
                        {"load_fraction", r.load_fraction},
                        {"reason", r.divergence},
-                       {"note", m.scene.mode == StaticMode::Steps
+                       {"note", m.scene.mode == StaticMode::Steps || m.scene.task == TaskKind::Dynamic
                                     ? "the step failed: the results are those of the last step that held"
                                     : "the goal could not be followed even in increments of 1/1024 of it: the "
                                       "results are the last good state, at load_fraction of the way from the "
@@ -124,7 +125,8 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
 
 void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r) {
   const ConstraintSet& c = m.constraints;
-  std::string out = "index";
+  const bool dynamic = m.scene.task == TaskKind::Dynamic;
+  std::string out = dynamic ? "index,time" : "index";
   for (const auto& e : c.effectors)
     for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + ".goal." + ax;
   for (const auto& e : c.effectors)
@@ -133,7 +135,8 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
     out += "," + a.def.name + ".lambda," + a.def.name + ".delta," + a.def.name +
            (a.def.type == ActuatorType::Cable ? ".length" : ".volume");
   for (const auto& s : c.sensors) out += "," + s.def.name + ".length";
-  out += ",iterations,residual,converged,qp_feasible,qp,goal_error,reached,limits\n";
+  out += ",iterations,residual,converged,qp_feasible,qp,goal_error,reached,limits";
+  out += dynamic ? ",kinetic_energy,elastic_energy,load_potential\n" : "\n";
   char buf[64];
   auto num = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.17g", v);
@@ -141,6 +144,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
   };
   for (const ConstraintSample& s : r.samples) {
     out += std::to_string(s.index);
+    if (dynamic) num(s.time);
     for (const auto& g : s.goals)
       for (double v : g) num(v);
     for (const auto& p : s.effector)
@@ -162,6 +166,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
         (out += c.actuators[i].def.name) += ':';
         out += limit_key(m, int(i), s.limit[i]);
       }
+    if (dynamic) num(s.kinetic_energy), num(s.elastic_energy), num(s.load_potential);
     out += '\n';
   }
   write_file_atomic(path, out);

@@ -363,6 +363,33 @@ std::array<bool, 3> parse_axes(const Field& f) {
   return axes;
 }
 
+void parse_dynamic(const Field& f, DynamicDef& d) {
+  f.only_keys({"dt", "steps", "rayleighStiffness", "rayleighMass", "firstOrder", "scheme", "settleTolerance",
+               "outputEvery"});
+  if (!f.has("dt")) f.fail("a dynamic task needs dt (the time step)");
+  d.dt = f["dt"].number();
+  if (!(d.dt > 0)) f["dt"].fail("must be positive (the time step)");
+  if (!f.has("steps")) f.fail("a dynamic task needs steps (how many time steps to run)");
+  d.steps = f["steps"].integer();
+  if (d.steps < 1) f["steps"].fail("must be at least 1");
+  auto non_negative = [&](const char* key, double& out) {
+    if (!f.has(key)) return;
+    out = f[key].number();
+    if (out < 0) f[key].fail("must not be negative (Rayleigh damping coefficients are >= 0)");
+  };
+  non_negative("rayleighStiffness", d.rayleigh_stiffness);
+  non_negative("rayleighMass", d.rayleigh_mass);
+  if (f.has("firstOrder")) d.first_order = f["firstOrder"].boolean();
+  if (f.has("scheme"))
+    d.scheme = f["scheme"].choice({"semiImplicit", "backwardEuler"}) == "backwardEuler" ? DynamicScheme::BackwardEuler
+                                                                                       : DynamicScheme::SemiImplicit;
+  if (f.has("settleTolerance")) d.settle_tolerance = f["settleTolerance"].positive();
+  if (f.has("outputEvery")) {
+    d.output_every = f["outputEvery"].integer();
+    if (d.output_every < 1) f["outputEvery"].fail("must be at least 1");
+  }
+}
+
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
@@ -833,7 +860,7 @@ SceneDef load_scene(const std::string& path) {
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
                  "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "pointMapping", "stepsPerGoal", "freeMotionActuation",
-                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep"});
+                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic"});
 
   if (top.has("units")) s.units = top["units"].text();
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
@@ -923,8 +950,9 @@ SceneDef load_scene(const std::string& path) {
                                                                    : kernels::RotationMethod::Polar;
   if (top.has("solver")) parse_solver(top["solver"], s.solver);
   if (top.has("task")) {
-    const std::string t = top["task"].choice({"static", "forward", "inverse", "forward_kinematics"});
+    const std::string t = top["task"].choice({"static", "forward", "inverse", "forward_kinematics", "dynamic"});
     s.task = t == "forward"              ? TaskKind::Forward
+             : t == "dynamic"            ? TaskKind::Dynamic
              : t == "inverse"            ? TaskKind::Inverse
              : t == "forward_kinematics" ? TaskKind::ForwardKinematics
                                          : TaskKind::Static;
@@ -975,7 +1003,22 @@ SceneDef load_scene(const std::string& path) {
       std::none_of(s.sensors.begin(), s.sensors.end(), [](const SensorDef& d) { return d.target || !d.trajectory.empty(); }))
     top["task"].fail("a forward_kinematics task needs sensors with targetLength or trajectory");
   if (s.task != TaskKind::Static && s.solver.linear != LinearSolverKind::Cholmod)
-    top.fail("forward and inverse tasks need solver.linear: cholmod (the compliance W = H K^-1 H^T uses the factor)");
+    top.fail("forward, inverse and dynamic tasks need solver.linear: cholmod (the compliance W = H K^-1 H^T uses the "
+             "factor)");
+  if (s.task == TaskKind::Dynamic) {
+    if (!top.has("dynamic")) top["task"].fail("a dynamic task needs a dynamic: {dt: ..., steps: ...} block");
+    parse_dynamic(top["dynamic"], s.dynamic);
+    if (!s.material.mass_density && !s.material.total_mass)
+      top["material"].fail("a dynamic task needs mass: give material.massDensity or material.totalMass");
+    if (top.has("mode")) top["mode"].fail("a dynamic task has its own stepping (dynamic.steps): leave mode out");
+    if (s.sweep.present) top["sweep"].fail("a dynamic task cannot be swept");
+    // the free motion keeps the last multipliers, so that a settled run is an exact equilibrium:
+    // with lambda_a = 0 the free motion of every step moves as far as the actuation deflects the
+    // body, and the constraint's linearization error over that move stays in the settled state
+    if (!top.has("freeMotionActuation")) s.free_motion_keeps_actuation = true;
+  } else if (top.has("dynamic")) {
+    top["dynamic"].fail("only a dynamic task (task: dynamic) takes a dynamic block");
+  }
   if (top.has("mode"))
     s.mode = top["mode"].choice({"converged", "steps"}) == "steps" ? StaticMode::Steps : StaticMode::Converged;
   if (top.has("steps")) {

@@ -79,7 +79,7 @@ struct TransformDef {
 enum class Formulation { Linear, Corotational };
 enum class LinearSolverKind { Cholmod, Pcg };
 enum class PcgPreconditionerKind { Jacobi, StaleCholesky };
-enum class TaskKind { Static, Forward, Inverse, ForwardKinematics };
+enum class TaskKind { Static, Forward, Inverse, ForwardKinematics, Dynamic };
 
 /// An end-effector point (thesis 3.5): mapped barycentrically into its tetrahedron.
 struct EffectorDef {
@@ -165,6 +165,26 @@ struct SolverDef {
   bool modified_newton = false;
 };
 
+/// `task: dynamic` (docs/scene-format.md "Dynamics"): implicit Euler in time with a lumped mass,
+/// Rayleigh damping D = rayleighMass M + rayleighStiffness K, and the constraints solved at every
+/// step (free motion, compliance, QP, correction), SOFA's EulerImplicitSolver under its
+/// FreeMotionAnimationLoop.
+enum class DynamicScheme {
+  SemiImplicit,   ///< SOFA's: one linearization per step
+  BackwardEuler,  ///< the implicit Euler equations iterated to solver.tolerance each step
+};
+struct DynamicDef {
+  double dt = 0;                  ///< time step (required)
+  int steps = 0;                  ///< time steps to run (required)
+  double rayleigh_stiffness = 0;  ///< r_K (SOFA's rayleighStiffness)
+  double rayleigh_mass = 0;       ///< r_M (SOFA's rayleighMass)
+  bool first_order = false;       ///< SOFA's firstOrder: M v = f (no inertia, no Rayleigh terms)
+  DynamicScheme scheme = DynamicScheme::SemiImplicit;
+  /// stop once no node moved more than this times the body size in one step (0: run every step)
+  double settle_tolerance = 0;
+  int output_every = 0;           ///< a .vtu every this many steps (0: about 100 in all)
+};
+
 /// Modified Newton keeps its factor while every iteration multiplies the relative residual by
 /// at most this.
 inline constexpr double kModifiedNewtonContraction = 0.35;
@@ -234,6 +254,7 @@ struct SceneDef {
   TaskKind task = TaskKind::Static;
   StaticMode mode = StaticMode::Converged;
   int steps = 1;
+  DynamicDef dynamic;                 ///< task: dynamic
 
   std::vector<EffectorDef> effectors;
   std::vector<ActuatorDef> actuators;

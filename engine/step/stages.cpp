@@ -12,6 +12,7 @@
 #include "engine/state.hpp"
 #include "engine/step/constraint_stages.hpp"
 #include "kernels/assemble.hpp"
+#include "solvers/sparse.hpp"
 
 namespace tendril::step {
 
@@ -57,6 +58,17 @@ class ElementTangentOperator final : public solvers::LinearOperator {
   const Model& m_;
   State& st_;
 };
+
+// A dynamic step's tangent: stiffness_scale K + mass_coef M over the assembled K (State::Inertia).
+void add_inertia_tangent(const Model& m, State& st) {
+  const State::Inertia& in = st.inertia;
+  if (!in.on) return;
+  if (in.stiffness_scale != 1)
+    for (double& v : st.values) v *= in.stiffness_scale;
+  if (!in.damping.empty())
+    for (std::size_t k = 0; k < st.values.size(); ++k) st.values[k] += in.damping[k];
+  for (int32_t i = 0; i < m.n_free; ++i) st.values[m.diag_slot[i]] += in.mass_coef * m.node_mass[m.free_dofs[i] / 3];
+}
 
 // Refactor the stale preconditioner when the last PCG solve needed more than this.
 constexpr int kStaleRefactorIterations = 40;
@@ -126,6 +138,7 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
                                    int64_t(st.values.size()), m.tangent);
+  if (assemble) add_inertia_tangent(m, st);
   return residual_from_forces(m, st);
 }
 
@@ -137,6 +150,7 @@ void tangent(const Model& m, State& st, const kernels::TangentSpec& spec) {
   const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()), spec);
+  add_inertia_tangent(m, st);
 }
 
 ResidualNorms residual_from_forces(const Model& m, State& st) {
@@ -145,6 +159,18 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
   for (int32_t i = 0; i < m.n_free; ++i) {
     const int32_t d = m.free_dofs[i];
     st.residual[i] = s * m.f_ext[d] - st.force[d];
+  }
+  if (State::Inertia& in = st.inertia; in.on) {
+    for (int32_t i = 0; i < m.n_free; ++i) {
+      const int32_t d = m.free_dofs[i];
+      st.residual[i] += m.node_mass[d / 3] * (in.inertia_coef * in.v_start[d] - in.mass_coef * (st.u[d] - in.u_start[d]));
+    }
+    if (!in.damping.empty()) {
+      for (int32_t i = 0; i < m.n_free; ++i) in.scratch_a[i] = st.u[m.free_dofs[i]] - in.u_start[m.free_dofs[i]];
+      solvers::sym_csc_multiply(solvers::SymCsc{&m.pattern, in.damping.data()}, in.scratch_a.data(),
+                                in.scratch_b.data());
+      for (int32_t i = 0; i < m.n_free; ++i) st.residual[i] -= in.scratch_b[i];
+    }
   }
   r.residual = norm(st.residual.data(), st.residual.size());
   r.f_ext = s * norm(m.f_ext.data(), m.f_ext.size());

@@ -1,4 +1,5 @@
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/tasks/constrained_steps.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -16,7 +17,7 @@
 
 namespace tendril {
 
-namespace {
+namespace constrained_steps {
 
 int n_goals(const ConstraintSet& c) {
   std::size_t n = 1;
@@ -47,15 +48,10 @@ void set_goal(const Model& m, State& st, int g) {
   }
 }
 
-struct Iterate {
-  step::ResidualNorms norms;
-  double relative = 0;
-  bool qp_feasible = true;
-};
 
 // The force balance at the current x with all multipliers (and the free-motion right-hand side),
 // with the tangent unless `tangent` is false.
-Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = true) {
+Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent) {
   step::rotations(m, st);
   Iterate it;
   it.norms = step::internal_forces(m, st, tangent);
@@ -255,15 +251,6 @@ struct GoalRamp {
 // The smallest load increment tried before a goal is declared out of reach (fraction of the goal).
 constexpr double kSmallestIncrement = 1.0 / 1024;
 
-// Where the converged iterations of one goal (or one load increment of it) ended.
-struct Attempt {
-  bool ok = false;
-  int iterations = 0;
-  Iterate it;
-  step::QpOutcome q;
-  double d_lambda = INFINITY, d_effector = INFINITY;
-  std::string failure;  ///< why not ok
-};
 
 // Converged mode: linearized steps at the current targets until the force residual, the change
 // of lambda and the effector motion settle. Full Newton steps: a failed attempt is cut back in load
@@ -367,21 +354,10 @@ void check_goal_held(const Iterate& it, int goal) {
   throw SolveError(why);
 }
 
-// A copy of the state a failed attempt returns to.
-struct GoodState {
-  std::vector<double> u, lambda;
-  void save(const State& st) {
-    u = st.u;
-    lambda = st.lambda;
-  }
-  void restore(State& st) const {
-    st.u = u;
-    st.lambda = lambda;
-    st.qp_warm = false;
-  }
-};
 
-}  // namespace
+}  // namespace constrained_steps
+
+using namespace constrained_steps;
 
 ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer) {
   st.check_compatible(m);

@@ -5,6 +5,7 @@
 // multipliers, the effector positions and the force residual settle; mode steps takes one
 // step per entry of the trajectory (stepsPerGoal each), the real-time scheme.
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ struct ConstraintSample {
   /// and whether it is within the goal tolerance (goal_tolerance)
   double goal_error = 0;
   bool reached = true;
+  /// task dynamic: the time at the end of the step and the energies there (NaN otherwise):
+  /// kinetic 1/2 v^T M v, elastic, and gravity's potential -F_ext . u (payloads included)
+  double time = NAN, kinetic_energy = NAN, elastic_energy = NAN, load_potential = NAN;
 };
 
 /// The goal tolerance of the scene in its length unit: `goalTolerance` absolute, or relative to

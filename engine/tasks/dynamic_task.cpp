@@ -1,0 +1,255 @@
+#include "engine/tasks/dynamic_task.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "engine/constraints/constraints.hpp"
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/step/stages.hpp"
+#include "engine/tasks/constrained_steps.hpp"
+#include "kernels/assemble.hpp"
+
+namespace tendril {
+
+using namespace constrained_steps;
+
+namespace {
+
+// The Inertia coefficients of the scene's scheme for a step of length h (State::Inertia).
+void set_coefficients(const Model& m, State& st, double h) {
+  const DynamicDef& d = m.scene.dynamic;
+  State::Inertia& in = st.inertia;
+  in.on = true;
+  in.stiffness_scale = 1;
+  if (d.first_order) {
+    in.mass_coef = 1 / h;
+    in.inertia_coef = 0;
+  } else {
+    in.mass_coef = (1 + h * d.rayleigh_mass) / (h * h);
+    in.inertia_coef = 1 / h;
+    if (d.scheme == DynamicScheme::SemiImplicit) in.stiffness_scale = 1 + d.rayleigh_stiffness / h;
+  }
+}
+
+// Backward Euler's stiffness damping D = rayleighStiffness / h K_el(x_t) for a step of length h
+// from the current x (State::Inertia::damping; left empty without it).
+void assemble_damping(const Model& m, State& st, double h) {
+  const DynamicDef& d = m.scene.dynamic;
+  State::Inertia& in = st.inertia;
+  if (d.first_order || d.scheme != DynamicScheme::BackwardEuler || d.rayleigh_stiffness == 0) {
+    in.damping.clear();
+    return;
+  }
+  in.damping.resize(m.pattern.nnz());
+  kernels::TangentSpec spec = m.tangent;
+  spec.consistent = false;
+  spec.project = true;
+  kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
+                                   m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data(), m.n_nodes,
+                                   nullptr, in.damping.data(), int64_t(in.damping.size()), spec);
+  const double c = d.rayleigh_stiffness / h;
+  for (double& v : in.damping) v *= c;
+}
+
+void set_inertia(const Model& m, State& st) {
+  set_coefficients(m, st, m.scene.dynamic.dt);
+  State::Inertia& in = st.inertia;
+  const std::size_t n = std::size_t(3) * m.n_nodes;
+  in.u_start.assign(n, 0.0);
+  in.v_start.assign(n, 0.0);
+  in.damping.clear();
+  in.scratch_a.assign(m.n_free, 0.0);
+  in.scratch_b.assign(m.n_free, 0.0);
+}
+
+// A step of length h starts at the current x (where the last evaluation was made) with velocity v.
+void begin_step(const Model& m, State& st, const std::vector<double>& v, double h) {
+  State::Inertia& in = st.inertia;
+  in.u_start = st.u;
+  in.v_start = v;
+  assemble_damping(m, st, h);
+}
+
+// v = (u - u_start) / h at the end of a step of length h.
+void end_step(const State& st, double h, std::vector<double>& v) {
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = (st.u[i] - st.inertia.u_start[i]) / h;
+}
+
+// The largest node motion from u0 to the current u.
+double largest_motion(const Model& m, const State& st, const std::vector<double>& u0) {
+  double motion = 0;
+  for (int32_t n = 0; n < m.n_nodes; ++n) {
+    double s = 0;
+    for (int a = 0; a < 3; ++a) s += std::pow(st.u[3 * n + a] - u0[3 * n + a], 2);
+    motion = std::max(motion, std::sqrt(s));
+  }
+  return motion;
+}
+
+// A backward Euler step that does not converge is retried from its start in 2, 4, ... substeps,
+// up to this many.
+constexpr int kMostSubsteps = 64;
+
+void add_energies(const Model& m, const State& st, const std::vector<double>& v, double time, ConstraintSample& s) {
+  double kinetic = 0, load = 0;
+  for (int32_t n = 0; n < m.n_nodes; ++n)
+    for (int a = 0; a < 3; ++a) {
+      kinetic += 0.5 * m.node_mass[n] * v[3 * n + a] * v[3 * n + a];
+      load -= st.load_scale * m.f_ext[3 * n + a] * st.u[3 * n + a];
+    }
+  s.time = time;
+  s.kinetic_energy = kinetic;
+  s.load_potential = load;
+  s.elastic_energy = kernels::elastic_energy(m.elements(), st.u.data(),
+                                             m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+}
+
+// Turns the inertia off for the lifetime of the scope's end (whatever way the task leaves).
+struct InertiaOff {
+  State& st;
+  ~InertiaOff() { st.inertia.on = false; }
+};
+
+}  // namespace
+
+DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer) {
+  st.check_compatible(m);
+  TENDRIL_CHECK(st.factor, "the dynamic task needs the Cholesky factor");
+  TENDRIL_CHECK(m.scene.task == TaskKind::Dynamic, "solve_dynamic needs a dynamic scene");
+  const DynamicDef& d = m.scene.dynamic;
+  const ConstraintSet& c = m.constraints;
+  const SolverDef& sol = m.scene.solver;
+  DynamicResult r;
+  st.residual_reference = 0;
+  st.pcg_absolute_target = 0;
+  st.qp_warm = false;
+  const int64_t pcg_failures_before = st.pcg_refinement_failures;
+  step::apply_prescribed(m, st, 1.0);
+  set_inertia(m, st);
+  InertiaOff off{st};
+  const bool keep = m.scene.free_motion_keeps_actuation;
+  const bool iterate = d.scheme == DynamicScheme::BackwardEuler;
+  std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
+  std::vector<std::array<double, 3>> before, after;
+  GoodState good;
+  r.completed = true;
+  try {
+    set_goal(m, st, 0);
+    evaluate(m, st, keep);  // F(x_0) for the first step
+  } catch (const SolveError& e) {
+    r.diverged = true;
+    r.diverged_goal = 0;
+    r.load_fraction = 0;
+    r.divergence = e.what();
+  }
+  // the imposed values (cable displacements and forces, pressures, volume growths) before the
+  // step: the substeps of a backward Euler step ramp them to the step's own
+  std::vector<double> imposed_before(c.n_actuators(), 0.0);
+  for (int i = 0; i < c.n_actuators() && !r.diverged; ++i)
+    if (c.actuators[i].def.value_type == ValueType::Displacement) imposed_before[i] = st.delta[c.actuator_row(i)];
+  for (int k = 0; k < d.steps && !r.diverged; ++k) {
+    if (k > 0) imposed_before = st.imposed;
+    set_goal(m, st, k / m.scene.steps_per_goal);
+    const std::vector<double> imposed_step = st.imposed;
+    good.save(st);
+    const std::vector<double> v_good = v;
+    try {
+      step::QpOutcome q;
+      int iterations = 0;
+      if (iterate) {
+        // the step in `parts` substeps of dt / parts, halved until each converges
+        for (int parts = 1;; parts *= 2) {
+          Attempt a;
+          for (int p = 0; p < parts; ++p) {
+            const double t = double(p + 1) / parts;
+            for (int i = 0; i < c.n_actuators(); ++i)
+              st.imposed[i] = p + 1 == parts ? imposed_step[i] : imposed_before[i] + t * (imposed_step[i] - imposed_before[i]);
+            set_coefficients(m, st, d.dt / parts);
+            begin_step(m, st, v, d.dt / parts);
+            a = converge(m, st, k, r, before, after);
+            iterations += a.iterations;
+            if (!a.ok) break;
+            end_step(st, d.dt / parts, v);
+          }
+          if (a.ok) {
+            q = a.q;
+            r.substeps += parts - 1;
+            break;
+          }
+          if (2 * parts > kMostSubsteps)
+            throw SolveError("backward Euler step " + std::to_string(k + 1) + " did not converge even in " +
+                             std::to_string(parts) + " substeps: " + a.failure);
+          good.restore(st);
+          v = v_good;
+          evaluate(m, st, keep);  // the forces at the step's start again
+        }
+      } else {
+        begin_step(m, st, v, d.dt);
+        refresh(m, st, keep);
+        for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
+        st.lambda_prev = st.lambda;
+        q = linearized_step(m, st, true);
+        ++r.iterations;
+        iterations = 1;
+        end_step(st, d.dt, v);
+      }
+      r.last_motion = largest_motion(m, st, good.u) / m.length_scale;
+      // the step's own equation at x_(t+h) (zero for backward Euler; the semi-implicit step's
+      // linearization error otherwise), and the forces the next step starts from
+      const Iterate at_end = evaluate(m, st, keep);
+      // converged: backward Euler, the step's equation holds to solver.tolerance (converge saw to
+      // it); semi-implicit, whether the one linearization happened to satisfy it (a linear or
+      // settled run)
+      ConstraintSample s =
+          sample(m, st, k, iterations, at_end.relative, iterate || at_end.relative <= sol.tolerance, q);
+      judge_goal(m, s);
+      add_energies(m, st, v, (k + 1) * d.dt, s);
+      account_goal(m, s, r);
+      r.samples.push_back(std::move(s));
+      r.steps_taken = k + 1;
+      r.time = (k + 1) * d.dt;
+    } catch (const SolveError& e) {
+      good.restore(st);
+      v = v_good;
+      r.diverged = true;
+      r.diverged_goal = k;
+      r.divergence = e.what();
+      break;
+    }
+    if (observer) observer(k + 1, d.steps, st);
+    if (d.settle_tolerance > 0 && r.last_motion <= d.settle_tolerance) {
+      r.settled = true;
+      break;
+    }
+  }
+  r.load_fraction = double(r.steps_taken) / d.steps;
+  // the static balance of the final state (no inertia)
+  st.inertia.on = false;
+  const Iterate fin = evaluate(m, st, false);
+  r.norms = fin.norms;
+  r.residual = fin.relative;
+  r.converged = !r.diverged && r.residual <= sol.tolerance;
+  r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
+  r.w = st.w;
+  r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
+                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+  char buf[256];
+  if (r.diverged) {
+    std::snprintf(buf, sizeof buf, "diverged at time step %d of %d (t = %.6g)", r.diverged_goal + 1, d.steps,
+                  r.diverged_goal * d.dt);
+  } else {
+    std::snprintf(buf, sizeof buf, "%s %d time step%s to t = %.6g; %s (static relative residual %.3g)",
+                  r.settled ? "settled after" : "steps completed:", r.steps_taken, r.steps_taken == 1 ? "" : "s",
+                  r.time, r.converged ? "at equilibrium" : "not at a static equilibrium",
+                  r.residual);
+  }
+  r.status = buf;
+  if (r.substeps > 0) r.status += "; " + std::to_string(r.substeps) + " backward Euler substeps added where a step did not converge whole";
+  r.status += describe_outcome(m, r);
+  return r;
+}
+
+}  // namespace tendril
