@@ -103,8 +103,16 @@ void factorize_tangent(const Model& m, State& st) {
   }
 }
 
-void constraints(const Model& m, State& st) {
+void constraints(const Model& m, State& st, RowsAt at) {
   ScopedStageTimer t{st.times.constraints, st.times.n_constraints};
+  if (at == RowsAt::Current) {
+    const int k = m.constraints.n_rows();
+    ConstMatMap ht(st.ht.data(), m.n_free, k);
+    Eigen::Map<Eigen::VectorXd>(st.delta_free.data(), k) =
+        Eigen::Map<const Eigen::VectorXd>(st.delta.data(), k) + ht.transpose() * Eigen::Map<const Eigen::VectorXd>(st.dx.data(), m.n_free);
+    std::copy(st.ht.begin(), st.ht.end(), st.ht_free.begin());
+    return;
+  }
   // x_free = x + dx, evaluated without touching st.u
   std::copy(st.u.begin(), st.u.end(), st.u_base.begin());
   for (int32_t i = 0; i < m.n_free; ++i) st.u_base[m.free_dofs[i]] += st.dx[i];

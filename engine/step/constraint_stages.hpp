@@ -70,8 +70,16 @@ void constraint_curvature(const Model& m, State& st, bool pressure = true);
 /// tangent does not factor either (an unfixed body, inverted elements).
 void factorize_tangent(const Model& m, State& st);
 
-/// Stage constraints: rows at x_free = x + dx (st.delta_free, st.measure_free, st.ht_free).
-void constraints(const Model& m, State& st);
+/// Where stage constraints takes the rows the QP works with.
+enum class RowsAt {
+  FreeMotion,  ///< evaluated at x_free = x + dx (delta, measure and H^T there)
+  Current,     ///< linearized at x: delta_free = delta(x) + H(x) dx, H^T from x (SOFA's
+               ///< FreeMotionAnimationLoop; measure_free is left as it was). Needs the rows at x
+               ///< (add_known_constraint_forces) from the same x.
+};
+
+/// Stage constraints: the rows at x_free (st.delta_free, st.measure_free, st.ht_free).
+void constraints(const Model& m, State& st, RowsAt at = RowsAt::FreeMotion);
 
 /// Stage compliance: st.y and st.w from st.ht_free.
 void compliance(const Model& m, State& st);

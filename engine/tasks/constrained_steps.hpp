@@ -37,8 +37,9 @@ Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = tr
 Iterate refresh(const Model& m, State& st, bool keep_unknown);
 
 /// One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP,
-/// correction. `steps` applies the per-step variation limits.
-step::QpOutcome linearized_step(const Model& m, State& st, bool steps);
+/// correction. `steps` applies the per-step variation limits; `rows` says where the constraint
+/// rows are taken (step::RowsAt).
+step::QpOutcome linearized_step(const Model& m, State& st, bool steps, step::RowsAt rows = step::RowsAt::FreeMotion);
 
 /// Effector positions at the current x.
 void effector_positions(const Model& m, const State& st, std::vector<std::array<double, 3>>& out);

@@ -76,10 +76,10 @@ Iterate refresh(const Model& m, State& st, bool keep_unknown) {
 }
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
-step::QpOutcome linearized_step(const Model& m, State& st, bool steps) {
+step::QpOutcome linearized_step(const Model& m, State& st, bool steps, step::RowsAt rows) {
   step::factorize_tangent(m, st);
   step::free_motion(m, st);
-  step::constraints(m, st);
+  step::constraints(m, st, rows);
   step::compliance(m, st);
   const step::QpOutcome q = step::qp(m, st, steps);
   step::correction(m, st);

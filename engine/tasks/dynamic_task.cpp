@@ -191,7 +191,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
         refresh(m, st, keep);
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
-        q = linearized_step(m, st, true);
+        q = linearized_step(m, st, true, step::RowsAt::Current);
         ++r.iterations;
         iterations = 1;
         end_step(st, d.dt, v);

@@ -219,6 +219,67 @@ TEST(Dynamic, FingerSettlesOnTheStaticAnswer) {
   EXPECT_LT(r.samples.back().kinetic_energy, 1e-12 * r.samples.back().elastic_energy);
 }
 
+// The Finger's transient against SOFA v25.06 (../shared/reference/sofa-runs, finger_d*.scn: the
+// cable pulled by d at once, dt 0.01, Rayleigh 0.1 / 0.1, UniformMass 0.075, method large, 1000
+// steps): the tip at step 100 (t = 1 s), still 0.003-0.01 mm short of its settled place, and the
+// cable force there (SOFA's impulse over dt). SOFA linearizes the constraint rows at x
+// (step::RowsAt::Current); taken at x_free the tip is 0.006 mm off at d = 10.
+TEST(Dynamic, FingerTransientMatchesSofa) {
+  struct Case {
+    double d;
+    std::array<double, 3> tip;
+    double force;
+  };
+  const Case cases[] = {
+      {5, {-100.825755368235, 3.463497520055, 7.119524425044}, 821.2811235790},
+      {10, {-98.457424780472, 14.580636559363, 6.961533757924}, 1078.3294624149},
+      {15, {-94.053377919248, 25.156045447498, 7.066202566927}, 1301.1704318558},
+      {20, {-87.741158027189, 34.809660145427, 7.467359828568}, 1493.1873599097},
+  };
+  for (const Case& c : cases) {
+    SceneDef s = load_scene(test::source_path("scenes/finger/finger-dynamic.yaml"));
+    s.dynamic.steps = 100;
+    s.actuators[0].value = c.d;
+    auto m = build_model(s);
+    State st = m->make_state();
+    const DynamicResult r = solve_dynamic(*m, st);
+    ASSERT_TRUE(r.completed) << r.status;
+    const ConstraintSample& x = r.samples.back();
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(x.effector[0][a], c.tip[a], 1e-6) << "d " << c.d << " axis " << a;
+    EXPECT_NEAR(x.lambda[0], c.force, 1e-7 * c.force) << "d " << c.d;
+    EXPECT_NEAR(x.time, 1.0, 1e-12);
+  }
+}
+
+// The PneuNet inflated to 100 kPa at once (SOFA v25.06 run pneunet_p1p0: dt 0.01, Rayleigh
+// 0.1 / 0.1, UniformMass 0.04): node 30 along the way. The settled states differ by 0.07 mm
+// (test_consistent_tangent: the cavity's point mapping), so the transient is held to 0.01 mm in
+// the bending plane and 0.1 mm across it, for a motion of 44 mm.
+TEST(Dynamic, PneuNetTransientFollowsSofa) {
+  SceneDef s = load_scene(test::source_path("scenes/pneunet/pneunet-dynamic.yaml"));
+  s.dynamic.steps = 100;
+  auto m = build_model(s);
+  State st = m->make_state();
+  const DynamicResult r = solve_dynamic(*m, st);
+  ASSERT_TRUE(r.completed) << r.status;
+  ASSERT_EQ(r.samples.size(), 100u);
+  const std::pair<int, std::array<double, 3>> sofa[] = {
+      {10, {-112.5155054841665, 49.2846142361756, 0.06908071536458392}},
+      {20, {-110.09464759160777, 57.09308243538867, -0.1275481563062908}},
+      {50, {-105.46824231633205, 66.8609357141249, -0.6787740375090268}},
+      {100, {-102.274041670889, 71.92137411409634, -1.1019999103125273}},
+  };
+  for (const auto& [step, p] : sofa) {
+    const auto& x = r.samples[step - 1].effector[0];
+    EXPECT_NEAR(x[0], p[0], 0.01) << "step " << step;
+    EXPECT_NEAR(x[1], p[1], 0.01) << "step " << step;
+    EXPECT_NEAR(x[2], p[2], 0.1) << "step " << step;
+  }
+  // a quarter of the way the tip is still far from rest and from its end: the comparison is a transient
+  EXPECT_GT(r.samples[9].effector[0][1] - 30, 15);
+  EXPECT_LT(r.samples[9].effector[0][1], 73.5 - 20);
+}
+
 // Backward Euler iterated to convergence: every step converges, and it settles on the same
 // answer; on a linear body without constraints it is the semi-implicit step itself.
 TEST(Dynamic, BackwardEulerConvergesEachStepAndSettles) {
