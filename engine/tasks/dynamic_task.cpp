@@ -18,6 +18,15 @@ using namespace constrained_steps;
 
 namespace {
 
+// The stiffness damping rayleighStiffness K as a scale of the assembled tangent: the semi-implicit
+// step on the elastic tangent (SOFA's: the tangent is the positive semi-definite R K0 R^T that
+// SOFA damps with). Otherwise D is assembled from the elastic tangent on its own: the consistent
+// tangent may be indefinite, and damping with it pumps energy in (measured: the Trunk with L0 at
+// 20 mm never settled, its kinetic energy stuck near 2e-3 for 25 s).
+bool scaled_damping(const Model& m) {
+  return m.scene.dynamic.scheme == DynamicScheme::SemiImplicit && !m.tangent.consistent;
+}
+
 // The Inertia coefficients of the scene's scheme for a step of length h (State::Inertia).
 void set_coefficients(const Model& m, State& st, double h) {
   const DynamicDef& d = m.scene.dynamic;
@@ -30,7 +39,7 @@ void set_coefficients(const Model& m, State& st, double h) {
   } else {
     in.mass_coef = (1 + h * d.rayleigh_mass) / (h * h);
     in.inertia_coef = 1 / h;
-    if (d.scheme == DynamicScheme::SemiImplicit) in.stiffness_scale = 1 + d.rayleigh_stiffness / h;
+    if (scaled_damping(m)) in.stiffness_scale = 1 + d.rayleigh_stiffness / h;
   }
 }
 
@@ -39,7 +48,7 @@ void set_coefficients(const Model& m, State& st, double h) {
 void assemble_damping(const Model& m, State& st, double h) {
   const DynamicDef& d = m.scene.dynamic;
   State::Inertia& in = st.inertia;
-  if (d.first_order || d.scheme != DynamicScheme::BackwardEuler || d.rayleigh_stiffness == 0) {
+  if (d.first_order || scaled_damping(m) || d.rayleigh_stiffness == 0) {
     in.damping.clear();
     return;
   }
