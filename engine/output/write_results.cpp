@@ -98,6 +98,21 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                            : "cholmod";
   j["converged"] = r.converged;
   j["completed"] = r.completed;
+  if (r.limit.checked)
+    j["limit_point"] = {{"limit_point", r.limit.limit_point},
+                        {"load_fraction", r.limit.load_fraction},
+                        {"negative_eigenvalues", r.limit.negative},
+                        {"current_stiffness", std::isfinite(r.limit.current_stiffness) ? json(r.limit.current_stiffness) : json()},
+                        {"threshold", kLimitStiffness},
+                        {"complete_tangent", r.limit.complete},
+                        {"factored", r.limit.factored},
+                        {"verdict", r.limit.description},
+                        {"definition", "a load-controlled run stopped short of its load: the exact total tangent K at "
+                                       "the last converged state (elements unprojected, cable curvature and pressure "
+                                       "stiffness): its negative eigenvalues (LDL^T inertia) and the current stiffness "
+                                       "S = f^T K_rest^-1 f / f^T K^-1 f along the load f (1 at rest). A negative "
+                                       "eigenvalue or S <= threshold is a limit point; otherwise the iterations "
+                                       "stalled"}};
   j["status"] = r.status;
   j["iterations"] = r.iterations;
   j["residual"] = {{"relative", r.residual},

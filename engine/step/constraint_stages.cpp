@@ -77,6 +77,28 @@ void constraint_curvature(const Model& m, State& st, bool pressure) {
   if (m.pressure_stiffness && pressure) add_pressure_curvature(m, st.u.data(), st.lambda.data(), st.values.data());
 }
 
+TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<double>& load_direction) {
+  TangentInertia out;
+  kernels::TangentSpec exact = m.tangent;
+  exact.consistent = true;
+  exact.project = false;
+  const std::size_t nnz = st.values.size();
+  std::vector<double> rest(nnz, 0.0), zero(st.u.size(), 0.0), y(m.n_free, 0.0), y0(m.n_free, 0.0);
+  kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, zero.data(), nullptr,
+                                   m.n_nodes, nullptr, rest.data(), int64_t(nnz), exact);
+  tangent(m, st, exact);
+  constraint_curvature(m, st, true);
+  for (int i = 0; i < m.constraints.n_actuators(); ++i)
+    if (st.lambda[i] != 0)
+      out.complete &= m.constraints.actuators[i].def.type == ActuatorType::Cable ? m.cable_stiffness : m.pressure_stiffness;
+  out.exact = solvers::ldlt_inertia(solvers::SymCsc{&m.pattern, st.values.data()}, load_direction.data(), y.data());
+  const solvers::Inertia at_rest = solvers::ldlt_inertia(solvers::SymCsc{&m.pattern, rest.data()}, load_direction.data(), y0.data());
+  double fy = 0, fy0 = 0;
+  for (int32_t i = 0; i < m.n_free; ++i) fy += load_direction[i] * y[i], fy0 += load_direction[i] * y0[i];
+  if (out.exact.factored && out.exact.zero == 0 && at_rest.factored && fy != 0) out.current_stiffness = fy0 / fy;
+  return out;
+}
+
 void factorize_tangent(const Model& m, State& st) {
   kernels::TangentSpec projected = m.tangent;
   projected.project = true;

@@ -7,9 +7,12 @@
 //   correction   x = x_free + K^-1 H_u^T lambda_u (3.19): one backward solve of Y_u lambda_u
 // H is evaluated at x_free, the linearization point of the step; a converged answer does not
 // depend on it because x_free = x at a fixed point.
+#include <cmath>
 #include <cstdint>
+#include <vector>
 #include <string>
 
+#include "solvers/inertia.hpp"
 #include "solvers/qp.hpp"
 
 namespace tendril {
@@ -77,6 +80,20 @@ enum class RowsAt {
                ///< FreeMotionAnimationLoop; measure_free is left as it was). Needs the rows at x
                ///< (add_known_constraint_forces) from the same x.
 };
+
+/// The exact total tangent at the current x (the State evaluated there): elements unprojected with
+/// their exact Hessians (the polar one for method large, whose own Jacobian is not symmetric), plus
+/// the cable curvature and the pressure stiffness where the Model has them. Gives its inertia
+/// (LDL^T) and, for the load direction f (n_free), the current stiffness parameter (Bergan)
+/// S = f^T K_rest^-1 f / f^T K^-1 f: 1 at rest, falling to 0 at a limit point of the load path,
+/// negative past it. Overwrites st.values. `complete` is false when a loaded cavity or cable has
+/// no curvature term (its slots exist only with solver.tangent: consistent).
+struct TangentInertia {
+  solvers::Inertia exact;
+  double current_stiffness = NAN;  ///< S (NaN when a factorization failed or f^T K^-1 f = 0)
+  bool complete = true;
+};
+TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<double>& load_direction);
 
 /// Stage constraints: the rows at x_free (st.delta_free, st.measure_free, st.ht_free).
 void constraints(const Model& m, State& st, RowsAt at = RowsAt::FreeMotion);

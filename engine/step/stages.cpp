@@ -160,10 +160,13 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
     const int32_t d = m.free_dofs[i];
     st.residual[i] = s * m.f_ext[d] - st.force[d];
   }
+  double inertial = 0;  // ||M a||: the inertial force, a term of the balance like the others
   if (State::Inertia& in = st.inertia; in.on) {
     for (int32_t i = 0; i < m.n_free; ++i) {
       const int32_t d = m.free_dofs[i];
-      st.residual[i] += m.node_mass[d / 3] * (in.inertia_coef * in.v_start[d] - in.mass_coef * (st.u[d] - in.u_start[d]));
+      const double f = m.node_mass[d / 3] * (in.inertia_coef * in.v_start[d] - in.mass_coef * (st.u[d] - in.u_start[d]));
+      st.residual[i] += f;
+      inertial += f * f;
     }
     if (!in.damping.empty()) {
       for (int32_t i = 0; i < m.n_free; ++i) in.scratch_a[i] = st.u[m.free_dofs[i]] - in.u_start[m.free_dofs[i]];
@@ -175,7 +178,7 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
   r.residual = norm(st.residual.data(), st.residual.size());
   r.f_ext = s * norm(m.f_ext.data(), m.f_ext.size());
   r.f_int = norm(st.force.data(), st.force.size());
-  r.reference = st.residual_reference;
+  r.reference = std::max(st.residual_reference, std::sqrt(inertial));
   if (!std::isfinite(r.residual) || !std::isfinite(r.f_int)) {
     if (const int64_t inverted = kernels::count_inverted(m.elements(), st.u.data()); inverted > 0)
       throw SolveError(std::to_string(inverted) + " hyperelastic element" + (inverted > 1 ? "s" : "") +

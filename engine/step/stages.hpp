@@ -41,7 +41,9 @@ struct ResidualNorms {
   /// against solver.tolerance. Set by the CLI run (engine/run.cpp) for result.json.
   double floor = 0;
   double reference = 0; ///< static task: the largest ||F(x)|| over all DOFs seen right after a
-                        ///< prescribed motion was applied (State::residual_reference); 0 otherwise
+                        ///< prescribed motion was applied (State::residual_reference); a dynamic
+                        ///< step (State::Inertia): the larger of that and ||M a||, the inertial
+                        ///< force of the step; 0 otherwise
   /// residual / max(f_ext, f_int, h_lambda, reference), the convergence measure; 0 when all
   /// vanish. `reference` is nonzero only under a nonzero prescribed motion, and there it is often
   /// the largest term (the force right after the motion is imposed, before the free nodes follow,

@@ -465,6 +465,26 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           r.diverged_goal = g;
           r.load_fraction = reached;
           r.divergence = a.failure;
+          // under load control (forces, pressures, gravity: no unknown multiplier, no prescribed
+          // motion), say whether the load peaked here; under displacement control a singular
+          // tangent is no limit point (the imposed value can go on)
+          bool unknown = false;
+          for (int i = 0; i < c.n_actuators(); ++i) unknown |= step::actuator_is_unknown(m, i);
+          if (!unknown && !has_prescribed_motion(m)) {
+            // the derivative of the applied load in the fraction: the ramped forces and pressures
+            // along their rows at x, and gravity and payloads where they ramp too
+            std::vector<double> f(m.n_free, 0.0);
+            for (int i = 0; i < c.n_actuators(); ++i) {
+              const double d = ramp.imposed_to[i] - ramp.imposed_from[i];
+              if (c.actuators[i].def.value_type != ValueType::Force || d == 0) continue;
+              const double* col = st.ht.data() + std::size_t(c.actuator_row(i)) * m.n_free;
+              for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * col[k];
+            }
+            if (ramp.load_from < 1)
+              for (int32_t k = 0; k < m.n_free; ++k) f[k] += (1 - ramp.load_from) * m.f_ext[m.free_dofs[k]];
+            r.limit = limit_check(m, st, reached, f);
+            a.it = evaluate(m, st, true);  // the tangent values back (the check overwrote them)
+          }
         }
       }
       if (a.ok) loads_applied = true;
@@ -490,6 +510,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
   if (r.diverged) {
     r.status = "diverged" + describe_outcome(m, r);
+    if (r.limit.checked) r.status += "; " + r.limit.description;
   } else if (r.status.empty()) {
     r.status = (m.scene.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
   }

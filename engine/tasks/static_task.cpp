@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -299,6 +300,13 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
       r.converged = false;
       r.status = "stopped at load fraction " + std::to_string(s_done) + " after " + std::to_string(cut_backs) +
                  " cut-backs: " + reason + "; the last converged state is kept";
+      // under load control (gravity, loads), say whether the load peaked here
+      if (!has_prescribed_motion(m)) {
+        std::vector<double> f(m.n_free);
+        for (int32_t i = 0; i < m.n_free; ++i) f[i] = m.f_ext[m.free_dofs[i]];
+        r.limit = limit_check(m, st, s_done, f);
+        r.status += "; " + r.limit.description;
+      }
       return;
     }
     ++cut_backs;
@@ -322,6 +330,52 @@ StaticResult solve_static(const Model& m, State& st, const StepObserver& observe
   else
     solve_converged(m, st, r);
   return r;
+}
+
+bool has_prescribed_motion(const Model& m) {
+  for (const PrescribedGroup& g : m.prescribed)
+    if (g.has_rotation || g.displacement[0] != 0 || g.displacement[1] != 0 || g.displacement[2] != 0) return true;
+  return false;
+}
+
+LimitCheck limit_check(const Model& m, State& st, double load_fraction, const std::vector<double>& load_direction) {
+  LimitCheck c;
+  c.checked = true;
+  c.load_fraction = load_fraction;
+  const step::TangentInertia ti = step::tangent_inertia(m, st, load_direction);
+  c.complete = ti.complete;
+  c.factored = ti.exact.factored;
+  c.negative = ti.exact.negative;
+  c.current_stiffness = ti.current_stiffness;
+  char buf[360];
+  if (!c.complete) {
+    std::snprintf(buf, sizeof buf, "stopped at load fraction %.6g; whether the load peaks there is not checked: the "
+                  "tangent lacks the cavities' and cables' curvature (solver.tangent: consistent has it)", load_fraction);
+    c.description = buf;
+    return c;
+  }
+  if (c.factored && c.negative > 0) {
+    c.limit_point = true;
+    std::snprintf(buf, sizeof buf,
+                  "a limit point at load fraction %.6g: the exact tangent there has %lld negative eigenvalue%s (LDL^T "
+                  "inertia)", load_fraction, static_cast<long long>(c.negative), c.negative == 1 ? "" : "s");
+  } else if (c.factored && c.current_stiffness <= kLimitStiffness) {
+    c.limit_point = true;
+    std::snprintf(buf, sizeof buf,
+                  "a limit point at load fraction %.6g: the exact tangent is definite (LDL^T inertia) but the load "
+                  "path's stiffness has fallen to %.3g of its value at rest: the load peaks there", load_fraction,
+                  c.current_stiffness);
+  } else if (!c.factored) {
+    std::snprintf(buf, sizeof buf, "stopped at load fraction %.6g; the limit-point check was inconclusive (the LDL^T "
+                  "factorization met a zero pivot)", load_fraction);
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "not a limit point: at load fraction %.6g the exact tangent is definite (LDL^T inertia) and the load "
+                  "path keeps %.3g of its stiffness at rest; the iterations stopped for another reason",
+                  load_fraction, c.current_stiffness);
+  }
+  c.description = buf;
+  return c;
 }
 
 }  // namespace tendril

@@ -24,6 +24,33 @@ struct NewtonRecord {
   int linear_iterations = 0;  ///< PCG iterations of the solve
 };
 
+/// Whether a load-controlled run that stopped short of its load stopped at a limit point
+/// (limit_check): the exact total tangent at the last converged state, its inertia (LDL^T) and the
+/// current stiffness parameter along the load (step::tangent_inertia).
+struct LimitCheck {
+  bool checked = false;      ///< the run stopped under load control and the check ran
+  bool limit_point = false;  ///< the tangent has a negative eigenvalue, or S <= kLimitStiffness
+  bool complete = true;      ///< the tangent had every load term (false: a loaded cavity or cable
+                             ///< without solver.tangent: consistent; its curvature is left out)
+  bool factored = true;      ///< the LDL^T factorization existed
+  double load_fraction = 0;  ///< where the run stopped
+  int64_t negative = 0;      ///< negative eigenvalues of the exact total tangent K
+  double current_stiffness = NAN;  ///< S = f^T K_rest^-1 f / f^T K^-1 f along the load f
+  std::string description;   ///< the plain-words verdict for the status line and result.json
+};
+
+/// The load path's stiffness S (1 at rest) at or below which it has peaked: a limit point.
+inline constexpr double kLimitStiffness = 0.05;
+
+/// The limit-point check at the current x, a converged state at `load_fraction` of a
+/// load-controlled run that could go no further (the State evaluated there), with the derivative
+/// of the applied load in the load fraction (n_free).
+LimitCheck limit_check(const Model& m, State& st, double load_fraction, const std::vector<double>& load_direction);
+
+/// True when some fixed group moves (a prescribed displacement or rotation): displacement control,
+/// under which a singular tangent is not a limit point.
+bool has_prescribed_motion(const Model& m);
+
 struct StaticResult {
   bool converged = false;           ///< equilibrium within solver.tolerance at the end
   bool completed = false;           ///< the mode did its job: converged (mode converged) or all steps taken
@@ -33,6 +60,7 @@ struct StaticResult {
   step::ResidualNorms norms;        ///< the final norms behind it
   double energy = 0;                ///< elastic energy at the final state
   std::vector<NewtonRecord> history;
+  LimitCheck limit;                 ///< a load-controlled run that stopped: limit point or stall
 };
 
 /// Called between steps (never inside one) in steps mode with the 1-based step number.

@@ -84,7 +84,12 @@ TEST(Diverged, OverPressureStopsAtTheLastGoodState) {
   const fs::path dir = write_bar("diverged-api");
   const ConstrainedResult r = run(bar_scene(dir, 1000));
   ASSERT_TRUE(r.diverged) << r.status;
-  EXPECT_EQ(r.status, "diverged");
+  // the elastic tangent has no pressure stiffness: the limit-point check says it did not judge
+  EXPECT_EQ(r.status.rfind("diverged; stopped at load fraction", 0), 0u) << r.status;
+  EXPECT_NE(r.status.find("not checked"), std::string::npos) << r.status;
+  EXPECT_TRUE(r.limit.checked);
+  EXPECT_FALSE(r.limit.complete);
+  EXPECT_FALSE(r.limit.limit_point);
   EXPECT_TRUE(r.completed);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.diverged_goal, 0);
@@ -136,7 +141,8 @@ TEST(Diverged, CliExitsZeroWithAFlaggedStatus) {
   EXPECT_NE(err.find("diverged at goal 0"), std::string::npos) << err;
   std::ifstream j(dir / "out" / "result.json");
   const nlohmann::json result = nlohmann::json::parse(j);
-  EXPECT_EQ(result["status"], "diverged");
+  EXPECT_EQ(result["status"].get<std::string>().rfind("diverged; ", 0), 0u) << result["status"];
+  EXPECT_FALSE(result["limit_point"]["complete_tangent"].get<bool>());
   EXPECT_FALSE(result["converged"].get<bool>());
   EXPECT_TRUE(result["diverged"].get<bool>());
   const double f = result["load_fraction"].get<double>();

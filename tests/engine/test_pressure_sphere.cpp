@@ -92,15 +92,20 @@ int nearest_node(const TetMesh& m, double x, double y, double z) {
   return best;
 }
 
-// The cavity's volume growth of the hollow sphere under pressure p with the material `law`
-// (hyperelastic) or, without one, the linear material (E 1, nu 0.3, linear formulation), the
-// pressure ramped in `steps` goals.
-double volume_growth(double h, double p, const std::optional<kernels::HyperLaw>& law, int steps) {
+// The hollow sphere a = 1 < r < b = 2 meshed at h, held against rigid motion by three nodes, with
+// its inner surface as a pressure-controlled cavity (no trajectory yet), of the material `law`
+// (hyperelastic) or, without one, the linear material (E 1, nu 0.3, linear formulation).
+struct Sphere {
+  TetMesh mesh;
+  SceneDef scene;
+};
+Sphere sphere_scene(double h, const std::optional<kernels::HyperLaw>& law) {
   const double a = 1, b = 2;
-  const TetMesh mesh = hollow_sphere(a, b, h);
+  Sphere sp;
+  sp.mesh = hollow_sphere(a, b, h);
   const auto dir = test::temp_dir("sphere");
-  write_inner_surface(mesh, 0.5 * (a + b), (dir / "inner.stl").string());
-  SceneDef s;
+  write_inner_surface(sp.mesh, 0.5 * (a + b), (dir / "inner.stl").string());
+  SceneDef& s = sp.scene;
   s.path = "sphere (test)";
   s.material.young = 1;
   s.material.poisson = 0.3;
@@ -115,17 +120,23 @@ double volume_growth(double h, double p, const std::optional<kernels::HyperLaw>&
     f.axes = axes;
     s.fixed.push_back(f);
   };
-  hold(nearest_node(mesh, b, 0, 0), {true, true, true});
-  hold(nearest_node(mesh, 0, b, 0), {true, false, true});
-  hold(nearest_node(mesh, 0, 0, b), {true, false, false});
+  hold(nearest_node(sp.mesh, b, 0, 0), {true, true, true});
+  hold(nearest_node(sp.mesh, 0, b, 0), {true, false, true});
+  hold(nearest_node(sp.mesh, 0, 0, b), {true, false, false});
   ActuatorDef cavity;
   cavity.name = "cavity";
   cavity.type = ActuatorType::Cavity;
   cavity.surface_path = (dir / "inner.stl").string();
   cavity.value_type = ValueType::Force;
-  for (int k = 1; k <= steps; ++k) cavity.trajectory.push_back(p * k / steps);
   s.actuators.push_back(cavity);
-  auto model = build_model(s, mesh);
+  return sp;
+}
+
+// The cavity's volume growth of the hollow sphere under pressure p, ramped in `steps` goals.
+double volume_growth(double h, double p, const std::optional<kernels::HyperLaw>& law, int steps) {
+  Sphere sp = sphere_scene(h, law);
+  for (int k = 1; k <= steps; ++k) sp.scene.actuators[0].trajectory.push_back(p * k / steps);
+  auto model = build_model(sp.scene, sp.mesh);
   State st = model->make_state();
   const ConstrainedResult r = solve_constrained(*model, st);
   EXPECT_TRUE(r.converged) << r.status;
@@ -145,51 +156,84 @@ double volume_compliance(double h) {
 // both the second and the third stretch); P_r(B) = 0 and, with the pressure p on the
 // deformed inner surface, P_r(A) = -p l_t(A)^2. Shooting on r'(A) (bisection), RK4 in 4000 steps.
 // Returns the cavity's volume growth 4 pi / 3 (r(A)^3 - A^3).
-double radial_volume_growth(const kernels::HyperLaw& law, double p, double ra, double rb) {
+// P_r(B) of the radial solution that starts from the inner radius r0 under the pressure p: zero
+// at the answer (it grows with r0 at a fixed p).
+double outer_traction(const kernels::HyperLaw& law, double p, double r0, double ra, double rb, int n = 4000) {
   auto derivs = [&](double l_r, double l_t, double& pr, double& pt, double& wrr, double& wrt) {
     const kernels::PrincipalDerivatives d = kernels::principal_derivatives(law, Eigen::Vector3d(l_r, l_t, l_t));
     pr = d.d(0), pt = d.d(1), wrr = d.h(0, 0), wrt = d.h(0, 1) + d.h(0, 2);  // l_t is both l_2 and l_3
   };
-  // integrate from A with r(A) = r0 and r'(A) chosen so that P_r(A) = -p l_t^2: solve for l_r
-  auto shoot = [&](double r0) {
-    const double lt = r0 / ra;
-    double lo = 0.05, hi = 5;  // P_r increases with l_r
-    for (int it = 0; it < 200; ++it) {
-      const double lr = 0.5 * (lo + hi);
-      double pr, pt, wrr, wrt;
-      derivs(lr, lt, pr, pt, wrr, wrt);
-      (pr > -p * lt * lt ? hi : lo) = lr;
-    }
-    double r = r0, v = 0.5 * (lo + hi);
-    const int n = 4000;
-    const double hstep = (rb - ra) / n;
-    auto rhs = [&](double rr, double r_, double v_, double& dr, double& dv) {
-      double pr, pt, wrr, wrt;
-      derivs(v_, r_ / rr, pr, pt, wrr, wrt);
-      dr = v_;
-      dv = (-wrt * (v_ / rr - r_ / (rr * rr)) - 2 * (pr - pt) / rr) / wrr;
-    };
-    for (int k = 0; k < n; ++k) {
-      const double rr = ra + k * hstep;
-      double k1r, k1v, k2r, k2v, k3r, k3v, k4r, k4v;
-      rhs(rr, r, v, k1r, k1v);
-      rhs(rr + hstep / 2, r + hstep / 2 * k1r, v + hstep / 2 * k1v, k2r, k2v);
-      rhs(rr + hstep / 2, r + hstep / 2 * k2r, v + hstep / 2 * k2v, k3r, k3v);
-      rhs(rr + hstep, r + hstep * k3r, v + hstep * k3v, k4r, k4v);
-      r += hstep / 6 * (k1r + 2 * k2r + 2 * k3r + k4r);
-      v += hstep / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    }
+  // r'(A) chosen so that P_r(A) = -p l_t^2: solve for l_r
+  const double lt = r0 / ra;
+  double lo = 0.05, hi = 5;  // P_r increases with l_r
+  for (int it = 0; it < 200; ++it) {
+    const double lr = 0.5 * (lo + hi);
     double pr, pt, wrr, wrt;
-    derivs(v, r / rb, pr, pt, wrr, wrt);
-    return pr;  // P_r(B): zero at the answer
+    derivs(lr, lt, pr, pt, wrr, wrt);
+    (pr > -p * lt * lt ? hi : lo) = lr;
+  }
+  double r = r0, v = 0.5 * (lo + hi);
+  const double hstep = (rb - ra) / n;
+  auto rhs = [&](double rr, double r_, double v_, double& dr, double& dv) {
+    double pr, pt, wrr, wrt;
+    derivs(v_, r_ / rr, pr, pt, wrr, wrt);
+    dr = v_;
+    dv = (-wrt * (v_ / rr - r_ / (rr * rr)) - 2 * (pr - pt) / rr) / wrr;
   };
+  for (int k = 0; k < n; ++k) {
+    const double rr = ra + k * hstep;
+    double k1r, k1v, k2r, k2v, k3r, k3v, k4r, k4v;
+    rhs(rr, r, v, k1r, k1v);
+    rhs(rr + hstep / 2, r + hstep / 2 * k1r, v + hstep / 2 * k1v, k2r, k2v);
+    rhs(rr + hstep / 2, r + hstep / 2 * k2r, v + hstep / 2 * k2v, k3r, k3v);
+    rhs(rr + hstep, r + hstep * k3r, v + hstep * k3v, k4r, k4v);
+    r += hstep / 6 * (k1r + 2 * k2r + 2 * k3r + k4r);
+    v += hstep / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  double pr, pt, wrr, wrt;
+  derivs(v, r / rb, pr, pt, wrr, wrt);
+  return pr;
+}
+
+// The radial problem of the hollow sphere A < R < B for an isotropic hyperelastic law, solved as an
+// ODE: r(R) with stretches l_r = r', l_t = r / R; nominal stresses P_r = dW/dl_r, P_t = dW/dl_t
+// (from the law's principal derivatives); equilibrium dP_r/dR + 2 (P_r - P_t) / R = 0, i.e.
+// W_rr r'' = -W_rt (r'/R - r/R^2) - 2 (P_r - P_t) / R (W_rt: the derivative of P_r in l_t, which is
+// both the second and the third stretch); P_r(B) = 0 and, with the pressure p on the
+// deformed inner surface, P_r(A) = -p l_t(A)^2. Shooting on r'(A) (bisection), RK4 in 4000 steps.
+// Returns the cavity's volume growth 4 pi / 3 (r(A)^3 - A^3).
+double radial_volume_growth(const kernels::HyperLaw& law, double p, double ra, double rb) {
   double lo = ra, hi = 3 * ra;  // P_r(B) grows with the inner radius
   for (int it = 0; it < 80; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (shoot(mid) > 0 ? hi : lo) = mid;
+    (outer_traction(law, p, mid, ra, rb) > 0 ? hi : lo) = mid;
   }
   const double r0 = 0.5 * (lo + hi);
   return 4 * M_PI / 3 * (r0 * r0 * r0 - ra * ra * ra);
+}
+
+// The pressure that holds the inner radius at r0 (P_r(B) falls as p grows at a fixed r0), and its
+// largest value over r0: the limit pressure of the radial solution (golden-section search; RK4 in
+// 1000 steps, bisections to 1e-12).
+double radial_pressure(const kernels::HyperLaw& law, double r0, double ra, double rb) {
+  double lo = 0, hi = 5;
+  for (int it = 0; it < 42; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (outer_traction(law, mid, r0, ra, rb, 1000) > 0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+double radial_limit_pressure(const kernels::HyperLaw& law, double ra, double rb) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1);
+  double a = 1.01 * ra, b = 3 * ra;
+  for (int it = 0; it < 24; ++it) {
+    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    if (radial_pressure(law, x1, ra, rb) > radial_pressure(law, x2, ra, rb))
+      b = x2;
+    else
+      a = x1;
+  }
+  return radial_pressure(law, 0.5 * (a + b), ra, rb);
 }
 
 }  // namespace
@@ -248,4 +292,61 @@ TEST(PressureSphere, VolumeComplianceConvergesToLame) {
   const double extrapolated = c[2] + (c[2] - c[1]) / (std::pow(0.21 / 0.15, order) - 1);
   RecordProperty("observed_order", std::to_string(order));
   EXPECT_NEAR(extrapolated / lame, 1.0, 0.01);
+}
+
+// A Neo-Hooke sphere (mu 1, K 10) pressurized past its limit: the pressure-controlled run stops
+// where the pressure peaks and says so from the tangent (LDL^T inertia and the load path's current
+// stiffness). Reference: the same mesh inflated under volume control (cavity volumeGrowth imposed,
+// the pressure its multiplier), which passes the peak; its largest pressure is the discrete limit
+// pressure. The radial ODE's limit pressure lies below it (linear tetrahedra are stiff; measured
+// below). A run that stops for another reason (Newton capped at one iteration) is no limit point.
+TEST(PressureSphere, NeoHookeLimitPointByInertiaMatchesVolumeControl) {
+  kernels::HyperLaw nh;
+  nh.c10 = 0.5;
+  nh.inv_d[0] = 10.0 / 2;
+  const double h = 0.3;
+  // volume control: growths 1 to 20, where the pressure flattens (measured: 0.9118, 0.9126, 0.9128
+  // at 18, 19, 20; the incompressible sphere peaks at 21.4); beyond it the volume-controlled path
+  // does not converge yet (the tangent turns indefinite: docs/nonlinear.md)
+  Sphere vol = sphere_scene(h, nh);
+  vol.scene.actuators[0].value_type = ValueType::Displacement;
+  for (int k = 1; k <= 20; ++k) vol.scene.actuators[0].trajectory.push_back(1.0 * k);
+  auto mv = build_model(vol.scene, vol.mesh);
+  State sv = mv->make_state();
+  const ConstrainedResult rv = solve_constrained(*mv, sv);
+  ASSERT_TRUE(rv.converged) << rv.status;
+  ASSERT_EQ(rv.samples.size(), 20u);
+  // the vertex of the parabola through the last three samples: the pressure's peak
+  const double p0 = rv.samples[17].lambda[0], p1 = rv.samples[18].lambda[0], p2 = rv.samples[19].lambda[0];
+  ASSERT_LT(p2 - p1, 0.5 * (p1 - p0));  // flattening
+  const double p_limit = p1 + 0.125 * (p2 - p0) * (p2 - p0) / (2 * p1 - p0 - p2);
+  EXPECT_LT(p_limit - p2, 1e-3 * p2);
+  const double p_ode = radial_limit_pressure(nh, 1, 2);
+  std::printf("limit pressure: volume control %.6g, radial ODE %.6g\n", p_limit, p_ode);
+  EXPECT_GT(p_limit, p_ode);
+  EXPECT_LT(p_limit, 1.3 * p_ode);
+
+  // pressure control at 1.25 times the limit pressure
+  Sphere pre = sphere_scene(h, nh);
+  pre.scene.actuators[0].value = 1.25 * p_limit;
+  auto mp = build_model(pre.scene, pre.mesh);
+  State sp = mp->make_state();
+  const ConstrainedResult rp = solve_constrained(*mp, sp);
+  EXPECT_TRUE(rp.diverged);
+  ASSERT_TRUE(rp.limit.checked) << rp.status;
+  EXPECT_TRUE(rp.limit.limit_point) << rp.status;
+  EXPECT_NE(rp.status.find("limit point at load fraction"), std::string::npos) << rp.status;
+  EXPECT_NEAR(rp.limit.load_fraction * 1.25 * p_limit, p_limit, 0.01 * p_limit) << rp.status;
+  std::printf("pressure control: %s (%d iterations)\n", rp.status.c_str(), rp.iterations);
+
+  // a run that stops for want of iterations, well below the limit: not a limit point
+  pre.scene.actuators[0].value = 0.5 * p_limit;
+  pre.scene.solver.max_iterations = 1;
+  auto ms = build_model(pre.scene, pre.mesh);
+  State ss = ms->make_state();
+  const ConstrainedResult rs = solve_constrained(*ms, ss);
+  EXPECT_TRUE(rs.diverged);
+  ASSERT_TRUE(rs.limit.checked) << rs.status;
+  EXPECT_FALSE(rs.limit.limit_point) << rs.status;
+  EXPECT_NE(rs.status.find("not a limit point"), std::string::npos) << rs.status;
 }
