@@ -100,6 +100,7 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                                       "results are the last good state, at load_fraction of the way from the "
                                       "previous goal (or the start) to this one"}};
   j["load_increments"] = r.load_increments;
+  j["pseudo_transient"] = {{"goals", r.pseudo_transient_goals}, {"steps", r.pseudo_transient_steps}};
   if (m.scene.solver.refactor_pcg_tolerance > 0) j["pcg_refinement_failures"] = r.pcg_refinement_failures;
   if (m.scene.task == TaskKind::Inverse) {
     json goals = json::array();

@@ -1,5 +1,6 @@
 #include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/constrained_steps.hpp"
+#include "engine/tasks/dynamic_task.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -355,6 +356,42 @@ void check_goal_held(const Iterate& it, int goal) {
 }
 
 
+// The pseudo-transient fallback of a forward goal whose load increments failed (issue 9, item 2):
+// from the last good state, semi-implicit steps of SOFA's usual scheme (dt 0.01 s, Rayleigh 0.1 /
+// 0.1, the scene's mass) on the goal's targets until a step moves no node more than 1e-6, then
+// 1e-8, then 1e-10 of the body size, with Newton (converge) tried after each; at most
+// kSettleSteps steps in all. Returns whether Newton converged (a then holds its attempt).
+constexpr int kSettleSteps = 4000;
+bool pseudo_transient(const Model& m, State& st, int g, ConstrainedResult& r, const GoalRamp& ramp,
+                      std::vector<std::array<double, 3>>& before, std::vector<std::array<double, 3>>& after, Attempt& a,
+                      int& iters) {
+  ramp.apply(m, st, 1.0);
+  DynamicDef d;
+  d.dt = 0.01;
+  d.rayleigh_mass = 0.1;
+  d.rayleigh_stiffness = 0.1;
+  int steps = 0;
+  for (double tolerance : {1e-6, 1e-8, 1e-10}) {
+    const SettleOutcome so = settle(m, st, d, kSettleSteps - steps, tolerance);
+    steps += so.steps;
+    r.iterations += so.steps;
+    iters += so.steps;
+    r.pseudo_transient_steps += so.steps;
+    if (!so.failure.empty()) {
+      a.failure = so.failure;
+      return false;
+    }
+    a = converge(m, st, g, r, before, after);
+    iters += a.iterations;
+    if (a.ok) {
+      ++r.pseudo_transient_goals;
+      return true;
+    }
+    if (!so.settled) return false;  // the step budget is spent
+  }
+  return false;
+}
+
 }  // namespace constrained_steps
 
 using namespace constrained_steps;
@@ -457,6 +494,18 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           inc /= 2;
           if (inc < kSmallestIncrement) break;
         }
+        if (reached < 1 && m.total_mass > 0 && m.scene.task == TaskKind::Forward) {
+          // the pseudo-transient fallback: from the last good state, settle dynamically on the
+          // goal's targets the way SOFA does, then polish with Newton
+          std::string why = a.failure;
+          if (pseudo_transient(m, st, g, r, ramp, before, after, a, iters)) {
+            reached = 1;
+            loads_applied = true;
+          } else {
+            good.restore(st);
+            a.failure = why + "; the pseudo-transient fallback did not settle either (" + a.failure + ")";
+          }
+        }
         if (reached < 1) {
           // out of reach: the last good state, at the targets it holds, is the answer
           ramp.apply(m, st, reached);
@@ -514,6 +563,10 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   } else if (r.status.empty()) {
     r.status = (m.scene.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
   }
+  if (r.pseudo_transient_goals > 0)
+    r.status += "; " + std::to_string(r.pseudo_transient_goals) + " goal" + (r.pseudo_transient_goals > 1 ? "s" : "") +
+                " settled by the pseudo-transient fallback (" + std::to_string(r.pseudo_transient_steps) +
+                " dynamic steps) after the load increments failed";
   return r;
 }
 

@@ -81,6 +81,11 @@ struct ConstrainedResult : StaticResult {
                               ///< steps: the fraction of the steps taken
   std::string divergence;     ///< why the last attempt failed
   int load_increments = 0;    ///< converged: load increments tried after a goal's first attempt failed
+  /// forward, converged: goals reached by the pseudo-transient fallback (their load increments
+  /// failed; semi-implicit dynamic steps settled them and Newton converged from there), and the
+  /// dynamic steps it took (each one linear solve, counted in `iterations` too)
+  int pseudo_transient_goals = 0;
+  int pseudo_transient_steps = 0;
   int64_t pcg_refinement_failures = 0;  ///< real-time mode: stale-factor PCG refinements that failed
                                         ///< (each step refactored and solved directly instead)
 };

@@ -23,13 +23,12 @@ namespace {
 // SOFA damps with). Otherwise D is assembled from the elastic tangent on its own: the consistent
 // tangent may be indefinite, and damping with it pumps energy in (measured: the Trunk with L0 at
 // 20 mm never settled, its kinetic energy stuck near 2e-3 for 25 s).
-bool scaled_damping(const Model& m) {
-  return m.scene.dynamic.scheme == DynamicScheme::SemiImplicit && !m.tangent.consistent;
+bool scaled_damping(const Model& m, const DynamicDef& d) {
+  return d.scheme == DynamicScheme::SemiImplicit && !m.tangent.consistent;
 }
 
 // The Inertia coefficients of the scene's scheme for a step of length h (State::Inertia).
-void set_coefficients(const Model& m, State& st, double h) {
-  const DynamicDef& d = m.scene.dynamic;
+void set_coefficients(const Model& m, const DynamicDef& d, State& st, double h) {
   State::Inertia& in = st.inertia;
   in.on = true;
   in.stiffness_scale = 1;
@@ -39,16 +38,15 @@ void set_coefficients(const Model& m, State& st, double h) {
   } else {
     in.mass_coef = (1 + h * d.rayleigh_mass) / (h * h);
     in.inertia_coef = 1 / h;
-    if (scaled_damping(m)) in.stiffness_scale = 1 + d.rayleigh_stiffness / h;
+    if (scaled_damping(m, d)) in.stiffness_scale = 1 + d.rayleigh_stiffness / h;
   }
 }
 
 // Backward Euler's stiffness damping D = rayleighStiffness / h K_el(x_t) for a step of length h
 // from the current x (State::Inertia::damping; left empty without it).
-void assemble_damping(const Model& m, State& st, double h) {
-  const DynamicDef& d = m.scene.dynamic;
+void assemble_damping(const Model& m, const DynamicDef& d, State& st, double h) {
   State::Inertia& in = st.inertia;
-  if (d.first_order || scaled_damping(m) || d.rayleigh_stiffness == 0) {
+  if (d.first_order || scaled_damping(m, d) || d.rayleigh_stiffness == 0) {
     in.damping.clear();
     return;
   }
@@ -63,8 +61,8 @@ void assemble_damping(const Model& m, State& st, double h) {
   for (double& v : in.damping) v *= c;
 }
 
-void set_inertia(const Model& m, State& st) {
-  set_coefficients(m, st, m.scene.dynamic.dt);
+void set_inertia(const Model& m, const DynamicDef& d, State& st) {
+  set_coefficients(m, d, st, d.dt);
   State::Inertia& in = st.inertia;
   const std::size_t n = std::size_t(3) * m.n_nodes;
   in.u_start.assign(n, 0.0);
@@ -75,11 +73,11 @@ void set_inertia(const Model& m, State& st) {
 }
 
 // A step of length h starts at the current x (where the last evaluation was made) with velocity v.
-void begin_step(const Model& m, State& st, const std::vector<double>& v, double h) {
+void begin_step(const Model& m, const DynamicDef& d, State& st, const std::vector<double>& v, double h) {
   State::Inertia& in = st.inertia;
   in.u_start = st.u;
   in.v_start = v;
-  assemble_damping(m, st, h);
+  assemble_damping(m, d, st, h);
 }
 
 // v = (u - u_start) / h at the end of a step of length h.
@@ -137,7 +135,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   st.qp_warm = false;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
   step::apply_prescribed(m, st, 1.0);
-  set_inertia(m, st);
+  set_inertia(m, d, st);
   InertiaOff off{st};
   const bool keep = m.scene.free_motion_keeps_actuation;
   const bool iterate = d.scheme == DynamicScheme::BackwardEuler;
@@ -176,8 +174,8 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
             const double t = double(p + 1) / parts;
             for (int i = 0; i < c.n_actuators(); ++i)
               st.imposed[i] = p + 1 == parts ? imposed_step[i] : imposed_before[i] + t * (imposed_step[i] - imposed_before[i]);
-            set_coefficients(m, st, d.dt / parts);
-            begin_step(m, st, v, d.dt / parts);
+            set_coefficients(m, d, st, d.dt / parts);
+            begin_step(m, d, st, v, d.dt / parts);
             a = converge(m, st, k, r, before, after);
             iterations += a.iterations;
             if (!a.ok) break;
@@ -196,7 +194,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
           evaluate(m, st, keep);  // the forces at the step's start again
         }
       } else {
-        begin_step(m, st, v, d.dt);
+        begin_step(m, d, st, v, d.dt);
         refresh(m, st, keep);
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
@@ -259,6 +257,33 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   if (r.substeps > 0) r.status += "; " + std::to_string(r.substeps) + " backward Euler substeps added where a step did not converge whole";
   r.status += describe_outcome(m, r);
   return r;
+}
+
+SettleOutcome settle(const Model& m, State& st, const DynamicDef& d, int max_steps, double motion_tolerance) {
+  SettleOutcome out;
+  set_inertia(m, d, st);
+  InertiaOff off{st};
+  std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
+  try {
+    evaluate(m, st, true);
+    for (int k = 0; k < max_steps; ++k) {
+      const std::vector<double> u0 = st.u;
+      begin_step(m, d, st, v, d.dt);
+      refresh(m, st, true);
+      linearized_step(m, st, false, step::RowsAt::Current);
+      end_step(st, d.dt, v);
+      evaluate(m, st, true);
+      ++out.steps;
+      out.last_motion = largest_motion(m, st, u0) / m.length_scale;
+      if (out.last_motion <= motion_tolerance) {
+        out.settled = true;
+        break;
+      }
+    }
+  } catch (const SolveError& e) {
+    out.failure = e.what();
+  }
+  return out;
 }
 
 }  // namespace tendril

@@ -13,6 +13,9 @@
 //                         that does not converge is retried in 2, 4, ... 64 substeps.
 // Forces and pressures are physical values (SOFA's impulses divided by dt). Actuator and
 // effector trajectories advance one entry every stepsPerGoal steps and hold their last entry.
+#include <string>
+
+#include "engine/scene/scene_def.hpp"
 #include "engine/tasks/constrained_task.hpp"
 
 namespace tendril {
@@ -34,6 +37,20 @@ struct DynamicResult : ConstrainedResult {
   double last_motion = 0;     ///< the largest node motion of the last step over the body size
   int substeps = 0;           ///< backward Euler: substeps added where a step did not converge whole
 };
+
+/// Where a settle (below) ended.
+struct SettleOutcome {
+  int steps = 0;            ///< semi-implicit steps taken (one linear solve each)
+  bool settled = false;     ///< the last step moved no node more than the motion tolerance
+  double last_motion = 0;   ///< the largest node motion of the last step over the body size
+  std::string failure;      ///< a step that failed (empty otherwise)
+};
+
+/// Semi-implicit steps of `d` (its dt and Rayleigh coefficients; steps and scheme ignored) from
+/// the State's displacement at rest, on the State's current targets, until a step moves no node
+/// more than motion_tolerance times the body size or max_steps were taken: how SOFA settles a
+/// scene, used as the quasi-static tasks' pseudo-transient fallback. Needs the Model's mass.
+SettleOutcome settle(const Model& m, State& st, const DynamicDef& d, int max_steps, double motion_tolerance);
 
 /// Runs the scene's dynamic task from the State's displacement, at rest (zero velocity).
 DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer = {});

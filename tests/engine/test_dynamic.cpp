@@ -340,6 +340,35 @@ TEST(Dynamic, FirstOrderSettlesWithoutOvershoot) {
   EXPECT_NEAR(st.u[tip_dof], ss.u[tip_dof], 1e-8 * std::abs(ss.u[tip_dof]));
 }
 
+// The quasi-static tasks' pseudo-transient fallback: the Finger's forward job with Newton capped at 4
+// iterations, so that its load increments fail even at 1/1024 of the stroke; the fallback settles
+// it with SOFA's dynamic scheme (dt 0.01, Rayleigh 0.1 / 0.1, the scene's mass) and Newton
+// converges from there, on the same answer as the uncapped run.
+TEST(Dynamic, PseudoTransientFallbackSettlesAForwardGoal) {
+  SceneDef s = load_scene(test::source_path("scenes/finger/finger.yaml"));
+  s.solver.max_iterations = 4;
+  const test::TaskRun capped = test::run_task(s);
+  ASSERT_TRUE(capped.result.converged) << capped.result.status;
+  EXPECT_EQ(capped.result.pseudo_transient_goals, 1);
+  EXPECT_GT(capped.result.pseudo_transient_steps, 10);
+  EXPECT_GT(capped.result.load_increments, 0);
+  EXPECT_NE(capped.result.status.find("settled by the pseudo-transient fallback"), std::string::npos)
+      << capped.result.status;
+  s.solver.max_iterations = 100;
+  const test::TaskRun full = test::run_task(s);
+  ASSERT_TRUE(full.result.converged);
+  EXPECT_EQ(full.result.pseudo_transient_goals, 0);
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(capped.result.samples.back().effector[0][a], full.result.samples.back().effector[0][a], 1e-7);
+  // without mass there is nothing to settle with: the run stops flagged, as before
+  s.solver.max_iterations = 4;
+  s.material.total_mass.reset();
+  s.gravity = {0, 0, 0};
+  const test::TaskRun massless = test::run_task(s);
+  EXPECT_TRUE(massless.result.diverged);
+  EXPECT_EQ(massless.result.pseudo_transient_steps, 0);
+}
+
 // Bad dynamic input: an error naming the field.
 TEST(Dynamic, SceneErrorsNameTheField) {
   const auto dir = test::temp_dir("dynamic-errors");
