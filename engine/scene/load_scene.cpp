@@ -393,7 +393,8 @@ void parse_dynamic(const Field& f, DynamicDef& d) {
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
-               "refactorPcgTolerance", "newton", "tangent"});
+               "refactorPcgTolerance", "newton", "tangent", "pseudoTransient"});
+  if (f.has("pseudoTransient")) s.pseudo_transient = f["pseudoTransient"].boolean();
   if (f.has("linear")) s.linear = f["linear"].choice({"cholmod", "pcg"}) == "pcg" ? LinearSolverKind::Pcg : LinearSolverKind::Cholmod;
   if (f.has("tolerance")) s.tolerance = f["tolerance"].positive();
   if (f.has("incrementTolerance")) s.increment_tolerance = f["incrementTolerance"].positive();
@@ -1030,6 +1031,8 @@ SceneDef load_scene(const std::string& path) {
       (s.mode != StaticMode::Converged || s.solver.linear != LinearSolverKind::Cholmod || s.task == TaskKind::Static))
     top["solver"]["newton"].fail("modified Newton needs mode: converged, solver.linear: cholmod and a forward, inverse "
                                  "or forward_kinematics task");
+  // a sweep's failing samples are reported as such, without the costly dynamic fallback, unless asked
+  if (s.sweep.present && !(top.has("solver") && top["solver"].has("pseudoTransient"))) s.solver.pseudo_transient = false;
   // sweeps solve many nearby equilibria: kept factors by default there
   if (!newton_given && s.sweep.present && s.mode == StaticMode::Converged &&
       s.solver.linear == LinearSolverKind::Cholmod && s.task != TaskKind::Static)

@@ -163,6 +163,11 @@ struct SolverDef {
   /// iterations while each of them divides the residual by at least 1 / kModifiedNewtonContraction;
   /// an iteration that contracts less refactors at the next. Same convergence test as `full`.
   bool modified_newton = false;
+  /// Forward tasks, converged mode: when a goal's load increments fail, settle it dynamically with
+  /// SOFA's scheme before declaring it out of reach (constrained_task.cpp, pseudo_transient). On
+  /// by default; off by default in a scene with a `sweep:` (a failing sample would cost up to
+  /// 4,000 dynamic steps).
+  bool pseudo_transient = true;
 };
 
 /// `task: dynamic` (docs/scene-format.md "Dynamics"): implicit Euler in time with a lumped mass,

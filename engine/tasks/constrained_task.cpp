@@ -494,7 +494,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           inc /= 2;
           if (inc < kSmallestIncrement) break;
         }
-        if (reached < 1 && m.total_mass > 0 && m.scene.task == TaskKind::Forward) {
+        if (reached < 1 && sol.pseudo_transient && m.total_mass > 0 && m.scene.task == TaskKind::Forward) {
           // the pseudo-transient fallback: from the last good state, settle dynamically on the
           // goal's targets the way SOFA does, then polish with Newton
           std::string why = a.failure;
