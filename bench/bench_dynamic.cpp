@@ -126,29 +126,25 @@ void BM_DynamicStep(benchmark::State& bs, DynCase c, DynamicScheme scheme) {
   if (c.sofa_steps_per_s > 0) bs.counters["x_SOFA"] = double(steps) / seconds / c.sofa_steps_per_s;
 }
 
+// Three rows per scene, in this order: the quasi-static step first, so that the dynamic rows can
+// report their time against it.
+void register_scene(const DynCase& c) {
+  auto row = [](benchmark::internal::Benchmark* b) { b->Unit(benchmark::kMillisecond)->MinTime(0.5)->UseRealTime(); };
+  row(benchmark::RegisterBenchmark(("quasi_static_step/" + c.name).c_str(), BM_QuasiStaticStep, c));
+  row(benchmark::RegisterBenchmark(("dynamic_step/" + c.name).c_str(), BM_DynamicStep, c, DynamicScheme::SemiImplicit));
+  row(benchmark::RegisterBenchmark(("backward_euler_step/" + c.name).c_str(), BM_DynamicStep, c,
+                                   DynamicScheme::BackwardEuler));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  for (const DynCase& c : cases())
+    if (std::filesystem::exists(path(c))) register_scene(c);
   solvers::set_blas_threads(1);
   solvers::set_cholmod_openmp(false);
   tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
-  benchmark::Initialize(&argc, argv);
-  for (const DynCase& c : cases()) {
-    if (!std::filesystem::exists(path(c))) continue;
-    benchmark::RegisterBenchmark(("quasi_static_step/" + c.name).c_str(), BM_QuasiStaticStep, c)
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.5)
-        ->UseRealTime();
-    benchmark::RegisterBenchmark(("dynamic_step/" + c.name).c_str(), BM_DynamicStep, c, DynamicScheme::SemiImplicit)
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.5)
-        ->UseRealTime();
-    benchmark::RegisterBenchmark(("backward_euler_step/" + c.name).c_str(), BM_DynamicStep, c,
-                                 DynamicScheme::BackwardEuler)
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.5)
-        ->UseRealTime();
-  }
   std::printf("Dynamic steps (%d from rest per iteration) on one thread, thread CPU time. time_vs_quasi_static: the "
               "dynamic step's time over the quasi-static steps-mode step of the same scene, same run. x_SOFA: "
               "Tendril steps/s over SOFA v25.06 + SoftRobots on the matching scene (Finger.py 1,022 steps/s, Diamond "

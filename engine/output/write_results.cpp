@@ -120,8 +120,8 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                                   "all vanish): force_residual = ||F_ext - F(x) + H^T lambda|| over the free DOFs; "
                                   "f_ext = ||F_ext|| and f_int = ||F(x)|| over all DOFs (support reactions count); "
                                   "h_lambda = ||H^T lambda|| over the free DOFs, all multipliers; reference = in the static task, the "
-                                  "largest ||F(x)|| over all DOFs seen right after a prescribed motion was applied "
-                                  "(0 otherwise)"},
+                                  "largest ||F(x)|| over all DOFs seen right after a prescribed motion was applied; "
+                                  "in a dynamic step also ||M a||, the step's inertial force (0 otherwise)"},
                    {"force_residual", r.norms.residual},
                    {"f_ext", r.norms.f_ext},
                    {"f_int", r.norms.f_int},

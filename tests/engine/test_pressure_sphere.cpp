@@ -327,26 +327,25 @@ TEST(PressureSphere, NeoHookeLimitPointByInertiaMatchesVolumeControl) {
   EXPECT_LT(p_limit, 1.3 * p_ode);
 
   // pressure control at 1.25 times the limit pressure
-  Sphere pre = sphere_scene(h, nh);
-  pre.scene.actuators[0].value = 1.25 * p_limit;
-  auto mp = build_model(pre.scene, pre.mesh);
-  State sp = mp->make_state();
-  const ConstrainedResult rp = solve_constrained(*mp, sp);
-  EXPECT_TRUE(rp.diverged);
-  ASSERT_TRUE(rp.limit.checked) << rp.status;
+  auto pressurized = [&](double p, int max_iterations) {
+    Sphere pre = sphere_scene(h, nh);
+    pre.scene.actuators[0].value = p;
+    pre.scene.solver.max_iterations = max_iterations;
+    auto mp = build_model(pre.scene, pre.mesh);
+    State sp = mp->make_state();
+    const ConstrainedResult r = solve_constrained(*mp, sp);
+    EXPECT_TRUE(r.diverged) << r.status;
+    EXPECT_TRUE(r.limit.checked) << r.status;
+    return r;
+  };
+  const ConstrainedResult rp = pressurized(1.25 * p_limit, 50);
   EXPECT_TRUE(rp.limit.limit_point) << rp.status;
   EXPECT_NE(rp.status.find("limit point at load fraction"), std::string::npos) << rp.status;
   EXPECT_NEAR(rp.limit.load_fraction * 1.25 * p_limit, p_limit, 0.01 * p_limit) << rp.status;
   std::printf("pressure control: %s (%d iterations)\n", rp.status.c_str(), rp.iterations);
 
   // a run that stops for want of iterations, well below the limit: not a limit point
-  pre.scene.actuators[0].value = 0.5 * p_limit;
-  pre.scene.solver.max_iterations = 1;
-  auto ms = build_model(pre.scene, pre.mesh);
-  State ss = ms->make_state();
-  const ConstrainedResult rs = solve_constrained(*ms, ss);
-  EXPECT_TRUE(rs.diverged);
-  ASSERT_TRUE(rs.limit.checked) << rs.status;
+  const ConstrainedResult rs = pressurized(0.5 * p_limit, 1);
   EXPECT_FALSE(rs.limit.limit_point) << rs.status;
   EXPECT_NE(rs.status.find("not a limit point"), std::string::npos) << rs.status;
 }
