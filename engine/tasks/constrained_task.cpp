@@ -356,6 +356,22 @@ void check_goal_held(const Iterate& it, int goal) {
 }
 
 
+// The derivative of the load a cut-back goal applies in its fraction, at the current x: the ramped
+// forces and pressures along their rows, and gravity and payloads where they ramp too (n_free).
+std::vector<double> load_direction(const Model& m, const State& st, const GoalRamp& ramp) {
+  const ConstraintSet& c = m.constraints;
+  std::vector<double> f(m.n_free, 0.0);
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    const double d = ramp.imposed_to[i] - ramp.imposed_from[i];
+    if (c.actuators[i].def.value_type != ValueType::Force || d == 0) continue;
+    const double* col = st.ht.data() + std::size_t(c.actuator_row(i)) * m.n_free;
+    for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * col[k];
+  }
+  if (ramp.load_from < 1)
+    for (int32_t k = 0; k < m.n_free; ++k) f[k] += (1 - ramp.load_from) * m.f_ext[m.free_dofs[k]];
+  return f;
+}
+
 // The pseudo-transient fallback of a forward goal whose load increments failed (issue 9, item 2):
 // from the last good state, semi-implicit steps of SOFA's usual scheme (dt 0.01 s, Rayleigh 0.1 /
 // 0.1, the scene's mass) on the goal's targets until a step moves no node more than 1e-6, then
@@ -494,46 +510,42 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           inc /= 2;
           if (inc < kSmallestIncrement) break;
         }
-        if (reached < 1 && sol.pseudo_transient && m.total_mass > 0 && m.scene.task == TaskKind::Forward) {
+        if (reached < 1) {
+          // under load control (forces, pressures, gravity: no unknown multiplier, no prescribed
+          // motion), say whether the load peaked at the last good state; under displacement
+          // control a singular tangent is no limit point (the imposed value can go on)
+          ramp.apply(m, st, reached);
+          a.it = evaluate(m, st, true);
+          bool unknown = false;
+          for (int i = 0; i < c.n_actuators(); ++i) unknown |= step::actuator_is_unknown(m, i);
+          if (!unknown && !has_prescribed_motion(m)) {
+            r.limit = limit_check(m, st, reached, load_direction(m, st, ramp));
+            a.it = evaluate(m, st, true);  // the tangent values back (the check overwrote them)
+          }
+        }
+        // past a limit point there is no equilibrium to settle on: no fallback there
+        if (reached < 1 && !r.limit.limit_point && sol.pseudo_transient && m.total_mass > 0 &&
+            m.scene.task == TaskKind::Forward) {
           // the pseudo-transient fallback: from the last good state, settle dynamically on the
           // goal's targets the way SOFA does, then polish with Newton
-          std::string why = a.failure;
+          const std::string why = a.failure;
           if (pseudo_transient(m, st, g, r, ramp, before, after, a, iters)) {
             reached = 1;
             loads_applied = true;
+            r.limit = {};
           } else {
             good.restore(st);
             a.failure = why + "; the pseudo-transient fallback did not settle either (" + a.failure + ")";
+            ramp.apply(m, st, reached);
+            a.it = evaluate(m, st, true);
           }
         }
         if (reached < 1) {
           // out of reach: the last good state, at the targets it holds, is the answer
-          ramp.apply(m, st, reached);
-          a.it = evaluate(m, st, true);
           r.diverged = true;
           r.diverged_goal = g;
           r.load_fraction = reached;
           r.divergence = a.failure;
-          // under load control (forces, pressures, gravity: no unknown multiplier, no prescribed
-          // motion), say whether the load peaked here; under displacement control a singular
-          // tangent is no limit point (the imposed value can go on)
-          bool unknown = false;
-          for (int i = 0; i < c.n_actuators(); ++i) unknown |= step::actuator_is_unknown(m, i);
-          if (!unknown && !has_prescribed_motion(m)) {
-            // the derivative of the applied load in the fraction: the ramped forces and pressures
-            // along their rows at x, and gravity and payloads where they ramp too
-            std::vector<double> f(m.n_free, 0.0);
-            for (int i = 0; i < c.n_actuators(); ++i) {
-              const double d = ramp.imposed_to[i] - ramp.imposed_from[i];
-              if (c.actuators[i].def.value_type != ValueType::Force || d == 0) continue;
-              const double* col = st.ht.data() + std::size_t(c.actuator_row(i)) * m.n_free;
-              for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * col[k];
-            }
-            if (ramp.load_from < 1)
-              for (int32_t k = 0; k < m.n_free; ++k) f[k] += (1 - ramp.load_from) * m.f_ext[m.free_dofs[k]];
-            r.limit = limit_check(m, st, reached, f);
-            a.it = evaluate(m, st, true);  // the tangent values back (the check overwrote them)
-          }
         }
       }
       if (a.ok) loads_applied = true;
