@@ -213,20 +213,20 @@ double radial_volume_growth(const kernels::HyperLaw& law, double p, double ra, d
 }
 
 // The pressure that holds the inner radius at r0 (P_r(B) falls as p grows at a fixed r0), and its
-// largest value over r0: the limit pressure of the radial solution (golden-section search; RK4 in
-// 1000 steps, bisections to 1e-12).
+// largest value over r0: the limit pressure of the radial solution (golden-section search to 1e-3
+// in r0, where p is flat; RK4 in 400 steps, bisections to 5e-9).
 double radial_pressure(const kernels::HyperLaw& law, double r0, double ra, double rb) {
   double lo = 0, hi = 5;
-  for (int it = 0; it < 42; ++it) {
+  for (int it = 0; it < 30; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (outer_traction(law, mid, r0, ra, rb, 1000) > 0 ? lo : hi) = mid;
+    (outer_traction(law, mid, r0, ra, rb, 400) > 0 ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }
 double radial_limit_pressure(const kernels::HyperLaw& law, double ra, double rb) {
   const double g = 0.5 * (std::sqrt(5.0) - 1);
   double a = 1.01 * ra, b = 3 * ra;
-  for (int it = 0; it < 24; ++it) {
+  for (int it = 0; it < 16; ++it) {
     const double x1 = b - g * (b - a), x2 = a + g * (b - a);
     if (radial_pressure(law, x1, ra, rb) > radial_pressure(law, x2, ra, rb))
       b = x2;
@@ -294,41 +294,53 @@ TEST(PressureSphere, VolumeComplianceConvergesToLame) {
   EXPECT_NEAR(extrapolated / lame, 1.0, 0.01);
 }
 
-// A Neo-Hooke sphere (mu 1, K 10) pressurized past its limit: the pressure-controlled run stops
-// where the pressure peaks and says so from the tangent (LDL^T inertia and the load path's current
-// stiffness). Reference: the same mesh inflated under volume control (cavity volumeGrowth imposed,
-// the pressure its multiplier), which passes the peak; its largest pressure is the discrete limit
-// pressure. The radial ODE's limit pressure lies below it (linear tetrahedra are stiff; measured
-// below). A run that stops for another reason (Newton capped at one iteration) is no limit point.
-TEST(PressureSphere, NeoHookeLimitPointByInertiaMatchesVolumeControl) {
+// The limit pressure of the Neo-Hooke sphere (mu 1, K 10, b/a 2) meshed at h = 0.3, found by the
+// next test under volume control; the test after it pressurizes the same mesh past it.
+constexpr double kSphereLimitPressure = 0.912809;
+kernels::HyperLaw sphere_neo_hooke() {
   kernels::HyperLaw nh;
   nh.c10 = 0.5;
   nh.inv_d[0] = 10.0 / 2;
-  const double h = 0.3;
-  // volume control: growths 1 to 20, where the pressure flattens (measured: 0.9118, 0.9126, 0.9128
+  return nh;
+}
+
+// Volume control (the cavity's volumeGrowth imposed, the pressure its multiplier) passes through
+// the pressure's peak: the discrete limit pressure. The radial ODE's limit pressure lies below it
+// (linear tetrahedra are stiff; measured 0.766).
+TEST(PressureSphere, NeoHookeLimitPressureByVolumeControl) {
+  const kernels::HyperLaw nh = sphere_neo_hooke();
+  // growths 5, 10, 15, 18, 19, 20, where the pressure flattens (measured: 0.9118, 0.9126, 0.9128
   // at 18, 19, 20; the incompressible sphere peaks at 21.4); beyond it the volume-controlled path
   // does not converge yet (the tangent turns indefinite: docs/nonlinear.md)
-  Sphere vol = sphere_scene(h, nh);
+  Sphere vol = sphere_scene(0.3, nh);
   vol.scene.actuators[0].value_type = ValueType::Displacement;
-  for (int k = 1; k <= 20; ++k) vol.scene.actuators[0].trajectory.push_back(1.0 * k);
+  vol.scene.actuators[0].trajectory = {5, 10, 15, 18, 19, 20};
   auto mv = build_model(vol.scene, vol.mesh);
   State sv = mv->make_state();
   const ConstrainedResult rv = solve_constrained(*mv, sv);
   ASSERT_TRUE(rv.converged) << rv.status;
-  ASSERT_EQ(rv.samples.size(), 20u);
+  ASSERT_EQ(rv.samples.size(), 6u);
   // the vertex of the parabola through the last three samples: the pressure's peak
-  const double p0 = rv.samples[17].lambda[0], p1 = rv.samples[18].lambda[0], p2 = rv.samples[19].lambda[0];
+  const double p0 = rv.samples[3].lambda[0], p1 = rv.samples[4].lambda[0], p2 = rv.samples[5].lambda[0];
   ASSERT_LT(p2 - p1, 0.5 * (p1 - p0));  // flattening
   const double p_limit = p1 + 0.125 * (p2 - p0) * (p2 - p0) / (2 * p1 - p0 - p2);
   EXPECT_LT(p_limit - p2, 1e-3 * p2);
+  EXPECT_NEAR(p_limit, kSphereLimitPressure, 1e-5);
   const double p_ode = radial_limit_pressure(nh, 1, 2);
   std::printf("limit pressure: volume control %.6g, radial ODE %.6g\n", p_limit, p_ode);
   EXPECT_GT(p_limit, p_ode);
   EXPECT_LT(p_limit, 1.3 * p_ode);
+}
 
-  // pressure control at 1.25 times the limit pressure
+// The same sphere pressurized to 1.25 times that limit pressure: the pressure-controlled run stops
+// where the pressure peaks and says so from the tangent (LDL^T inertia and the load path's current
+// stiffness), within 1% of the volume-controlled peak. A run that stops for another reason (Newton
+// capped at one iteration) is no limit point.
+TEST(PressureSphere, NeoHookeLimitPointByInertia) {
+  const kernels::HyperLaw nh = sphere_neo_hooke();
+  const double p_limit = kSphereLimitPressure;
   auto pressurized = [&](double p, int max_iterations) {
-    Sphere pre = sphere_scene(h, nh);
+    Sphere pre = sphere_scene(0.3, nh);
     pre.scene.actuators[0].value = p;
     pre.scene.solver.max_iterations = max_iterations;
     auto mp = build_model(pre.scene, pre.mesh);
@@ -338,7 +350,7 @@ TEST(PressureSphere, NeoHookeLimitPointByInertiaMatchesVolumeControl) {
     EXPECT_TRUE(r.limit.checked) << r.status;
     return r;
   };
-  const ConstrainedResult rp = pressurized(1.25 * p_limit, 50);
+  const ConstrainedResult rp = pressurized(1.25 * p_limit, 12);  // failed increments near the peak stop early
   EXPECT_TRUE(rp.limit.limit_point) << rp.status;
   EXPECT_NE(rp.status.find("limit point at load fraction"), std::string::npos) << rp.status;
   EXPECT_NEAR(rp.limit.load_fraction * 1.25 * p_limit, p_limit, 0.01 * p_limit) << rp.status;
