@@ -367,8 +367,18 @@ std::vector<double> load_direction(const Model& m, const State& st, const GoalRa
     const double* col = st.ht.data() + std::size_t(c.actuator_row(i)) * m.n_free;
     for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * col[k];
   }
-  if (ramp.load_from < 1)
-    for (int32_t k = 0; k < m.n_free; ++k) f[k] += (1 - ramp.load_from) * m.f_ext[m.free_dofs[k]];
+  if (ramp.load_from < 1) {
+    const double d = 1 - ramp.load_from;
+    for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * m.f_ext[m.free_dofs[k]];
+    // effector payloads scale with the loads (add_known_constraint_forces)
+    for (std::size_t e = 0; e < c.effectors.size(); ++e)
+      for (int a = 0; a < 3; ++a) {
+        const double p = d * c.effectors[e].def.payload[a];
+        if (p == 0) continue;
+        const double* col = st.ht.data() + std::size_t(3 * e + a) * m.n_free;
+        for (int32_t k = 0; k < m.n_free; ++k) f[k] += p * col[k];
+      }
+  }
   return f;
 }
 
