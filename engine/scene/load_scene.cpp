@@ -1013,10 +1013,6 @@ SceneDef load_scene(const std::string& path) {
       top["material"].fail("a dynamic task needs mass: give material.massDensity or material.totalMass");
     if (top.has("mode")) top["mode"].fail("a dynamic task has its own stepping (dynamic.steps): leave mode out");
     if (s.sweep.present) top["sweep"].fail("a dynamic task cannot be swept");
-    // the free motion keeps the last multipliers, so that a settled run is an exact equilibrium:
-    // with lambda_a = 0 the free motion of every step moves as far as the actuation deflects the
-    // body, and the constraint's linearization error over that move stays in the settled state
-    if (!top.has("freeMotionActuation")) s.free_motion_keeps_actuation = true;
   } else if (top.has("dynamic")) {
     top["dynamic"].fail("only a dynamic task (task: dynamic) takes a dynamic block");
   }
