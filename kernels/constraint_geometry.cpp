@@ -7,31 +7,38 @@
 
 namespace tendril::kernels {
 
-double polyline_length(const double* p, int k, double* grad) {
+double polyline_length(const double* p, int k, double* grad, const double* eps) {
   std::fill(grad, grad + 3 * k, 0.0);
   double length = 0;
   for (int j = 0; j + 1 < k; ++j) {
     const double d[3] = {p[3 * j + 3] - p[3 * j], p[3 * j + 4] - p[3 * j + 1], p[3 * j + 5] - p[3 * j + 2]};
-    const double l = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    length += l;
-    if (l == 0) continue;
+    double g_over = 0;
+    length += smoothed_segment_length(d, eps ? eps[j] : 0.0, g_over);
+    if (g_over == 0) continue;
     for (int a = 0; a < 3; ++a) {
-      grad[3 * j + a] -= d[a] / l;
-      grad[3 * j + 3 + a] += d[a] / l;
+      grad[3 * j + a] -= d[a] * g_over;
+      grad[3 * j + 3 + a] += d[a] * g_over;
     }
   }
   return length;
 }
 
 void segment_length_hessian(const double* pa, const double* pb, const double* wa, const double* wb, double scale,
-                            double* out) {
+                            double* out, double eps) {
   std::fill(out, out + 24 * 24, 0.0);
   const double r[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
-  const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-  if (l == 0) return;
+  const double l2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  const double l = std::sqrt(l2);
   double s[3][3];
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) s[a][b] = scale * ((a == b) - r[a] * r[b] / (l * l)) / l;
+  if (eps > 0 && l < eps) {
+    const double diag = (3 - l2 / (eps * eps)) / (2 * eps), off = 1 / (eps * eps * eps);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) s[a][b] = scale * ((a == b) * diag - r[a] * r[b] * off);
+  } else {
+    if (l == 0) return;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) s[a][b] = scale * ((a == b) - r[a] * r[b] / (l * l)) / l;
+  }
   double c[8];
   for (int k = 0; k < 4; ++k) c[k] = -wa[k], c[4 + k] = wb[k];
   for (int i = 0; i < 8; ++i) {

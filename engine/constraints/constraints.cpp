@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <unordered_map>
@@ -44,6 +45,24 @@ int gather_path(const Model& m, const ActuatorModel* cable, const std::vector<Ma
 }
 
 constexpr int kMaxPathPoints = 256;
+
+}  // namespace
+
+std::vector<double> segment_smoothing(const double* p, int k) {
+  std::vector<double> eps(std::max(k - 1, 0));
+  double total = 0;
+  for (int j = 0; j + 1 < k; ++j) {
+    double r2 = 0;
+    for (int a = 0; a < 3; ++a) r2 += std::pow(p[3 * j + 3 + a] - p[3 * j + a], 2);
+    eps[j] = std::sqrt(r2);
+    total += eps[j];
+  }
+  const double mean = k > 1 ? total / (k - 1) : 0;
+  for (double& e : eps) e = kSegmentSmoothing * (e > 0 ? e : mean);
+  return eps;
+}
+
+namespace {
 
 // A cavity's surface before mapping: STL vertices (in the mesh file's frame), or mesh nodes.
 struct CavitySurface {
@@ -145,7 +164,8 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
       a.points = map_points(m, d.points, tol, d.where, s.point_mapping);
       double buf[3 * kMaxPathPoints], grad[3 * kMaxPathPoints];
       const int k = gather_path(m, &a, a.points, zero.data(), buf);
-      a.rest_measure = kernels::polyline_length(buf, k, grad);
+      a.segment_eps = segment_smoothing(buf, k);
+      a.rest_measure = kernels::polyline_length(buf, k, grad, a.segment_eps.data());
       if (!(a.rest_measure > 0)) throw InputError(d.where + ": the cable has zero length");
     } else {
       const bool by_region = !d.surface_region.empty();
@@ -188,7 +208,8 @@ ConstraintSet build_constraints(const Model& m, const SceneDef& s, const MeshSur
     sm.points = map_points(m, d.points, tol, d.where, s.point_mapping);
     double buf[3 * kMaxPathPoints], grad[3 * kMaxPathPoints];
     const int k = gather_path(m, nullptr, sm.points, zero.data(), buf);
-    sm.rest_length = kernels::polyline_length(buf, k, grad);
+    sm.segment_eps = segment_smoothing(buf, k);
+    sm.rest_length = kernels::polyline_length(buf, k, grad, sm.segment_eps.data());
     c.sensors.push_back(std::move(sm));
   }
   return c;
@@ -215,7 +236,7 @@ void evaluate_constraints(const Model& m, const double* u, double* delta, double
     const int row = c.actuator_row(i);
     if (a.def.type == ActuatorType::Cable) {
       const int k = gather_path(m, &a, a.points, u, buf);
-      const double l = kernels::polyline_length(buf, k, grad);
+      const double l = kernels::polyline_length(buf, k, grad, a.segment_eps.data());
       measure[row] = l;
       delta[row] = a.rest_measure - l;
       const int first = a.def.has_pull_point ? 1 : 0;  // the pull point is fixed in space
@@ -243,11 +264,36 @@ void evaluate_constraints(const Model& m, const double* u, double* delta, double
   for (std::size_t i = 0; i < c.sensors.size(); ++i) {
     const SensorModel& s = c.sensors[i];
     const int k = gather_path(m, nullptr, s.points, u, buf);
-    const double l = kernels::polyline_length(buf, k, grad);
+    const double l = kernels::polyline_length(buf, k, grad, s.segment_eps.data());
     const int row = c.sensor_row(int(i));
     measure[row] = delta[row] = l;
     for (std::size_t j = 0; j < s.points.size(); ++j) scatter_gradient(m, s.points[j], grad + 3 * j, ht + nf * row);
   }
+}
+
+std::vector<ClosedSegment> closed_segments(const Model& m, const double* u) {
+  const ConstraintSet& c = m.constraints;
+  std::vector<ClosedSegment> out;
+  double buf[3 * kMaxPathPoints], rest[3 * kMaxPathPoints];
+  const std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
+  auto length = [](const double* p, int j) {
+    double r2 = 0;
+    for (int a = 0; a < 3; ++a) r2 += std::pow(p[3 * j + 3 + a] - p[3 * j + a], 2);
+    return std::sqrt(r2);
+  };
+  auto scan = [&](bool sensor, int index, const ActuatorModel* cable, const std::vector<MappedPoint>& pts,
+                  const std::vector<double>& eps) {
+    const int k = gather_path(m, cable, pts, u, buf);
+    gather_path(m, cable, pts, zero.data(), rest);
+    for (int j = 0; j + 1 < k; ++j) {
+      const double r = length(buf, j);
+      if (r < eps[j]) out.push_back({sensor, index, j, length(rest, j), r});
+    }
+  };
+  for (int i = 0; i < c.n_actuators(); ++i)
+    if (c.actuators[i].def.type == ActuatorType::Cable) scan(false, i, &c.actuators[i], c.actuators[i].points, c.actuators[i].segment_eps);
+  for (std::size_t i = 0; i < c.sensors.size(); ++i) scan(true, int(i), nullptr, c.sensors[i].points, c.sensors[i].segment_eps);
+  return out;
 }
 
 void add_cable_curvature(const Model& m, const double* u, const double* lambda, double* values) {
@@ -264,7 +310,7 @@ void add_cable_curvature(const Model& m, const double* u, const double* lambda, 
     for (int j = 0; j + 1 < k; ++j) {
       const double* wa = j - first >= 0 ? a.points[j - first].w.data() : no_weights;
       const double* wb = a.points[j + 1 - first].w.data();
-      kernels::segment_length_hessian(buf + 3 * j, buf + 3 * j + 3, wa, wb, lambda[i], block);
+      kernels::segment_length_hessian(buf + 3 * j, buf + 3 * j + 3, wa, wb, lambda[i], block, a.segment_eps[j]);
       const int32_t* slots = &m.cable_slots[std::size_t(24 * 24) * (m.cable_segment_begin[i] + j)];
       for (int e = 0; e < 24 * 24; ++e)
         if (slots[e] >= 0) values[slots[e]] += block[e];

@@ -34,13 +34,39 @@ struct ActuatorModel {
   /// runs a -> b and d that of the one that runs b -> a (the volume Hessian's edge blocks)
   std::vector<int32_t> edges;
   double rest_measure = 0;  ///< L0 or V0
+  /// cable: per segment of the path (pull point first), the length below which it is smoothed
+  /// (kSegmentSmoothing of its rest length; kernels::smoothed_segment_length)
+  std::vector<double> segment_eps;
 };
 
 struct SensorModel {
   SensorDef def;
   std::vector<MappedPoint> points;
   double rest_length = 0;
+  std::vector<double> segment_eps;  ///< as ActuatorModel::segment_eps
 };
+
+/// A cable or sensor segment shorter than this fraction of its rest length is smoothed
+/// (kernels::smoothed_segment_length): there the two points have (nearly) met, the body between
+/// them has closed, and the exact length's kink at zero would stop Newton. Reported in the
+/// results (closed_segments) wherever it happens.
+constexpr double kSegmentSmoothing = 0.01;
+
+/// A cable or sensor segment in its smoothed zone (shorter than its smoothing length): its two
+/// points have met.
+struct ClosedSegment {
+  bool sensor = false;  ///< false: actuators[index] (a cable), true: sensors[index]
+  int index = 0;
+  int segment = 0;      ///< along the path, the pull point first when there is one
+  double rest_length = 0, length = 0;
+};
+
+/// The closed segments at displacement u, in constraint order.
+std::vector<ClosedSegment> closed_segments(const Model& m, const double* u);
+
+/// The smoothing lengths of a path's k points at rest (k - 1 segments): kSegmentSmoothing of each
+/// segment's rest length, or of the mean segment for a segment of zero rest length.
+std::vector<double> segment_smoothing(const double* rest_points, int k);
 
 struct ConstraintSet {
   std::vector<EffectorModel> effectors;

@@ -99,6 +99,24 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                                     : "the goal could not be followed even in increments of 1/1024 of it: the "
                                       "results are the last good state, at load_fraction of the way from the "
                                       "previous goal (or the start) to this one"}};
+  {
+    json closed = json::array();
+    for (const ClosedSegment& cs : r.closed) {
+      const bool pull = !cs.sensor && c.actuators[cs.index].def.has_pull_point;
+      const int first = cs.segment - (pull ? 1 : 0);
+      closed.push_back({{cs.sensor ? "sensor" : "cable",
+                         cs.sensor ? c.sensors[cs.index].def.name : c.actuators[cs.index].def.name},
+                        {"points", {first < 0 ? json("pull point") : json(first), first + 1}},
+                        {"length", cs.length},
+                        {"rest_length", cs.rest_length}});
+    }
+    j["closed_segments"] = {
+        {"segments", closed},
+        {"note", "cable and sensor segments whose two points have met (shorter than 1% of their rest length): "
+                 "the body between them has closed. The model has no contact, and below 1% of its rest length "
+                 "a segment's length is smoothed (its kink at zero would stop Newton), so the answer there "
+                 "depends on that smoothing; points are 0-based indices into the scene's points list"}};
+  }
   j["load_increments"] = r.load_increments;
   j["pseudo_transient"] = {{"goals", r.pseudo_transient_goals}, {"steps", r.pseudo_transient_steps}};
   if (m.scene.solver.refactor_pcg_tolerance > 0) j["pcg_refinement_failures"] = r.pcg_refinement_failures;

@@ -169,6 +169,26 @@ void account_goal(const Model& m, const ConstraintSample& s, ConstrainedResult& 
 
 const char* length_unit(const Model& m) { return m.scene.units == "mm-kg-s" ? "mm" : "m"; }
 
+// "" without closed segments, else "; cable L0: points[13] and points[14] have met (...)".
+std::string describe_closed_segments(const Model& m, const std::vector<ClosedSegment>& closed) {
+  const char* unit = length_unit(m);
+  std::string out;
+  const ConstraintSet& c = m.constraints;
+  for (const ClosedSegment& s : closed) {
+    const bool pull = !s.sensor && c.actuators[s.index].def.has_pull_point;
+    const int first = s.segment - (pull ? 1 : 0);
+    const std::string a = first < 0 ? std::string("the pull point") : "points[" + std::to_string(first) + "]";
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "; %s %s: %s and points[%d] have met (%.3g %s apart, %.3g %s at rest): the body between them has "
+                  "closed; the model has no contact, and below %g%% of its rest length a segment's length is smoothed",
+                  s.sensor ? "sensor" : "cable", (s.sensor ? c.sensors[s.index].def.name : c.actuators[s.index].def.name).c_str(),
+                  a.c_str(), first + 1, s.length, unit, s.rest_length, unit, 100 * kSegmentSmoothing);
+    out += buf;
+  }
+  return out;
+}
+
 // The status line after "converged" / "steps completed" / "diverged": goals, limits, QP.
 std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
   std::string out;
@@ -188,6 +208,7 @@ std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
                     unit, goal_tolerance(m), unit);
     out += buf;
   }
+  out += describe_closed_segments(m, r.closed);
   if (!r.samples.empty()) {
     const ConstraintSample& s = r.samples.back();
     std::string limits;
@@ -260,6 +281,24 @@ constexpr double kSmallestIncrement = 1.0 / 1024;
 // Trunk under gravity on the consistent one 18 -> hundreds; a good step often raises both merits
 // before they fall). A failed solve (SolveError: a non-finite state, a singular tangent) or no
 // convergence within solver.maxIterations is returned as !ok.
+// An attempt whose residual wanders far from any solution is given up early, so that the cut-back
+// (or the fallback) starts after a few iterations rather than after solver.maxIterations: stalled
+// when, over the last kStallWindow iterations, the relative residual stayed above kStallResidual
+// and never fell below half the best Newton iterate before them (the start is not one). Slow linear convergence near a solution (small
+// residuals) is never cut off. The Trunk forward under gravity spent 200 iterations in its first,
+// full-load attempt before its two increments converged in 27 and 28.
+constexpr int kStallWindow = 30;
+constexpr double kStallResidual = 1e-2;
+bool stalled(std::vector<double>& history, double relative) {
+  history.push_back(relative);
+  const std::size_t n = history.size();
+  // the start (entry 0) is no Newton iterate: after a small increment it is small by construction
+  if (n <= std::size_t(kStallWindow) + 1) return false;
+  const double recent = *std::min_element(history.end() - kStallWindow, history.end());
+  const double older = *std::min_element(history.begin() + 1, history.end() - kStallWindow);
+  return recent > kStallResidual && recent > 0.5 * older;
+}
+
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
@@ -286,6 +325,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i);
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
+  std::vector<double> history;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
@@ -296,6 +336,15 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       }
       previous = a.it.relative;
       r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
+      if (stalled(history, a.it.relative)) {
+        char why[200];
+        std::snprintf(why, sizeof why,
+                      "the iterations stalled far from a solution (relative residual above %.3g for the last %d "
+                      "iterations, not half the best before them)", kStallResidual, kStallWindow);
+        a.failure = why;
+        st.factor_contraction = INFINITY;
+        return a;
+      }
       const double lambda_scale = std::max(norm(st.lambda), 1e-300);
       if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
           a.d_effector <= m.scene.effector_tolerance * m.length_scale &&
@@ -579,6 +628,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+  r.closed = closed_segments(m, st.u.data());
   if (r.diverged) {
     r.status = "diverged" + describe_outcome(m, r);
     if (r.limit.checked) r.status += "; " + r.limit.description;

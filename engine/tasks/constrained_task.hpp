@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/constraints/constraints.hpp"
 #include "engine/step/constraint_stages.hpp"
 #include "engine/step/stages.hpp"
 #include "engine/tasks/static_task.hpp"
@@ -71,6 +72,8 @@ struct ConstrainedResult : StaticResult {
   };
   std::vector<IterationRecord> iteration_history;  ///< converged mode: one record per iteration
   std::vector<double> w;    ///< k x k compliance at the last step (column-major)
+  /// cable and sensor segments whose points have met at the final state (closed_segments)
+  std::vector<ClosedSegment> closed;
   // A goal whose iterations fail (a SolveError, or no convergence in solver.maxIterations) is
   // followed in load increments cut back down to 1/1024 of the goal; when even that fails the
   // run stops at the last good state: diverged, status "diverged", completed (an answer exists),

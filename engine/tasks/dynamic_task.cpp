@@ -241,6 +241,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   r.converged = !r.diverged && r.residual <= sol.tolerance;
   r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
   r.w = st.w;
+  r.closed = closed_segments(m, st.u.data());
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
   char buf[256];

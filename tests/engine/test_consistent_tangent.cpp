@@ -8,6 +8,7 @@
 
 #include "engine/scene/scene_def.hpp"
 #include "engine/step/stages.hpp"
+#include "engine/tasks/dynamic_task.hpp"
 #include "engine/tasks/static_task.hpp"
 #include "engine_fixtures.hpp"
 #include "support/test_support.hpp"
@@ -135,6 +136,70 @@ TEST(ConsistentTangent, TrunkUnderGravityConverges) {
       EXPECT_GT(run.result.samples.back().lambda[0], 0.0);
     }
   }
+}
+
+// The Trunk forward under gravity with L0 pulled 20 mm (polar, consistent tangent): the case that
+// stopped at 19.7 mm (8,379 iterations; as task: dynamic it fell into a period-2 cycle, the cable
+// force alternating 931.9 / 940.5 mN). Found: at about 19.63 mm the neck between L0's points[13]
+// and points[14] (6 mm apart at rest) closes on the trunk's concave side, the two points meet, and
+// the cable length's kink at zero (|p_14 - p_13|) flips the tension's pull on them, so no Newton
+// step and no semi-implicit step could settle there. With the segment length smoothed below 1% of
+// its rest length the forward task converges (measured: 105 iterations, 2 load increments, no
+// fallback, 0.2 s), reports the closed segment, and the dynamic task settles on the same answer: a
+// second method (measured after 1,000 steps: lambda within 1.1e-9 relative).
+SceneDef trunk_l0_20mm() {
+  SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
+  s.task = TaskKind::Forward;
+  s.effectors.clear();
+  s.method = kernels::RotationMethod::Polar;
+  s.solver.consistent_tangent = true;
+  for (ActuatorDef& a : s.actuators) {
+    a.value_type = ValueType::Force;
+    a.value = 0;
+    a.max_delta_variation = INFINITY;  // a steps-mode limit: as in the scene
+  }
+  s.actuators[0].value_type = ValueType::Displacement;
+  s.actuators[0].value = 20;
+  return s;
+}
+
+TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses) {
+  const SceneDef s = trunk_l0_20mm();
+  auto fm = build_model(s);
+  State fs = fm->make_state();
+  const ConstrainedResult fr = solve_constrained(*fm, fs);
+  ASSERT_TRUE(fr.converged) << fr.status << " " << fr.divergence;
+  EXPECT_EQ(fr.pseudo_transient_goals, 0);
+  EXPECT_LE(fr.iterations, 120);  // measured: 105
+  EXPECT_NEAR(fr.samples.back().delta[0], 20, 1e-8);
+  const double lambda = fr.samples.back().lambda[0];
+  EXPECT_NEAR(lambda, 931.857, 0.01);  // measured: 931.85721
+  // the closed neck is reported, and only it
+  ASSERT_EQ(fr.closed.size(), 1u) << fr.status;
+  const ClosedSegment& c = fr.closed[0];
+  EXPECT_FALSE(c.sensor);
+  EXPECT_EQ(c.index, 0);
+  EXPECT_EQ(c.segment, 13);  // no pull point: segment 13 runs from points[13] to points[14]
+  EXPECT_NEAR(c.rest_length, 6.0, 1e-9);
+  EXPECT_LT(c.length, 0.06);  // measured: 0.051 mm
+  EXPECT_NE(fr.status.find("points[13] and points[14] have met"), std::string::npos) << fr.status;
+
+  // a second method: SOFA's semi-implicit dynamics from rest (dt 0.01 s, Rayleigh 0.1 / 0.1) settles
+  // on the same equilibrium
+  SceneDef d = s;
+  d.task = TaskKind::Dynamic;
+  d.dynamic.dt = 0.01;
+  d.dynamic.steps = 1000;
+  d.dynamic.rayleigh_mass = 0.1;
+  d.dynamic.rayleigh_stiffness = 0.1;
+  auto m = build_model(d);
+  State st = m->make_state();
+  const DynamicResult r = solve_dynamic(*m, st);
+  ASSERT_FALSE(r.diverged) << r.status;
+  EXPECT_NEAR(r.samples.back().lambda[0], lambda, 1e-8 * lambda);
+  double dmax = 0;
+  for (std::size_t i = 0; i < st.u.size(); ++i) dmax = std::max(dmax, std::abs(st.u[i] - fs.u[i]));
+  EXPECT_LT(dmax, 1e-5) << "lambda " << r.samples.back().lambda[0] - lambda;  // mm (largest displacement 112 mm)
 }
 
 // The bundled Trunk inverse job with method polar: the elastic tangent diverges there (4,652
