@@ -1,6 +1,8 @@
 #include "engine/batch/sweep.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,8 +14,10 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 #include <Eigen/Eigenvalues>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <random>
@@ -181,6 +185,80 @@ void append_durable(const fs::path& p, const std::string& lines) {
   ::fsync(fd);
   ::close(fd);
 }
+
+// FNV-1a, 64 bits: a content hash that stays the same across builds and platforms (std::hash
+// need not), so a sweep folder can be resumed by another Tendril binary.
+uint64_t fnv1a(const std::string& text, uint64_t h = 14695981039346656037ull) {
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+std::string hex64(uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+// The files a scene reads besides itself (mesh, cavity surfaces), with their roles for messages.
+std::vector<std::pair<std::string, std::string>> input_files(const SceneDef& s) {
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!s.mesh_path.empty()) files.push_back({"mesh", s.mesh_path});
+  for (const ActuatorDef& a : s.actuators)
+    if (!a.surface_path.empty()) files.push_back({"cavity surface of actuator '" + a.name + "'", a.surface_path});
+  return files;
+}
+
+// One writer per sweep folder: an advisory lock (flock) on DIR/sweep.lock, which holds the owner's
+// pid and host. The kernel drops the lock when its process ends, kill -9 included, so a lock file
+// whose lock nobody holds is stale and is taken over. The file is removed when the sweep ends;
+// after locking, the path is checked to still name the locked file (another writer may have
+// removed it in between), else locking starts again.
+class SweepLock {
+ public:
+  explicit SweepLock(const fs::path& dir) : path_(dir / "sweep.lock") {
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd_ < 0) throw InputError(path_.string() + ": cannot create the sweep's lock file");
+      if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        std::string owner = read_text(path_);
+        while (!owner.empty() && (owner.back() == '\n' || owner.back() == ' ')) owner.pop_back();
+        ::close(fd_);
+        fd_ = -1;
+        throw InputError(dir.string() + ": another sweep is writing into this folder (" +
+                         (owner.empty() ? std::string("lock held") : owner) +
+                         "); wait for it to finish or choose another --out folder");
+      }
+      struct stat held {}, named {};
+      if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+          held.st_dev == named.st_dev)
+        break;
+      ::close(fd_);  // the file was removed (its last owner finished) after we opened it: again
+      fd_ = -1;
+    }
+    if (fd_ < 0) throw InputError(path_.string() + ": cannot take the sweep's lock");
+    const std::string previous = read_text(path_);
+    if (!previous.empty()) stale_ = previous;
+    char host[256] = "?";
+    ::gethostname(host, sizeof host - 1);
+    const std::string me = "pid " + std::to_string(::getpid()) + " on " + host + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) != ssize_t(me.size()))
+      throw InputError(path_.string() + ": cannot write the sweep's lock file");
+  }
+  ~SweepLock() {
+    if (fd_ < 0) return;
+    ::unlink(path_.c_str());  // while still locked: a waiting writer then sees a removed file
+    ::close(fd_);
+  }
+  SweepLock(const SweepLock&) = delete;
+  SweepLock& operator=(const SweepLock&) = delete;
+  /// the owner line of a stale lock file taken over ("" if there was none)
+  const std::string& stale() const { return stale_; }
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+  std::string stale_;
+};
 
 // Up to n samples for the cold-start check, fixed by the chains alone: the middle sample of
 // evenly spaced chains that have at least two samples (so the sample itself was warm-started).
@@ -715,11 +793,28 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   const SceneDef scene = load_scene(scene_path);
   if (!scene.sweep.present) throw InputError(scene_path + ": the scene has no `sweep:` section");
   const SweepKind kind = scene.sweep.kind;
+  // the fingerprint covers the scene text and the content of every file it reads: a mesh or cavity
+  // surface edited between a killed sweep and its restart must not mix old rows into new results
   const std::string definition = read_text(scene_path);
-  const std::size_t fingerprint = std::hash<std::string>{}(definition);
+  uint64_t hash = fnv1a(definition);
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& [role, path] : input_files(scene)) {
+    const std::string content = read_text(path);
+    const uint64_t h = fnv1a(content);
+    files.push_back({{"role", role}, {"path", fs::absolute(path).string()}, {"bytes", content.size()}, {"fnv1a64", hex64(h)}});
+    hash = fnv1a(role + '\0' + hex64(h), hash);
+  }
+  const std::string fingerprint = "fnv1a64:" + hex64(hash);
   const fs::path dir(out_dir), csv = dir / "results.csv", meta = dir / "sweep.json";
   if (fs::exists(dir) && !fs::is_directory(dir)) throw InputError(out_dir + ": --out names a file, not a folder");
   fs::create_directories(dir);
+  // one writer per folder (rank 0 holds it for the whole job: mpirun ends the job if it is refused)
+  std::unique_ptr<SweepLock> lock;
+  if (ranks.rank == 0) {
+    lock = std::make_unique<SweepLock>(dir);
+    if (!lock->stale().empty())
+      spdlog::warn("{}: took over a stale lock (its owner, {}, is no longer running)", out_dir, lock->stale().substr(0, lock->stale().find('\n')));
+  }
   if (fs::exists(meta)) {
     nlohmann::json old;
     try {
@@ -729,9 +824,25 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
     }
     if (!old.is_object() || !old.contains("fingerprint") || !old["fingerprint"].is_string())
       throw InputError(meta.string() + ": not a Tendril sweep.json (no fingerprint); refusing to overwrite " + out_dir);
-    if (old.value("fingerprint", std::string()) != std::to_string(fingerprint))
+    if (old.value("fingerprint", std::string()) != fingerprint) {
+      // name what changed when the old sweep recorded its files
+      std::string changed;
+      if (old.contains("input_files") && old["input_files"].is_array() &&
+          old.value("scene_fnv1a64", std::string()) == hex64(fnv1a(definition)))
+        for (const auto& f : files) {
+          bool same = false;
+          for (const auto& o : old["input_files"])
+            same |= o.is_object() && o.value("role", std::string()) == f["role"].get<std::string>() &&
+                    o.value("fnv1a64", std::string()) == f["fnv1a64"].get<std::string>();
+          if (!same) changed += (changed.empty() ? "" : ", ") + f["role"].get<std::string>() + " " + f["path"].get<std::string>();
+        }
+      if (!changed.empty())
+        throw InputError(out_dir + " holds a sweep of this scene begun with other input files: the " + changed +
+                         " changed since (its content differs), so its finished rows would mix two bodies; "
+                         "choose another --out folder or remove it");
       throw InputError(out_dir + " holds a different sweep (" + old.value("scene", std::string("?")) +
                        "); choose another --out folder or remove it");
+    }
   } else {
     for (const char* f : {"results.csv", "designs.csv"})
       if (fs::exists(dir / f))
@@ -746,7 +857,9 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
 
   nlohmann::json j;
   j["scene"] = fs::absolute(scene_path).string();
-  j["fingerprint"] = std::to_string(fingerprint);
+  j["fingerprint"] = fingerprint;
+  j["scene_fnv1a64"] = hex64(fnv1a(definition));
+  j["input_files"] = files;
   j["kind"] = kind == SweepKind::Reachability ? "reachability" : kind == SweepKind::Design ? "design" : "workspace";
   j["sampling"] = scene.sweep.sampling;
   j["seed"] = scene.sweep.seed;

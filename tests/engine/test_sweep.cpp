@@ -1,12 +1,18 @@
 // Batches and sweeps: a batch equals single runs, results do not depend on the thread count,
 // a killed sweep resumes to the same file, bad sweep definitions are clear errors.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "engine/batch/batch.hpp"
@@ -187,6 +193,146 @@ TEST(Sweep, BadDefinitionsAreClearErrors) {
   test::write_text(foreign / "results.csv", "precious\n");
   EXPECT_EQ(run_cli("sweep " + a + " --out " + foreign.string() + " -q"), 1);
   EXPECT_EQ(read(foreign / "results.csv"), "precious\n");
+}
+
+namespace {
+
+// The CLI with its stderr kept in `log`.
+int run_cli_logged(const std::string& args, const fs::path& log) {
+  const int status =
+      std::system((std::string(TENDRIL_CLI) + " " + args + " > /dev/null 2> " + log.string()).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// `tendril sweep SCENE --out DIR -q -j 1` started in the background (stdout and stderr to `log`).
+pid_t spawn_sweep(const std::string& scene, const fs::path& dir, const fs::path& log) {
+  const std::string cli = TENDRIL_CLI, out = dir.string();
+  const char* argv[] = {cli.c_str(), "sweep", scene.c_str(), "--out", out.c_str(), "-q", "-j", "1", nullptr};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, cli.c_str(), &fa, nullptr, const_cast<char* const*>(argv), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid) return -2;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+}
+
+const char* kLongerSweep =
+    "sweep:\n  sampling: grid\n  chainLength: 8\n  inputs:\n    - {actuator: cable, range: [0, 12], count: 4000}\n";
+
+}  // namespace
+
+// A sweep killed with SIGKILL at 24 random moments (seeded; between 10 and 400 ms after its start:
+// while loading, computing, appending rows or writing the final files) and restarted each time
+// loses nothing and duplicates nothing: the finished results.csv equals, byte for byte, that of an
+// uninterrupted run (the reference), every sample id once.
+TEST(Sweep, SurvivesRepeatedKillNine) {
+  const std::string scene = small_sweep_scene("sweep-kill9", kLongerSweep);
+  const fs::path whole = test::temp_dir("sweep-kill9-whole"), killed = test::temp_dir("sweep-kill9-killed");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + whole.string() + " -q"), 0);
+  std::mt19937 rng(2026);
+  std::uniform_int_distribution<int> delay_ms(10, 400);
+  int kills = 0, finished_early = 0;
+  for (int k = 0; k < 24; ++k) {
+    const pid_t pid = spawn_sweep(scene, killed, killed.parent_path() / "kill9.log");
+    ASSERT_GT(pid, 0);
+    usleep(useconds_t(1000 * delay_ms(rng)));
+    ::kill(pid, SIGKILL);
+    const int rc = wait_exit(pid);
+    if (rc == 128 + SIGKILL) ++kills;
+    else {
+      ASSERT_EQ(rc, 0) << read(killed.parent_path() / "kill9.log");
+      ++finished_early;
+    }
+  }
+  EXPECT_GE(kills, 20) << finished_early << " runs finished before their kill";
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q"), 0);
+  const std::string text = read(killed / "results.csv");
+  EXPECT_EQ(text, read(whole / "results.csv"));
+  // every id once (the equality above implies it; this names the failure if it does not hold)
+  std::map<int, int> seen;
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) ++seen[std::stoi(line.substr(0, line.find(',')))];
+  EXPECT_EQ(seen.size(), 4000u);
+  for (const auto& [id, n] : seen) EXPECT_EQ(n, 1) << "sample " << id;
+  EXPECT_FALSE(fs::exists(killed / "sweep.lock"));
+}
+
+// Two sweeps started together into one folder: exactly one runs, the other is refused at once
+// with exit 1 and a message naming the folder and the running owner (its pid); the results are
+// those of one uninterrupted run. A lock file left by a killed sweep is stale (nobody holds its
+// lock) and is taken over with a warning; a lock held by a live process refuses the sweep.
+TEST(Sweep, OneWriterPerFolder) {
+  const std::string scene = small_sweep_scene("sweep-two", kLongerSweep);
+  const fs::path whole = test::temp_dir("sweep-two-whole"), out = test::temp_dir("sweep-two-out");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + whole.string() + " -q"), 0);
+  const fs::path log_a = out.parent_path() / "two-a.log", log_b = out.parent_path() / "two-b.log";
+  const pid_t a = spawn_sweep(scene, out, log_a), b = spawn_sweep(scene, out, log_b);
+  ASSERT_GT(a, 0);
+  ASSERT_GT(b, 0);
+  const int rc_a = wait_exit(a), rc_b = wait_exit(b);
+  EXPECT_EQ(std::min(rc_a, rc_b), 0) << read(log_a) << read(log_b);
+  EXPECT_EQ(std::max(rc_a, rc_b), 1) << read(log_a) << read(log_b);
+  const std::string refused = read(rc_a == 1 ? log_a : log_b);
+  const pid_t owner = rc_a == 1 ? b : a;
+  EXPECT_NE(refused.find("another sweep is writing into this folder (pid " + std::to_string(owner)), std::string::npos)
+      << refused;
+  EXPECT_EQ(read(out / "results.csv"), read(whole / "results.csv"));
+  EXPECT_FALSE(fs::exists(out / "sweep.lock"));
+
+  // a live holder (this process) refuses the sweep; released, the stale file is taken over
+  const fs::path held = test::temp_dir("sweep-held");
+  const int fd = ::open((held / "sweep.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string me = "pid " + std::to_string(::getpid()) + " on test\n";
+  ASSERT_EQ(::write(fd, me.data(), me.size()), ssize_t(me.size()));
+  const fs::path log = held.parent_path() / "held.log";
+  EXPECT_EQ(run_cli_logged("sweep " + scene + " --out " + held.string() + " -q", log), 1);
+  EXPECT_NE(read(log).find("(pid " + std::to_string(::getpid()) + " on test)"), std::string::npos) << read(log);
+  EXPECT_FALSE(fs::exists(held / "results.csv"));
+  ::close(fd);  // the lock is released; the file stays, as after a kill -9
+  EXPECT_EQ(run_cli_logged("sweep " + scene + " --out " + held.string() + " -q", log), 0) << read(log);
+  EXPECT_NE(read(log).find("took over a stale lock"), std::string::npos) << read(log);
+  EXPECT_EQ(read(held / "results.csv"), read(whole / "results.csv"));
+  EXPECT_FALSE(fs::exists(held / "sweep.lock"));
+}
+
+// The resume fingerprint covers the content of the files the scene reads: the mesh edited between
+// a killed sweep and its restart is refused (exit 1, naming the mesh), and with the mesh restored
+// the sweep resumes to the uninterrupted run's results.
+TEST(Sweep, ResumeRefusesAnEditedMesh) {
+  const std::string scene = small_sweep_scene("sweep-mesh", kSweep);
+  const fs::path mesh = fs::path(scene).parent_path() / "finger.vtk";
+  const fs::path whole = test::temp_dir("sweep-mesh-whole"), killed = test::temp_dir("sweep-mesh-killed");
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + whole.string() + " -q"), 0);
+  setenv("TENDRIL_TEST_KILL_AFTER_CHAINS", "2", 1);
+  EXPECT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q -j 1"), 137);
+  unsetenv("TENDRIL_TEST_KILL_AFTER_CHAINS");
+  const std::string original = read(mesh);
+  // one byte of the node coordinates changed (binary VTK): the same length, a different body
+  std::string edited = original;
+  const std::size_t at = edited.find("POINTS");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t digit = edited.find_first_of("123456789", edited.find('\n', at) + 1);
+  ASSERT_NE(digit, std::string::npos);
+  edited[digit] = edited[digit] == '9' ? '8' : char(edited[digit] + 1);
+  test::write_text(mesh, edited);
+  const fs::path log = killed.parent_path() / "mesh.log";
+  EXPECT_EQ(run_cli_logged("sweep " + scene + " --out " + killed.string() + " -q", log), 1);
+  EXPECT_NE(read(log).find("the mesh " + fs::absolute(mesh).string() + " changed since"), std::string::npos) << read(log);
+  test::write_text(mesh, original);
+  ASSERT_EQ(run_cli("sweep " + scene + " --out " + killed.string() + " -q"), 0);
+  EXPECT_EQ(read(killed / "results.csv"), read(whole / "results.csv"));
 }
 
 // Reference: hand-picked tick sets (steps of 1, 2 or 5 x 10^k covering the range).
