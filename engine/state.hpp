@@ -1,7 +1,8 @@
 #pragma once
 // State: everything that changes while one robot instance is simulated. One per instance or
 // per worker thread; many States share one Model. Sized once by Model::make_state, so a
-// warmed-up step allocates nothing.
+// warmed-up step allocates nothing in Tendril's stages (tests/alloc lists what the libraries
+// allocate, and the one open case: the native factorization's Eigen packing blocks).
 #include <memory>
 #include <vector>
 

@@ -8,9 +8,10 @@
 // the pattern of P A P^T, and each factorize scatters A's values into that pattern (a
 // preallocated array) and factorizes it in CHOLMOD's natural ordering. This removes the two
 // permuted copies of A that cholmod_factorize would otherwise allocate per call. After the
-// first factorize and the first solve with a given nrhs, Tendril allocates nothing; CHOLMOD's
-// supernodal numeric factorization still allocates (and frees) one dense update buffer
-// per call internally.
+// first factorize and the first solve with a given nrhs, the solves allocate nothing in Tendril's
+// code (tests/alloc). Still allocating per call: CHOLMOD's supernodal numeric factorization (its
+// update buffer, and libgomp for its OpenMP regions), CHOLMOD's simplicial solve (two blocks), and
+// the native factorization's Eigen level-3 kernels for panels above 128 KiB (open).
 #include <cstdint>
 #include <memory>
 #include <string>

@@ -248,19 +248,21 @@ void supernodal_forward(const SupernodalPlan& p, const double* lx, double* y, in
       }
       continue;
     }
-    Panel ys(y + k1, nscol, nrhs, Eigen::OuterStride<>(n));
-    if (ys.isZero(0.0)) continue;
+    // Column by column, with Eigen's vector kernels (triangular solve, GEMV): its matrix kernels
+    // pack panels above 128 KiB into heap blocks (EIGEN_STACK_ALLOCATION_LIMIT), and the solves
+    // must not allocate (tests/alloc).
     const ConstPanel diag(x, nscol, nscol, Eigen::OuterStride<>(nsrow));
-    diag.triangularView<Eigen::Lower>().solveInPlace(ys);
     const int32_t nb = nsrow - nscol;
-    if (nb == 0) continue;
     const ConstPanel below(x + nscol, nb, nscol, Eigen::OuterStride<>(nsrow));
-    Eigen::Map<Eigen::MatrixXd> tmp(work, nb, nrhs);
-    tmp.noalias() = below * ys;
     for (int c = 0; c < nrhs; ++c) {
       double* yc = y + int64_t(c) * n;
-      const double* tc = work + int64_t(c) * nb;
-      for (int32_t i = 0; i < nb; ++i) yc[rows[i]] -= tc[i];
+      Eigen::Map<Eigen::VectorXd> ys(yc + k1, nscol);
+      if (ys.isZero(0.0)) continue;
+      diag.triangularView<Eigen::Lower>().solveInPlace(ys);
+      if (nb == 0) continue;
+      Eigen::Map<Eigen::VectorXd> tmp(work, nb);
+      tmp.noalias() = below * ys;
+      for (int32_t i = 0; i < nb; ++i) yc[rows[i]] -= work[i];
     }
   }
 }
@@ -278,20 +280,20 @@ void supernodal_backward(const SupernodalPlan& p, const double* lx, double* y, i
       }
       continue;
     }
-    Panel ys(y + k1, nscol, nrhs, Eigen::OuterStride<>(n));
+    // column by column, as in supernodal_forward
     const int32_t nb = nsrow - nscol;
-    if (nb > 0) {
-      for (int c = 0; c < nrhs; ++c) {
-        const double* yc = y + int64_t(c) * n;
-        double* gc = work + int64_t(c) * nb;
-        for (int32_t i = 0; i < nb; ++i) gc[i] = yc[rows[i]];
-      }
-      const ConstPanel below(x + nscol, nb, nscol, Eigen::OuterStride<>(nsrow));
-      const Eigen::Map<const Eigen::MatrixXd> g(work, nb, nrhs);
-      ys.noalias() -= below.transpose() * g;
-    }
+    const ConstPanel below(x + nscol, nb, nscol, Eigen::OuterStride<>(nsrow));
     const ConstPanel diag(x, nscol, nscol, Eigen::OuterStride<>(nsrow));
-    diag.transpose().triangularView<Eigen::Upper>().solveInPlace(ys);
+    for (int c = 0; c < nrhs; ++c) {
+      double* yc = y + int64_t(c) * n;
+      Eigen::Map<Eigen::VectorXd> ys(yc + k1, nscol);
+      if (nb > 0) {
+        for (int32_t i = 0; i < nb; ++i) work[i] = yc[rows[i]];
+        const Eigen::Map<const Eigen::VectorXd> g(work, nb);
+        ys.noalias() -= below.transpose() * g;
+      }
+      diag.transpose().triangularView<Eigen::Upper>().solveInPlace(ys);
+    }
   }
 }
 
