@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #ifdef TENDRIL_HAVE_MPI
@@ -97,7 +98,17 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int threads = 0;
   bool verbose = false;
-  app.add_option("-j,--threads", threads, "worker threads (0 or absent: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("-j,--threads", threads, "worker threads (0 or absent: all cores)")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            char* end = nullptr;
+            errno = 0;
+            const long k = std::strtol(v.c_str(), &end, 10);
+            if (end == v.c_str() || *end != '\0' || errno != 0 || k < 0 || k > 4096)
+              return "must be a whole number from 0 (all cores) to 4096, got '" + v.substr(0, 40) + "'";
+            return "";
+          },
+          "N"));
   app.add_flag("-v,--verbose", verbose, "print progress details");
 
   CLI::App* run = app.add_subcommand("run", "Run a scene's task (static equilibrium) and write its results");

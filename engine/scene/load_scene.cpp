@@ -847,10 +847,44 @@ SceneDef load_scene(const std::string& path) {
       at = end + 1;
     }
   }
+  // Flow collections nested deeper than a scene ever needs ([[[[...]]]]): refused by name, where
+  // yaml-cpp's own depth guard says only "bad file".
+  {
+    constexpr int kMaxFlowDepth = 64;
+    int depth = 0;
+    std::size_t line = 1;
+    char quote = 0;
+    bool comment = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      const char c = text[i];
+      if (c == '\n') {
+        ++line;
+        comment = false;
+        if (quote == '\'') quote = 0;  // a single-quoted scalar does not span lines in a scene
+        continue;
+      }
+      if (comment) continue;
+      if (quote) {
+        if (c == quote && (quote == '\'' || text[i - 1] != '\\')) quote = 0;
+        continue;
+      }
+      if (c == '"' || c == '\'') quote = c;
+      else if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t' || text[i - 1] == '\n')) comment = true;
+      else if (c == '[' || c == '{') {
+        if (++depth > kMaxFlowDepth)
+          throw InputError(path + ":" + std::to_string(line) + ": YAML nested more than " + std::to_string(kMaxFlowDepth) +
+                           " levels deep ('[' or '{' inside one another); a scene needs a few");
+      } else if ((c == ']' || c == '}') && depth > 0)
+        --depth;
+    }
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
+    if (e.msg == "bad file")  // yaml-cpp's message for its depth guard and unreadable input
+      throw InputError(path + ":" + std::to_string(e.mark.line + 1) +
+                       ": the YAML could not be parsed (nested too deeply, or not text)");
     throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   }
   if (!root.IsDefined() || root.IsNull()) throw InputError(path + ": the scene file is empty");

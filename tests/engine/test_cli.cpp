@@ -4,7 +4,9 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <array>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -378,3 +380,314 @@ TEST(Cli, SweepOutputFolderMistakes) {
   EXPECT_EQ(a.exit_code, 1) << a.output;
   EXPECT_NE(a.output.find("not a Tendril sweep.json"), std::string::npos) << a.output;
 }
+
+// The bad-input catalog beyond scene text (issue 10): files of the wrong kind, broken meshes and
+// surfaces, alias bombs and deep nesting, bad flags and output folders. Each case builds its
+// folder (a good box mesh is always there), returns the command line, and names the exit code
+// and the message it must give. Exit 1 is bad input, 2 a bad command line; exit 0 cases are
+// documented acceptances with a note (an inverted tetrahedron is reoriented, an unused node is
+// ignored). Together with CliBadInput above: 56 cases.
+namespace {
+
+struct CatalogCase {
+  const char* name;
+  std::function<std::string(const fs::path& dir)> setup;  ///< writes files, returns the CLI arguments
+  int exit_code;
+  const char* message;
+};
+
+const std::string kScene = "scene.yaml";
+
+std::string run_args(const fs::path& dir, const std::string& scene = kScene) {
+  return "run " + (dir / scene).string() + " --out " + (dir / "out").string();
+}
+
+// The scene kGood with its mesh replaced by `mesh`.
+std::string with_mesh(const std::string& mesh) {
+  std::string s = kGood;
+  s.replace(s.find("box.msh"), 7, mesh);
+  return s;
+}
+
+// The box mesh's text with line `from` (the first line that starts with it after $Elements)
+// replaced by `to`.
+std::string edited_mesh(const fs::path& dir, const std::string& from, const std::string& to) {
+  std::ifstream in(dir / "box.msh");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  const std::size_t at = t.find("\n" + from, t.find("$Elements"));
+  t.replace(at + 1, t.find('\n', at + 1) - at - 1, to);
+  return t;
+}
+
+// The box mesh as binary Gmsh 2.2 (little-endian), optionally truncated or with a bad
+// endianness marker.
+std::string binary_box(const fs::path& dir, std::size_t keep = std::string::npos, int one = 1) {
+  const tendril::TetMesh m = tendril::box_mesh({4, 1, 1}, {8, 2, 2});
+  std::string b = "$MeshFormat\n2.2 1 8\n";
+  auto put = [&](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
+  put(&one, 4);
+  b += "\n$EndMeshFormat\n$Nodes\n" + std::to_string(m.nodes.size() / 3) + "\n";
+  for (std::size_t i = 0; i < m.nodes.size() / 3; ++i) {
+    const int id = int(i) + 1;
+    put(&id, 4);
+    put(&m.nodes[3 * i], 24);
+  }
+  const int nt = int(m.tets.size() / 4);
+  b += "\n$EndNodes\n$Elements\n" + std::to_string(nt) + "\n";
+  const int header[3] = {4, nt, 2};
+  put(header, 12);
+  for (int e = 0; e < nt; ++e) {
+    const int rec[7] = {e + 1, 0, 0, m.tets[4 * e] + 1, m.tets[4 * e + 1] + 1, m.tets[4 * e + 2] + 1, m.tets[4 * e + 3] + 1};
+    put(rec, 28);
+  }
+  b += "\n$EndElements\n";
+  return b.substr(0, std::min(keep, b.size()));
+}
+
+// A closed box surface (ASCII STL) around [lo, hi], optionally missing its last triangle.
+std::string box_stl(std::array<double, 3> lo, std::array<double, 3> hi, bool open) {
+  const double v[8][3] = {{lo[0], lo[1], lo[2]}, {hi[0], lo[1], lo[2]}, {hi[0], hi[1], lo[2]}, {lo[0], hi[1], lo[2]},
+                          {lo[0], lo[1], hi[2]}, {hi[0], lo[1], hi[2]}, {hi[0], hi[1], hi[2]}, {lo[0], hi[1], hi[2]}};
+  const int f[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                        {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+  std::ostringstream out;
+  out << "solid box\n";
+  for (int t = 0; t < (open ? 11 : 12); ++t) {
+    out << "facet normal 0 0 0\nouter loop\n";
+    for (int k = 0; k < 3; ++k) out << "vertex " << v[f[t][k]][0] << " " << v[f[t][k]][1] << " " << v[f[t][k]][2] << "\n";
+    out << "endloop\nendfacet\n";
+  }
+  out << "endsolid box\n";
+  return out.str();
+}
+
+std::string write(const fs::path& dir, const std::string& name, const std::string& text) {
+  tendril::test::write_text(dir / name, text);
+  return name;
+}
+
+// A YAML alias bomb: nine references per level, 11 levels (9^11 nodes once expanded).
+std::string alias_bomb() {
+  std::string s = std::string(kGood) + "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 11; ++i) {
+    const std::string p = "*a" + std::to_string(i - 1);
+    s += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + p;
+    for (int k = 1; k < 9; ++k) s += ", " + p;
+    s += "]\n";
+  }
+  return s;
+}
+
+const char* kCableForce =
+    "task: forward\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], points: [[3.5, 0.5, 0.5]], "
+    "valueType: force, value: 1}]\n";
+
+const char* kSweepBlock = "sweep:\n  sampling: grid\n  inputs:\n    - {actuator: c, range: [0, 1], count: 3}\n";
+
+std::vector<CatalogCase> catalog() {
+  return {
+      {"directory_as_scene", [](const fs::path& d) { return "run " + d.string() + " --out " + (d / "out").string(); }, 1,
+       "is a directory, not a scene file"},
+      {"fifo_as_scene",
+       [](const fs::path& d) {
+         mkfifo((d / "fifo.yaml").c_str(), 0644);
+         return run_args(d, "fifo.yaml");
+       },
+       1, "fifo.yaml: not a regular file"},
+      {"fifo_as_mesh",
+       [](const fs::path& d) {
+         mkfifo((d / "fifo.msh").c_str(), 0644);
+         write(d, kScene, with_mesh("fifo.msh"));
+         return run_args(d);
+       },
+       1, "scene.yaml:1: mesh: not a regular file: "},
+      {"missing_scene", [](const fs::path& d) { return run_args(d, "nowhere.yaml"); }, 1, "nowhere.yaml: scene file not found"},
+      {"empty_scene",
+       [](const fs::path& d) {
+         write(d, kScene, "");
+         return run_args(d);
+       },
+       1, "scene.yaml: the scene file is empty"},
+      {"list_as_scene",
+       [](const fs::path& d) {
+         write(d, kScene, "- a\n- b\n");
+         return run_args(d);
+       },
+       1, "a scene file is a YAML mapping of keys"},
+      {"alias_bomb",
+       [](const fs::path& d) {
+         write(d, kScene, alias_bomb());
+         return run_args(d);
+       },
+       1, "more than 1,000,000 YAML nodes once aliases are expanded (an alias bomb?)"},
+      {"deep_nesting",
+       [](const fs::path& d) {
+         write(d, kScene, std::string(kGood) + "deep: " + std::string(20000, '[') + std::string(20000, ']') + "\n");
+         return run_args(d);
+       },
+       1, "scene.yaml:5: YAML nested more than 64 levels deep"},
+      {"string_for_number",
+       [](const fs::path& d) {
+         std::string s = kGood;
+         s.replace(s.find("1000"), 4, "stiff");
+         write(d, kScene, s);
+         return run_args(d);
+       },
+       1, "scene.yaml:2: material.youngModulus: expected a number, got 'stiff'"},
+      {"infinite_modulus",
+       [](const fs::path& d) {
+         std::string s = kGood;
+         s.replace(s.find("1000"), 4, ".inf");
+         write(d, kScene, s);
+         return run_args(d);
+       },
+       1, "material.youngModulus: must be a finite number, got '.inf'"},
+      {"negative_density",
+       [](const fs::path& d) {
+         std::string s = kGood;
+         s.replace(s.find("massDensity: 1"), 14, "massDensity: -1");
+         write(d, kScene, s);
+         return run_args(d);
+       },
+       1, "scene.yaml:2: material.massDensity: must be positive, got -1"},
+      {"gravity_two_numbers",
+       [](const fs::path& d) {
+         std::string s = kGood;
+         s.replace(s.find("[0, 0, -1]"), 10, "[0, -1]");
+         write(d, kScene, s);
+         return run_args(d);
+       },
+       1, "scene.yaml:3: gravity: expected a list of 3 numbers"},
+      {"fixed_node_out_of_range",
+       [](const fs::path& d) {
+         std::string s = kGood;
+         s.replace(s.find("{box: [-0.1, -1, -1, 0.01, 2, 2]}"), 33, "{nodes: [0, 99999]}");
+         write(d, kScene, s);
+         return run_args(d);
+       },
+       1, "scene.yaml:4: fixed[0]: node 99999 does not exist (the mesh has 81 nodes, 0-based)"},
+      {"duplicate_actuator_names",
+       [](const fs::path& d) {
+         write(d, kScene,
+               std::string(kGood) +
+                   "task: forward\nactuators: [{name: c, type: cable, pullPoint: [5, 0.5, 0.5], points: [[3.5, 0.5, 0.5]], "
+                   "valueType: force, value: 1}, {name: c, type: cable, pullPoint: [5, 0.5, 0.5], points: [[3.5, 0.6, "
+                   "0.5]], valueType: force, value: 1}]\n");
+         return run_args(d);
+       },
+       1, "actuators[1] (actuator 'c'): the name 'c' is used twice"},
+      {"cavity_pressure_limits_contradict",
+       [](const fs::path& d) {
+         write(d, "c.stl", box_stl({1, 0.3, 0.3}, {3, 0.7, 0.7}, false));
+         write(d, kScene, std::string(kGood) + "task: forward\nactuators: [{name: c, type: cavity, surface: c.stl, "
+                                               "minPressure: 5, maxPressure: 1}]\n");
+         return run_args(d);
+       },
+       1, "actuators[0] (actuator 'c'): the force/pressure minimum is above its maximum"},
+      {"cavity_not_closed",
+       [](const fs::path& d) {
+         write(d, "c.stl", box_stl({1, 0.3, 0.3}, {3, 0.7, 0.7}, true));
+         write(d, kScene, std::string(kGood) + "task: forward\nactuators: [{name: c, type: cavity, surface: c.stl, "
+                                               "valueType: pressure, value: 1}]\n");
+         return run_args(d);
+       },
+       1, "c.stl: the surface is not closed: edge (3, 7) borders one triangle only"},
+      {"cavity_surface_missing",
+       [](const fs::path& d) {
+         write(d, kScene, std::string(kGood) + "task: forward\nactuators: [{name: c, type: cavity, surface: nope.stl, "
+                                               "valueType: pressure, value: 1}]\n");
+         return run_args(d);
+       },
+       1, "scene.yaml:6: actuators[0].surface (actuator 'c'): surface file not found: "},
+      {"mesh_node_index_out_of_range",
+       [](const fs::path& d) {
+         write(d, "bad.msh", edited_mesh(d, "1 4 ", "1 4 2 0 0 1 2 11 999"));
+         write(d, kScene, with_mesh("bad.msh"));
+         return run_args(d);
+       },
+       1, "bad.msh:90: tetrahedron 0 references node 999, which is not in $Nodes"},
+      {"mesh_tet_repeats_a_node",
+       [](const fs::path& d) {
+         write(d, "bad.msh", edited_mesh(d, "1 4 ", "1 4 2 0 0 1 2 11 11"));
+         write(d, kScene, with_mesh("bad.msh"));
+         return run_args(d);
+       },
+       1, "bad.msh: tetrahedron 0 repeats node 10"},
+      {"mesh_zero_volume_tet",
+       [](const fs::path& d) {
+         write(d, "bad.msh", edited_mesh(d, "1 4 ", "1 4 2 0 0 1 2 3 10"));  // nodes 1-2-3 are collinear
+         write(d, kScene, with_mesh("bad.msh"));
+         return run_args(d);
+       },
+       1, "bad.msh: tetrahedron 0 is degenerate (volume 0"},
+      {"mesh_inverted_tet_is_reoriented",
+       [](const fs::path& d) {
+         write(d, "inv.msh", edited_mesh(d, "1 4 ", "1 4 2 0 0 1 2 38 11"));  // two nodes of tet 0 swapped
+         write(d, kScene, with_mesh("inv.msh"));
+         return run_args(d);
+       },
+       0, "inv.msh: 1 inverted tetrahedra were reoriented"},
+      {"mesh_truncated_binary",
+       [](const fs::path& d) {
+         write(d, "bin.msh", binary_box(d, 4000));
+         write(d, kScene, with_mesh("bin.msh"));
+         return run_args(d);
+       },
+       1, "bin.msh:10: binary $Elements data"},
+      {"mesh_bad_endianness_marker",
+       [](const fs::path& d) {
+         write(d, "bin.msh", binary_box(d, std::string::npos, 2));
+         write(d, kScene, with_mesh("bin.msh"));
+         return run_args(d);
+       },
+       1, "bin.msh:1: binary $MeshFormat data, byte offset 20: the endianness check integer is not 1"},
+      {"unknown_flag", [](const fs::path& d) { return run_args(d) + " --bogus"; }, 2,
+       "The following argument was not expected: --bogus"},
+      {"threads_negative", [](const fs::path& d) { return run_args(d) + " -j -1"; }, 2,
+       "--threads: must be a whole number from 0 (all cores) to 4096, got '-1'"},
+      {"threads_not_a_number", [](const fs::path& d) { return run_args(d) + " -j many"; }, 2,
+       "--threads: must be a whole number from 0 (all cores) to 4096, got 'many'"},
+      {"out_is_a_file",
+       [](const fs::path& d) {
+         write(d, "taken", "x");
+         return "run " + (d / kScene).string() + " --out " + (d / "taken").string();
+       },
+       1, "taken: cannot create the output folder"},
+      {"sweep_out_is_a_file",
+       [](const fs::path& d) {
+         write(d, kScene, std::string(kGood) + kCableForce + kSweepBlock);
+         write(d, "taken", "x");
+         return "sweep " + (d / kScene).string() + " --out " + (d / "taken").string();
+       },
+       1, "--out names a file, not a folder"},
+      {"sweep_json_is_an_array",
+       [](const fs::path& d) {
+         write(d, kScene, std::string(kGood) + kCableForce + kSweepBlock);
+         fs::create_directories(d / "out");
+         write(d, "out/sweep.json", "[1, 2]\n");
+         return "sweep " + (d / kScene).string() + " --out " + (d / "out").string();
+       },
+       1, "sweep.json: not a Tendril sweep.json (no fingerprint); refusing to overwrite"},
+      {"sweep_without_a_sweep_section",
+       [](const fs::path& d) { return "sweep " + (d / kScene).string() + " --out " + (d / "out").string(); }, 1,
+       "the scene has no `sweep:` section"},
+  };
+}
+
+class CliCatalog : public ::testing::TestWithParam<CatalogCase> {};
+
+TEST_P(CliCatalog, ExitCodeAndMessage) {
+  const CatalogCase& c = GetParam();
+  const fs::path dir = make_scene(std::string("cli-catalog-") + c.name, kGood);
+  const CliResult r = run_cli(c.setup(dir));
+  EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
+  EXPECT_NE(r.output.find(c.message), std::string::npos) << "expected '" << c.message << "' in:\n" << r.output;
+  EXPECT_LT(r.output.size(), 4000u) << "the message should be short";  // never an echo of a huge input
+}
+
+}  // namespace
+
+INSTANTIATE_TEST_SUITE_P(Files, CliCatalog, ::testing::ValuesIn(catalog()),
+                         [](const ::testing::TestParamInfo<CatalogCase>& i) { return std::string(i.param.name); });
