@@ -1,5 +1,8 @@
-// Corotational force + tangent assembly, tetrahedra per second, against a straightforward
-// Eigen triplet-list assembly (the baseline, measured in the same run).
+// Corotational force + tangent assembly, tetrahedra per second, against two baselines measured in
+// the same run: the fair one, a fixed-pattern assembly as SOFA's does it (the same element math,
+// slots precomputed once, symmetric upper storage, one thread), and a naive Eigen triplet-list
+// assembly. The headline ratio is Tendril over the fixed-pattern baseline, both on one thread
+// (BM_TendrilAssembly/20/1 against BM_FixedPatternBaseline/20, wall clock: one thread each).
 //   bench_assembly --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -131,7 +134,35 @@ void BM_ElementWorkOnly(benchmark::State& bs) {
   report(bs, m);
 }
 
-// Baseline: the same element math, 144 triplets per element, Eigen setFromTriplets each time.
+// The fair baseline: the same element math, the 78 upper-triangle entries of each element's
+// 12 x 12 block added into the Model's fixed symmetric pattern through the precomputed slots
+// (Model::scatter), forces into a dense vector; serial, as SOFA assembles.
+void BM_FixedPatternBaseline(benchmark::State& bs) {
+  Fixture& f = fixture(int(bs.range(0)));
+  const Model& m = *f.model;
+  const kernels::ElementArrays el = m.elements();
+  std::vector<double> values(f.state.values.size()), force(3 * std::size_t(m.n_nodes));
+  for (auto _ : bs) {
+    std::fill(values.begin(), values.end(), 0.0);
+    std::fill(force.begin(), force.end(), 0.0);
+    for (int32_t e = 0; e < m.n_tets; ++e) {
+      const int32_t* t = el.tets + 4 * e;
+      const ElementOut o = element_math(el, f.state.u.data(), e);
+      for (int i = 0; i < 4; ++i)
+        for (int a = 0; a < 3; ++a) force[3 * std::size_t(t[i]) + a] += o.fe(a, i);
+      double entries[kernels::kTetEntries];
+      kernels::tangent_entries(o.rg, el.volume[e], el.lambda[e], el.mu[e], entries);
+      const int32_t* slot = m.scatter.data() + std::size_t(kernels::kTetEntries) * e;
+      for (int q = 0; q < kernels::kTetEntries; ++q)
+        if (slot[q] >= 0) values[slot[q]] += entries[q];
+    }
+    benchmark::DoNotOptimize(values.data());
+    benchmark::DoNotOptimize(force.data());
+  }
+  report(bs, m);
+}
+
+// Naive baseline: the same element math, 144 triplets per element, Eigen setFromTriplets each time.
 void BM_EigenTripletBaseline(benchmark::State& bs) {
   Fixture& f = fixture(int(bs.range(0)));
   const Model& m = *f.model;
@@ -171,6 +202,7 @@ void BM_EigenTripletBaseline(benchmark::State& bs) {
 BENCHMARK(BM_TendrilAssembly)->Args({40, 1})->Args({40, 2})->Args({20, 1})->Args({20, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StageLarge)->ArgsProduct({{7, 20}, {0, 1, 2}})->UseManualTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ElementWorkOnly)->Args({40})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FixedPatternBaseline)->Args({40})->Args({20})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_EigenTripletBaseline)->Args({40})->Args({20})->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv) {
