@@ -238,7 +238,8 @@ void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
   stage_counters(bs, st.times, n, seconds);
   bs.counters["effector_error"] = error;
   bs.counters["error_of_travel"] = travel > 0 ? error / travel : 0;
-  if (c.sofa_steps_per_s > 0) bs.counters["x_SOFA"] = n / seconds / c.sofa_steps_per_s;
+  // no x_SOFA here: SOFA has no stale-factor mode, so a ratio against its refactor-every-step
+  // figure would compare different computations (issue 10)
   bs.SetLabel(c.file + ", refactorDrift " + std::to_string(drift) + " rad");
 }
 
@@ -286,7 +287,15 @@ int main(int argc, char** argv) {
       "SOFA v25.06 + SoftRobots, headless, one thread, same kind of machine: Diamond tutorial scene 67 steps/s "
       "(14.9 ms/step: 40% stiffness assembly, 34% sparse LDL^T factorization); Finger direct scene 1,022 steps/s; "
       "SoftRobots.Inverse Finger test 548 steps/s. x_SOFA = Tendril steps/s / that figure (finger.yaml vs 1,022, "
-      "inverse-test.yaml vs 548, diamond.yaml vs 67)");
+      "inverse-test.yaml vs 548, diamond.yaml vs 67), printed for BM_Step only (BM_RealTime's stale factor has no "
+      "SOFA counterpart)");
+  benchmark::AddCustomContext(
+      "baseline provenance",
+      "SOFA v25.06 with SoftRobots and SoftRobots.Inverse, headless (no GUI), one thread, on a 2-core AMD EPYC dev "
+      "box of the kind this runs on, measured 2026-12-14 on the scenes named above with their own time steps and "
+      "solvers (SOFA's EulerImplicit and sparse LDL^T; the tutorials' constraint solvers). Not recorded with the "
+      "figures: the clock SOFA was timed with (wall or CPU) and the exact solver settings. Tendril's figures are "
+      "the thread's CPU time; with one thread and no I/O the two clocks differ only by time spent waiting");
   benchmark::AddCustomContext("stage columns", "ms per step from State::times; other = wall - stages; "
                                                "evals_step = internal_forces calls per step");
   benchmark::AddCustomContext("targets", "Diamond >= 250 steps/s with refactorization every step, >= 1,000 in the "
