@@ -393,8 +393,12 @@ void parse_dynamic(const Field& f, DynamicDef& d) {
 void parse_solver(const Field& f, SolverDef& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
-               "refactorPcgTolerance", "newton", "tangent", "pseudoTransient"});
+               "refactorPcgTolerance", "newton", "tangent", "pseudoTransient", "anderson"});
   if (f.has("pseudoTransient")) s.pseudo_transient = f["pseudoTransient"].boolean();
+  if (f.has("anderson")) {
+    s.anderson = f["anderson"].integer();
+    if (s.anderson < 0 || s.anderson > 20) f["anderson"].fail("must be a whole number from 0 (off) to 20");
+  }
   if (f.has("linear")) s.linear = f["linear"].choice({"cholmod", "pcg"}) == "pcg" ? LinearSolverKind::Pcg : LinearSolverKind::Cholmod;
   if (f.has("tolerance")) s.tolerance = f["tolerance"].positive();
   if (f.has("incrementTolerance")) s.increment_tolerance = f["incrementTolerance"].positive();

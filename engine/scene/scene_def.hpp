@@ -168,6 +168,11 @@ struct SolverDef {
   /// by default; off by default in a scene with a `sweep:` (a failing sample would cost up to
   /// 4,000 dynamic steps).
   bool pseudo_transient = true;
+  /// Converged forward, inverse and forward-kinematics goals on an inexact tangent (SOFA's
+  /// `large` frame, or the elastic tangent), full Newton: Anderson acceleration over this many
+  /// past iterates of (u, lambda) (0: off). Those iterations converge linearly, the Trunk's at a
+  /// rate near 0.98; the accelerated ones take a fraction of the steps (constrained_task.cpp).
+  int anderson = 5;
 };
 
 /// `task: dynamic` (docs/scene-format.md "Dynamics"): implicit Euler in time with a lumped mass,

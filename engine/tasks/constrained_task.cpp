@@ -299,6 +299,122 @@ bool stalled(std::vector<double>& history, double relative) {
   return recent > kStallResidual && recent > 0.5 * older;
 }
 
+// Anderson acceleration of a linearly converging iteration (issue 9: SOFA's `large` frame has no
+// exact symmetric tangent, and its quasi-Newton iteration on the Trunk contracts by about 0.98 a
+// step). The iterate is x = (u over the free DOFs, lambda) and the step f = x_new - x of one
+// linearized step; with the last m differences dX, dF, gamma = argmin |f - dF gamma| and the next
+// iterate is x + f - (dX + dF) gamma (Walker and Ni's form, mixing 1). Only below a relative
+// residual of kAndersonStart, where the iteration is in its linear regime. Safeguards: the
+// history is dropped when the residual grows past ten times the best of this attempt, and an
+// accelerated point farther than 1000 |f| from the plain step's, or moving a node by more than a
+// tenth of the body, is not taken.
+constexpr double kAndersonStart = 1e-2;  ///< relative residual below which the iterates are mixed
+// Plain loops and std::vector only: Eigen's dynamic decompositions instantiated here would be
+// exported from the executable and interpose libgmsh's own (built with another alignment), which
+// then frees its matrices with the wrong allocator (measured: gmsh's fullMatrix::luSolve crashed).
+class Anderson {
+ public:
+  Anderson(int depth, int32_t n_free, int na) : depth_(depth), n_(std::size_t(n_free) + std::size_t(na)) {}
+  bool on() const { return depth_ > 0; }
+
+  void gather(const Model& m, const State& st, std::vector<double>& x) const {
+    x.resize(n_);
+    for (int32_t i = 0; i < m.n_free; ++i) x[i] = st.u[m.free_dofs[i]];
+    for (std::size_t a = 0; a < st.lambda.size(); ++a) x[std::size_t(m.n_free) + a] = st.lambda[a];
+  }
+  // Called after a plain step from x (the state before it) to the current state; may move the
+  // current state to the accelerated point. `relative` is the residual at x.
+  void step(const Model& m, State& st, const std::vector<double>& x, double relative) {
+    best_ = std::min(best_, relative);
+    // far from the solution (the first, wandering Newton steps) mixing only disturbs: measured on
+    // the Trunk from rest, accelerating from the first step doubled the iterations
+    if (relative > kAndersonStart || relative > 10 * best_) {
+      clear();
+      return;
+    }
+    std::vector<double> xn;
+    gather(m, st, xn);
+    std::vector<double> f(n_);
+    for (std::size_t i = 0; i < n_; ++i) f[i] = xn[i] - x[i];
+    if (has_prev_) {
+      std::vector<double> dx(n_), df(n_);
+      for (std::size_t i = 0; i < n_; ++i) dx[i] = x[i] - x_prev_[i], df[i] = f[i] - f_prev_[i];
+      dx_.push_back(std::move(dx));
+      df_.push_back(std::move(df));
+      if (int(dx_.size()) > depth_) dx_.erase(dx_.begin()), df_.erase(df_.begin());
+    }
+    x_prev_ = x;
+    f_prev_ = f;
+    has_prev_ = true;
+    const int k = int(df_.size());
+    if (k == 0) return;
+    // gamma = argmin |f - dF gamma|: the normal equations (k <= 20), Cholesky with a relative ridge
+    std::vector<double> a(std::size_t(k) * k), b(k), gamma(k);
+    double trace = 0;
+    for (int p = 0; p < k; ++p) {
+      for (int q = 0; q <= p; ++q) {
+        double d = 0;
+        for (std::size_t i = 0; i < n_; ++i) d += df_[p][i] * df_[q][i];
+        a[p * k + q] = a[q * k + p] = d;
+      }
+      double d = 0;
+      for (std::size_t i = 0; i < n_; ++i) d += df_[p][i] * f[i];
+      b[p] = d;
+      trace += a[p * k + p];
+    }
+    if (!(trace > 0)) return clear();
+    for (int p = 0; p < k; ++p) a[p * k + p] += 1e-12 * trace;
+    for (int p = 0; p < k; ++p) {  // in place: lower factor L with L L^T = A
+      for (int q = 0; q < p; ++q) a[p * k + p] -= a[p * k + q] * a[p * k + q];
+      if (!(a[p * k + p] > 0)) return clear();
+      a[p * k + p] = std::sqrt(a[p * k + p]);
+      for (int r = p + 1; r < k; ++r) {
+        for (int q = 0; q < p; ++q) a[r * k + p] -= a[r * k + q] * a[p * k + q];
+        a[r * k + p] /= a[p * k + p];
+      }
+    }
+    for (int p = 0; p < k; ++p) {  // L y = b, then L^T gamma = y
+      double v = b[p];
+      for (int q = 0; q < p; ++q) v -= a[p * k + q] * gamma[q];
+      gamma[p] = v / a[p * k + p];
+    }
+    for (int p = k - 1; p >= 0; --p) {
+      double v = gamma[p];
+      for (int q = p + 1; q < k; ++q) v -= a[q * k + p] * gamma[q];
+      gamma[p] = v / a[p * k + p];
+    }
+    // xa = xn - (dX + dF) gamma; a rate near 1 puts the fixed point about |f| / (1 - rate) away:
+    // the Trunk's accelerated point lies 47 |f| beyond the plain step's, so the bound is loose; no
+    // node may jump more than a tenth of the body
+    std::vector<double> xa(xn);
+    double shift2 = 0, f2 = 0, jump = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      double d = 0;
+      for (int p = 0; p < k; ++p) d += (dx_[p][i] + df_[p][i]) * gamma[p];
+      xa[i] -= d;
+      shift2 += d * d;
+      f2 += f[i] * f[i];
+      if (i < std::size_t(m.n_free)) jump = std::max(jump, std::abs(d));
+    }
+    if (!std::isfinite(shift2) || shift2 > 1e6 * f2 || jump > 0.1 * m.length_scale) return clear();
+    for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = xa[i];
+    for (std::size_t a2 = 0; a2 < st.lambda.size(); ++a2) st.lambda[a2] = xa[std::size_t(m.n_free) + a2];
+  }
+
+ private:
+  void clear() {
+    dx_.clear();
+    df_.clear();
+    has_prev_ = false;
+  }
+  int depth_;
+  std::size_t n_;
+  std::vector<std::vector<double>> dx_, df_;
+  std::vector<double> x_prev_, f_prev_;
+  bool has_prev_ = false;
+  double best_ = INFINITY;
+};
+
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after) {
   const SolverDef& sol = m.scene.solver;
@@ -326,6 +442,14 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
   std::vector<double> history;
+  // Anderson acceleration where the tangent is inexact and every iteration refactors (full Newton)
+  // (hyperelastic elements have their exact tangent whatever `method` says: no mixing there)
+  const bool inexact = !m.has_hyperelastic() &&
+                       ((m.scene.formulation == Formulation::Corotational && m.scene.method == kernels::RotationMethod::Large) ||
+                        !m.tangent.consistent);
+  Anderson anderson(inexact && !modified && m.scene.task != TaskKind::Dynamic ? sol.anderson : 0, m.n_free,
+                    m.constraints.n_actuators());
+  std::vector<double> x_before;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
@@ -359,7 +483,9 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
+      if (anderson.on()) anderson.gather(m, st, x_before);
       a.q = linearized_step(m, st, false);
+      if (anderson.on()) anderson.step(m, st, x_before, a.it.relative);
       last_step_fresh = st.factor_fresh;
       if (test_increment) {
         double du = 0, un = 0;

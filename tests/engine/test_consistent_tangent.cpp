@@ -202,6 +202,37 @@ TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses
   EXPECT_LT(dmax, 1e-5) << "lambda " << r.samples.back().lambda[0] - lambda;  // mm (largest displacement 112 mm)
 }
 
+// SOFA's `large` frame has no exact symmetric tangent: its quasi-Newton iteration on the Trunk
+// (L0 at 20 mm under gravity) contracts by about 0.98 a step, 945 iterations from rest, so within
+// the scene's maxIterations 200 it failed, cut back 72 times and ended in the pseudo-transient
+// fallback (16,603 linear solves, 33 s). Anderson mixing (solver.anderson, default 5) takes it in
+// one attempt (measured: 133 iterations, 0.7 s) to the same fixed point as the plain iteration
+// given 3,000 iterations (the reference: lambda to 1e-6 relative, nodes to 1e-4 mm).
+TEST(ConsistentTangent, AndersonMixingConvergesTheLargeTrunk) {
+  SceneDef s = trunk_l0_20mm();
+  s.method = kernels::RotationMethod::Large;
+  auto m = build_model(s);
+  State st = m->make_state();
+  const ConstrainedResult r = solve_constrained(*m, st);
+  ASSERT_TRUE(r.converged) << r.status;
+  EXPECT_EQ(r.load_increments, 0);
+  EXPECT_EQ(r.pseudo_transient_goals, 0);
+  EXPECT_LE(r.iterations, 160);
+  SceneDef plain = s;
+  plain.solver.anderson = 0;
+  plain.solver.max_iterations = 3000;
+  auto pm = build_model(plain);
+  State ps = pm->make_state();
+  const ConstrainedResult pr = solve_constrained(*pm, ps);
+  ASSERT_TRUE(pr.converged) << pr.status;
+  EXPECT_EQ(pr.load_increments, 0);
+  EXPECT_GT(pr.iterations, 800);  // measured: 945
+  EXPECT_NEAR(r.samples.back().lambda[0], pr.samples.back().lambda[0], 1e-6 * pr.samples.back().lambda[0]);
+  double dmax = 0;
+  for (std::size_t i = 0; i < st.u.size(); ++i) dmax = std::max(dmax, std::abs(st.u[i] - ps.u[i]));
+  EXPECT_LT(dmax, 1e-4);
+}
+
 // The bundled Trunk inverse job with method polar: the elastic tangent diverges there (4,652
 // iterations of cut-backs, measured; not run here), the consistent one converges without a cut-back
 // (measured: 49 iterations) to the same kind of answer as the large/elastic job (goals within 0.2 mm,
