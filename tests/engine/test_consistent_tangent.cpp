@@ -112,21 +112,29 @@ TEST(ConsistentTangent, PneuNetAt100kPaMatchesSofa) {
 // (the tip droops about 150 mm on a 195 mm trunk). With method polar and the consistent tangent it
 // converges in a few dozen Newton iterations (measured: 9 passive, 18 with L0 at 5 mm); with the
 // elastic tangent it did not converge at all (4,000+ iterations of cut-backs, about 20 s: not run here).
+// The Trunk forward under gravity, polar, consistent tangent: every cable passive (force 0) but L0,
+// pulled `stroke` mm in displacement control (stroke <= 0: L0 passive too).
+SceneDef trunk_gravity_scene(double stroke) {
+  SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
+  s.task = TaskKind::Forward;
+  s.effectors.clear();
+  s.method = kernels::RotationMethod::Polar;
+  s.solver.consistent_tangent = true;
+  for (ActuatorDef& a : s.actuators) {
+    a.value_type = ValueType::Force;
+    a.value = 0;
+    a.max_delta_variation = INFINITY;  // a steps-mode limit: as in the scene
+  }
+  if (stroke > 0) {
+    s.actuators[0].value_type = ValueType::Displacement;
+    s.actuators[0].value = stroke;
+  }
+  return s;
+}
+
 TEST(ConsistentTangent, TrunkUnderGravityConverges) {
   for (double stroke : {-1.0, 5.0}) {
-    SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
-    s.task = TaskKind::Forward;
-    s.effectors.clear();
-    s.method = kernels::RotationMethod::Polar;
-    s.solver.consistent_tangent = true;
-    for (ActuatorDef& a : s.actuators) {
-      a.value_type = ValueType::Force;
-      a.value = 0;
-    }
-    if (stroke > 0) {
-      s.actuators[0].value_type = ValueType::Displacement;
-      s.actuators[0].value = stroke;
-    }
+    const SceneDef s = trunk_gravity_scene(stroke);
     const test::TaskRun run = test::run_task(s);
     ASSERT_TRUE(run.result.converged) << run.result.status << " " << run.result.divergence;
     EXPECT_LE(run.result.iterations, 30) << "stroke " << stroke;
@@ -147,21 +155,7 @@ TEST(ConsistentTangent, TrunkUnderGravityConverges) {
 // its rest length the forward task converges (measured: 105 iterations, 2 load increments, no
 // fallback, 0.2 s), reports the closed segment, and the dynamic task settles on the same answer: a
 // second method (measured after 1,000 steps: lambda within 1.1e-9 relative).
-SceneDef trunk_l0_20mm() {
-  SceneDef s = load_scene(test::source_path("scenes/trunk/trunk.yaml"));
-  s.task = TaskKind::Forward;
-  s.effectors.clear();
-  s.method = kernels::RotationMethod::Polar;
-  s.solver.consistent_tangent = true;
-  for (ActuatorDef& a : s.actuators) {
-    a.value_type = ValueType::Force;
-    a.value = 0;
-    a.max_delta_variation = INFINITY;  // a steps-mode limit: as in the scene
-  }
-  s.actuators[0].value_type = ValueType::Displacement;
-  s.actuators[0].value = 20;
-  return s;
-}
+SceneDef trunk_l0_20mm() { return trunk_gravity_scene(20); }
 
 TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses) {
   const SceneDef s = trunk_l0_20mm();
