@@ -285,9 +285,10 @@ std::vector<ClosedSegment> closed_segments(const Model& m, const double* u) {
                   const std::vector<double>& eps) {
     const int k = gather_path(m, cable, pts, u, buf);
     gather_path(m, cable, pts, zero.data(), rest);
+    const int first = cable && cable->def.has_pull_point ? 1 : 0;  // path entry 0 is the pull point
     for (int j = 0; j + 1 < k; ++j) {
       const double r = length(buf, j);
-      if (r < eps[j]) out.push_back({sensor, index, j, length(rest, j), r});
+      if (r < eps[j]) out.push_back({sensor, index, j - first, length(rest, j), r});
     }
   };
   for (int i = 0; i < c.n_actuators(); ++i)

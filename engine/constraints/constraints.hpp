@@ -57,7 +57,9 @@ constexpr double kSegmentSmoothing = 0.01;
 struct ClosedSegment {
   bool sensor = false;  ///< false: actuators[index] (a cable), true: sensors[index]
   int index = 0;
-  int segment = 0;      ///< along the path, the pull point first when there is one
+  /// the segment runs from points[first_point] to points[first_point + 1] of the scene's list
+  /// (-1: from the pull point to points[0])
+  int first_point = 0;
   double rest_length = 0, length = 0;
 };
 

@@ -102,8 +102,7 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   {
     json closed = json::array();
     for (const ClosedSegment& cs : r.closed) {
-      const bool pull = !cs.sensor && c.actuators[cs.index].def.has_pull_point;
-      const int first = cs.segment - (pull ? 1 : 0);
+      const int first = cs.first_point;
       closed.push_back({{cs.sensor ? "sensor" : "cable",
                          cs.sensor ? c.sensors[cs.index].def.name : c.actuators[cs.index].def.name},
                         {"points", {first < 0 ? json("pull point") : json(first), first + 1}},

@@ -68,9 +68,11 @@ struct Attempt {
 };
 
 /// Converged mode: linearized steps at the current targets until the force residual, the change
-/// of lambda and the effector motion settle (see constrained_task.cpp).
+/// of lambda and the effector motion settle (see constrained_task.cpp). An attempt that stalls far
+/// from a solution is ended early: after 30 iterations with `give_up_early` (the cut-back's
+/// increments), after 100 otherwise (a goal's first attempt).
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
-                 std::vector<std::array<double, 3>>& after);
+                 std::vector<std::array<double, 3>>& after, bool give_up_early = false);
 
 // A copy of the state a failed attempt returns to.
 struct GoodState {

@@ -175,8 +175,7 @@ std::string describe_closed_segments(const Model& m, const std::vector<ClosedSeg
   std::string out;
   const ConstraintSet& c = m.constraints;
   for (const ClosedSegment& s : closed) {
-    const bool pull = !s.sensor && c.actuators[s.index].def.has_pull_point;
-    const int first = s.segment - (pull ? 1 : 0);
+    const int first = s.first_point;
     const std::string a = first < 0 ? std::string("the pull point") : "points[" + std::to_string(first) + "]";
     char buf[320];
     std::snprintf(buf, sizeof buf,
@@ -281,19 +280,24 @@ constexpr double kSmallestIncrement = 1.0 / 1024;
 // Trunk under gravity on the consistent one 18 -> hundreds; a good step often raises both merits
 // before they fall). A failed solve (SolveError: a non-finite state, a singular tangent) or no
 // convergence within solver.maxIterations is returned as !ok.
-// An attempt whose residual wanders far from any solution is given up early, so that the cut-back
-// (or the fallback) starts after a few iterations rather than after solver.maxIterations: stalled
-// when, over the last kStallWindow iterations, the relative residual stayed above kStallResidual
-// and never fell below half the best Newton iterate before them (the start is not one). Slow linear convergence near a solution (small
-// residuals) is never cut off. The Trunk forward under gravity spent 200 iterations in its first,
-// full-load attempt before its two increments converged in 27 and 28.
+// A cut-back increment whose residual wanders far from any solution is given up early, so that the
+// next, smaller increment (or the fallback) starts after a few iterations rather than after
+// solver.maxIterations: stalled when, over the last kStallWindow iterations, the relative residual
+// stayed above kStallResidual and never fell below half the best Newton iterate before them (the
+// start is not one). Slow linear convergence near a solution (small residuals) is never cut off.
+// A goal's first attempt is judged only after kFirstAttemptPatience iterations: the bundled Trunk
+// inverse (large, elastic) wanders near 1 for more than 30 iterations from rest and then
+// converges (142 iterations in all); judged after 30, it cut back and diverged after 3,711. The
+// Trunk forward under gravity at L0 20 mm takes 156 iterations (polar; 255 never given up) and
+// 2,548 (large, elastic; 5,062 never given up).
 constexpr int kStallWindow = 30;
+constexpr int kFirstAttemptPatience = 100;  ///< a goal's first attempt is judged after this many
 constexpr double kStallResidual = 1e-2;
-bool stalled(std::vector<double>& history, double relative) {
+bool stalled(std::vector<double>& history, double relative, int at_least) {
   history.push_back(relative);
   const std::size_t n = history.size();
   // the start (entry 0) is no Newton iterate: after a small increment it is small by construction
-  if (n <= std::size_t(kStallWindow) + 1) return false;
+  if (n <= std::size_t(std::max(kStallWindow, at_least)) + 1) return false;
   const double recent = *std::min_element(history.end() - kStallWindow, history.end());
   const double older = *std::min_element(history.begin() + 1, history.end() - kStallWindow);
   return recent > kStallResidual && recent > 0.5 * older;
@@ -305,7 +309,8 @@ bool stalled(std::vector<double>& history, double relative) {
 // linearized step; with the last m differences dX, dF, gamma = argmin |f - dF gamma| and the next
 // iterate is x + f - (dX + dF) gamma (Walker and Ni's form, mixing 1). Only below a relative
 // residual of kAndersonStart, where the iteration is in its linear regime. Safeguards: the
-// history is dropped when the residual grows past ten times the best of this attempt, and an
+// history is dropped when the QP's active limits change, when the residual grows past ten times
+// the best of this attempt, and an
 // accelerated point farther than 1000 |f| from the plain step's, or moving a node by more than a
 // tenth of the body, is not taken.
 constexpr double kAndersonStart = 1e-2;  ///< relative residual below which the iterates are mixed
@@ -331,6 +336,11 @@ class Anderson {
     if (relative > kAndersonStart || relative > 10 * best_) {
       clear();
       return;
+    }
+    // a QP whose active set changed maps x differently: the old differences no longer describe it
+    if (st.active_limit != active_) {
+      active_ = st.active_limit;
+      clear();
     }
     std::vector<double> xn;
     gather(m, st, xn);
@@ -411,12 +421,13 @@ class Anderson {
   std::size_t n_;
   std::vector<std::vector<double>> dx_, df_;
   std::vector<double> x_prev_, f_prev_;
+  std::vector<int8_t> active_;  ///< the QP's active limits at the last step
   bool has_prev_ = false;
   double best_ = INFINITY;
 };
 
 Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
-                 std::vector<std::array<double, 3>>& after) {
+                 std::vector<std::array<double, 3>>& after, bool give_up_early) {
   const SolverDef& sol = m.scene.solver;
   // modified Newton: a factor is kept while the iterations on it contract enough (across goals
   // too); the tangent is assembled only for the iterations that refactor
@@ -460,7 +471,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       }
       previous = a.it.relative;
       r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
-      if (stalled(history, a.it.relative)) {
+      if (stalled(history, a.it.relative, give_up_early ? kStallWindow : kFirstAttemptPatience)) {
         char why[200];
         std::snprintf(why, sizeof why,
                       "the iterations stalled far from a solution (relative residual above %.3g for the last %d "
@@ -681,7 +692,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         double reached = 0, inc = 0.5;
         while (reached < 1) {
           ramp.apply(m, st, reached + inc);
-          a = converge(m, st, g, r, before, after);
+          a = converge(m, st, g, r, before, after, true);
           iters += a.iterations;
           ++r.load_increments;
           if (a.ok) {

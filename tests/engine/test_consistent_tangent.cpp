@@ -152,7 +152,7 @@ TEST(ConsistentTangent, TrunkUnderGravityConverges) {
 // and points[14] (6 mm apart at rest) closes on the trunk's concave side, the two points meet, and
 // the cable length's kink at zero (|p_14 - p_13|) flips the tension's pull on them, so no Newton
 // step and no semi-implicit step could settle there. With the segment length smoothed below 1% of
-// its rest length the forward task converges (measured: 105 iterations, 2 load increments, no
+// its rest length the forward task converges (measured: 156 iterations, 2 load increments, no
 // fallback, 0.2 s), reports the closed segment, and the dynamic task settles on the same answer: a
 // second method (measured after 1,000 steps: lambda within 1.1e-9 relative).
 SceneDef trunk_l0_20mm() { return trunk_gravity_scene(20); }
@@ -164,7 +164,10 @@ TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses
   const ConstrainedResult fr = solve_constrained(*fm, fs);
   ASSERT_TRUE(fr.converged) << fr.status << " " << fr.divergence;
   EXPECT_EQ(fr.pseudo_transient_goals, 0);
-  EXPECT_LE(fr.iterations, 120);  // measured: 105
+  // measured: 156 (its first, full-load attempt wanders 100 iterations before it is given up). An
+  // earlier rule that gave up first attempts after 30 made it 105 but broke the bundled Trunk
+  // inverse (BundledTrunkInverseConverges); 120 was that rule's bound
+  EXPECT_LE(fr.iterations, 170);
   EXPECT_NEAR(fr.samples.back().delta[0], 20, 1e-8);
   const double lambda = fr.samples.back().lambda[0];
   EXPECT_NEAR(lambda, 931.857, 0.01);  // measured: 931.85721
@@ -173,7 +176,7 @@ TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses
   const ClosedSegment& c = fr.closed[0];
   EXPECT_FALSE(c.sensor);
   EXPECT_EQ(c.index, 0);
-  EXPECT_EQ(c.segment, 13);  // no pull point: segment 13 runs from points[13] to points[14]
+  EXPECT_EQ(c.first_point, 13);  // from points[13] to points[14]
   EXPECT_NEAR(c.rest_length, 6.0, 1e-9);
   EXPECT_LT(c.length, 0.06);  // measured: 0.051 mm
   EXPECT_NE(fr.status.find("points[13] and points[14] have met"), std::string::npos) << fr.status;
@@ -225,6 +228,17 @@ TEST(ConsistentTangent, AndersonMixingConvergesTheLargeTrunk) {
   double dmax = 0;
   for (std::size_t i = 0; i < st.u.size(); ++i) dmax = std::max(dmax, std::abs(st.u[i] - ps.u[i]));
   EXPECT_LT(dmax, 1e-4);
+}
+
+// The bundled Trunk inverse job as shipped (SOFA's large frame, the elastic tangent, Anderson
+// mixing on): from rest, both goals in one attempt each (measured: 107 iterations; 142 with
+// solver.anderson 0). Giving up a goal's first attempt after 30 wandering iterations made it
+// cut back, and it diverged after 3,711.
+TEST(ConsistentTangent, BundledTrunkInverseConverges) {
+  const test::TaskRun run = test::run_task(load_scene(test::source_path("scenes/trunk/trunk.yaml")));
+  ASSERT_TRUE(run.result.converged) << run.result.status;
+  EXPECT_EQ(run.result.load_increments, 0);
+  EXPECT_LE(run.result.iterations, 130);
 }
 
 // The bundled Trunk inverse job with method polar: the elastic tangent diverges there (4,652
