@@ -23,6 +23,7 @@ namespace {
 
 struct Case {
   std::shared_ptr<const Model> model;
+  bool modified = false;  ///< the scene's Newton is modified (kept factors)
   BatchRequest chained;  ///< the sweep's own chains (warm starts)
   BatchRequest cold;     ///< one sample per chain: every sample from rest
 };
@@ -32,14 +33,14 @@ struct Case {
 SceneDef workspace(const std::string& scene_file, double stroke, bool modified) {
   SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/" + scene_file);
   s.task = TaskKind::Forward;
-  s.solver.modified_newton = modified;
+  s.solver.newton = modified ? NewtonKind::Modified : NewtonKind::Full;
   s.solver.tolerance = 1e-8;
   s.lambda_tolerance = 1e-8;
   s.effector_tolerance = 1e-9;
   for (auto& e : s.effectors) e.trajectory.clear();
   s.sweep = {};
   s.sweep.present = true;
-  s.sweep.sampling = "lhs";
+  s.sweep.sampling = Sampling::Lhs;
   s.sweep.samples = 200;
   s.sweep.seed = 7;
   s.sweep.chain_length = 25;
@@ -123,6 +124,7 @@ void BM_ShippedSweep(benchmark::State& bs) {
   if (!c.model) {
     const SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/" + file);
     c.model = build_model(s);
+    c.modified = s.solver.newton == NewtonKind::Modified;
     for (const auto& in : s.sweep.inputs)
       for (int i = 0; i < c.model->constraints.n_actuators(); ++i)
         if (c.model->constraints.actuators[i].def.name == in.actuator) c.chained.actuators.push_back(i);
@@ -130,7 +132,7 @@ void BM_ShippedSweep(benchmark::State& bs) {
     c.chained.chains = sweep_chains(s.sweep, c.chained.values);
   }
   time_batch(bs, c, c.chained, int(bs.range(0)),
-             file + (c.model->scene.solver.modified_newton ? " (modified Newton)" : " (full Newton)"));
+             file + (c.modified ? " (modified Newton)" : " (full Newton)"));
 }
 
 // N separate processes, one `tendril run` each of scenes/finger/finger.yaml (the direct Finger

@@ -83,11 +83,11 @@ void bench_eigen(benchmark::State& state, Grid g) {
 }
 
 const char* kind_name(FactorKind k) { return factor_kind_name(k); }
-const char* ordering_name(Ordering o) { return o == Ordering::Metis ? "metis" : "amd"; }
+const char* ordering_label(Ordering o) { return o == Ordering::Metis ? "metis" : "amd"; }
 
 void add_cholmod(Grid g, FactorKind kind, Ordering ordering, const std::string& group) {
   auto* b = benchmark::RegisterBenchmark(
-      (group + "/cholmod_" + kind_name(kind) + "_" + ordering_name(ordering) + "/" + g.name()).c_str(),
+      (group + "/cholmod_" + kind_name(kind) + "_" + ordering_label(ordering) + "/" + g.name()).c_str(),
       bench_cholmod, g, kind, ordering);
   b->UseRealTime()->Unit(benchmark::kMillisecond);
   if (3 * g.nx * g.ny * g.nz > 100000)

@@ -99,9 +99,10 @@ double timed(benchmark::State& bs, const Model& m, Solve solve, int64_t& steps) 
 }
 
 void BM_QuasiStaticStep(benchmark::State& bs, DynCase c) {
-  const auto m = build_model(scene(c, false));
+  const SceneDef sd = scene(c, false);
+  const auto m = build_model(sd);
   int64_t steps = 0;
-  const double seconds = timed(bs, *m, [&](State& st) { return solve_constrained(*m, st).iterations; }, steps);
+  const double seconds = timed(bs, *m, [&](State& st) { return solve_constrained(*m, st, sd.task_spec()).iterations; }, steps);
   bs.counters["steps_per_s"] = double(steps) / seconds;
   bs.counters["ms_step"] = 1e3 * seconds / double(steps);
   quasi_static_seconds()[c.name] = seconds / double(steps);

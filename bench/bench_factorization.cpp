@@ -28,7 +28,7 @@ constexpr double kMild = 0.02;   // random displacement, x edge length: rotation
 constexpr double kStale = 5.0;   // the PCG system is assembled at 5x that displacement
 
 const char* kind_name(solvers::FactorKind k) { return solvers::factor_kind_name(k); }
-const char* ordering_name(solvers::Ordering o) {
+const char* ordering_label(solvers::Ordering o) {
   switch (o) {
     case solvers::Ordering::Amd: return "AMD";
     case solvers::Ordering::Metis: return "METIS";
@@ -115,7 +115,7 @@ void bench_cholmod(benchmark::State& bs, std::string mesh, std::string factor, s
   timing_counters(bs, factor_s, solve_s, stats.flops, stats.nnz_factor);
   bs.counters["rel_res"] = res;
   bs.SetLabel(mesh + ": " + (stats.kind == solvers::FactorKind::Native ? "Tendril " : "CHOLMOD ") + (factor == "auto" ? "auto -> " : "") + kind_name(stats.kind) + " " +
-              (ordering == "auto" ? "auto -> " : "") + ordering_name(stats.ordering) + ", auto rule picks " +
+              (ordering == "auto" ? "auto -> " : "") + ordering_label(stats.ordering) + ", auto rule picks " +
               kind_name(auto_kind(mesh)));
 }
 
@@ -209,7 +209,7 @@ void bench_pcg(benchmark::State& bs, std::string mesh, bool stale) {
   bs.counters["ms_per_iter"] = 1e3 * total_s / double(bs.iterations()) / std::max(r.iterations, 1);
   const solvers::FactorStats stats = solvers::factor_stats(*m.symbolic);
   bs.SetLabel(mesh + ": PCG to 1e-8, " +
-              (stale ? std::string("stale CHOLMOD ") + kind_name(stats.kind) + " " + ordering_name(stats.ordering) +
+              (stale ? std::string("stale CHOLMOD ") + kind_name(stats.kind) + " " + ordering_label(stats.ordering) +
                            " factor (tangent at 1/5 the displacement)"
                      : std::string("Jacobi")));
 }

@@ -59,6 +59,9 @@ std::string scene_path(const StepCase& c) { return std::string(TENDRIL_SOURCE_DI
 
 // Models cached per scene (and steps per goal, real-time drift): load, switch to mode steps,
 // build once.
+// The scene's task, in steps mode.
+TaskSpec step_task(const StepCase& c) { return {load_scene(scene_path(c)).task, StaticMode::Steps}; }
+
 std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal, double refactor_drift = 0) {
   static std::map<std::string, std::shared_ptr<const Model>> cache;
   auto& m = cache[c.name + "/" + std::to_string(steps_per_goal) + "/" + std::to_string(refactor_drift)];
@@ -118,14 +121,14 @@ void stage_counters(benchmark::State& bs, const step::StageTimes& t, double n, d
 
 // Runs the trajectory from rest once per benchmark iteration; returns the steps run (0 after an
 // error) and adds the thread CPU seconds spent to `seconds`.
-int64_t timed_runs(benchmark::State& bs, const Model& m, State& st, double& seconds) {
+int64_t timed_runs(benchmark::State& bs, const Model& m, const TaskSpec& task, State& st, double& seconds) {
   int64_t total_steps = 0;
   for (auto _ : bs) {
     bs.PauseTiming();
     reset(st);
     bs.ResumeTiming();
     const auto t0 = Clock::now();
-    const ConstrainedResult r = tendril::solve_constrained(m, st);
+    const ConstrainedResult r = tendril::solve_constrained(m, st, task);
     seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     benchmark::DoNotOptimize(st.u.data());
     total_steps += r.iterations;
@@ -144,12 +147,13 @@ int64_t timed_runs(benchmark::State& bs, const Model& m, State& st, double& seco
 void BM_Step(benchmark::State& bs, StepCase c) {
   const std::shared_ptr<const Model> model = step_model(c, c.steps_per_goal);
   const Model& m = *model;
+  const TaskSpec task = step_task(c);
   State st = m.make_state();
   reset(st);
-  tendril::solve_constrained(m, st);  // warm-up: sizes every buffer, CHOLMOD workspace, QP solver
+  tendril::solve_constrained(m, st, task);  // warm-up: sizes every buffer, CHOLMOD workspace, QP solver
   st.times = {};
   double seconds = 0;
-  const int64_t total_steps = timed_runs(bs, m, st, seconds);
+  const int64_t total_steps = timed_runs(bs, m, task, st, seconds);
   if (total_steps == 0) return;
   const double n = double(total_steps);
   const step::StageTimes& t = st.times;
@@ -171,7 +175,7 @@ void BM_ComplianceVsSolve(benchmark::State& bs, StepCase c) {
   const Model& m = *model;
   State st = m.make_state();
   reset(st);
-  tendril::solve_constrained(m, st);  // leaves a valid factor and H^T at x_free
+  tendril::solve_constrained(m, st, step_task(c));  // leaves a valid factor and H^T at x_free
   const int k = m.constraints.n_rows();
   std::vector<double> rhs(st.residual.begin(), st.residual.end()), x(m.n_free);
   if (std::all_of(rhs.begin(), rhs.end(), [](double v) { return v == 0; })) rhs.assign(m.n_free, 1.0);
@@ -209,11 +213,12 @@ void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
   const auto model = step_model(c, c.steps_per_goal, drift);
   State exact_state = exact_model->make_state();
   reset(exact_state);
-  const ConstrainedResult exact = tendril::solve_constrained(*exact_model, exact_state);
+  const TaskSpec task = step_task(c);
+  const ConstrainedResult exact = tendril::solve_constrained(*exact_model, exact_state, task);
   const Model& m = *model;
   State st = m.make_state();
   reset(st);
-  const ConstrainedResult r = tendril::solve_constrained(m, st);  // warm-up
+  const ConstrainedResult r = tendril::solve_constrained(m, st, task);  // warm-up
   double error = 0, travel = 0;
   for (std::size_t k = 0; k < r.samples.size() && k < exact.samples.size(); ++k)
     for (std::size_t e = 0; e < r.samples[k].effector.size(); ++e) {
@@ -229,7 +234,7 @@ void BM_RealTime(benchmark::State& bs, StepCase c, double drift) {
   st.times = {};
   st.refactorizations = 0;
   double seconds = 0;
-  const int64_t total_steps = timed_runs(bs, m, st, seconds);
+  const int64_t total_steps = timed_runs(bs, m, task, st, seconds);
   if (total_steps == 0) return;
   const double n = double(total_steps);
   bs.counters["steps_per_s"] = n / seconds;

@@ -56,7 +56,7 @@ void BM_MillionTetPcgJacobi(benchmark::State& bs) {
   for (auto _ : bs) {
     std::fill(st.u.begin(), st.u.end(), 0.0);
     st.times = {};
-    r = solve_static(*model, st);
+    r = solve_static(*model, st, s.mode);
   }
   const auto [rss, hwm] = memory_bytes();
   bs.counters["tets"] = model->n_tets;

@@ -90,16 +90,16 @@ struct Solve {
 };
 
 // The scene's task solved from rest on a fresh State, timed (wall clock) for each benchmark iteration.
-Solve solve_cold(benchmark::State& state, const Model& m) {
+Solve solve_cold(benchmark::State& state, const Model& m, const TaskSpec& task) {
   Solve out;
   for (auto _ : state) {
     State st = m.make_state();
     const auto t0 = std::chrono::steady_clock::now();
-    if (m.scene.task == TaskKind::Static) {
-      const StaticResult r = solve_static(m, st);
+    if (task.task == TaskKind::Static) {
+      const StaticResult r = solve_static(m, st, task.mode);
       out.newton = r.iterations, out.converged = r.converged;
     } else {
-      const ConstrainedResult r = solve_constrained(m, st);
+      const ConstrainedResult r = solve_constrained(m, st, task);
       out.newton = r.iterations, out.converged = r.converged;
     }
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -118,7 +118,7 @@ void BM_Equilibrium(benchmark::State& state, const Case& c, bool consistent) {
   s.solver.consistent_tangent = consistent;
   s.solver.max_iterations = std::max(s.solver.max_iterations, 200);
   const auto m = build_model(s);
-  const Solve r = solve_cold(state, *m);
+  const Solve r = solve_cold(state, *m, s.task_spec());
   state.counters["newton"] = r.newton;
   state.counters["converged"] = r.converged;
   state.counters["factorizations"] = double(r.factorizations);
@@ -187,7 +187,7 @@ void BM_Material(benchmark::State& state, const Case& c, bool hyper) {
     for (MaterialRegionDef& r : s.materials) r.hyper = neo_hooke(r.young, r.poisson);
   }
   const auto m = build_model(s);
-  const Solve r = solve_cold(state, *m);
+  const Solve r = solve_cold(state, *m, s.task_spec());
   state.counters["newton"] = r.newton;
   state.counters["converged"] = r.converged;
   const double seconds = r.seconds;

@@ -100,8 +100,7 @@ inline SceneDef robot_scene(const RobotCase& c, const std::string& factor, const
   clamp.select.where = "fixed[0]";
   s.fixed.push_back(clamp);
   s.solver.linear = LinearSolverKind::Cholmod;
-  s.solver.factor = factor;
-  s.solver.ordering = ordering;
+  s.solver.cholesky = {solvers::parse_factor_kind(factor), solvers::parse_ordering(ordering)};
   return s;
 }
 

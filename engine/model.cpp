@@ -460,13 +460,26 @@ void check_arithmetic_range(const Model& m, const SceneDef& s) {
                      std::to_string(f) + " > 1e150 per node): check the values and the units");
 }
 
-solvers::CholeskyOptions cholesky_options(const SolverDef& s) {
-  solvers::CholeskyOptions o;
-  o.kind = solvers::parse_factor_kind(s.factor.empty() ? "auto" : s.factor);
-  o.ordering = s.ordering == "amd"       ? solvers::Ordering::Amd
-               : s.ordering == "metis"   ? solvers::Ordering::Metis
-               : s.ordering == "natural" ? solvers::Ordering::Natural
-                                         : solvers::Ordering::Auto;
+ModelOptions compile_options(const SceneDef& s) {
+  ModelOptions o;
+  o.formulation = s.formulation;
+  o.method = s.method;
+  o.solver = s.solver;
+  o.dynamic = s.dynamic;
+  o.units = s.units;
+  o.epsilon = s.epsilon;
+  o.epsilon_trace_scaling = s.epsilon_trace_scaling;
+  o.lambda_tolerance = s.lambda_tolerance;
+  o.effector_tolerance = s.effector_tolerance;
+  o.goal_tolerance = s.goal_tolerance;
+  o.goal_tolerance_relative = s.goal_tolerance_relative;
+  o.steps = s.steps;
+  o.steps_per_goal = s.steps_per_goal;
+  o.free_motion_keeps_actuation = s.free_motion_keeps_actuation;
+  o.transform = s.transform;
+  o.source = s.path;
+  o.mesh_source = s.mesh_path;
+  o.units_name = s.units_name;
   return o;
 }
 
@@ -489,13 +502,13 @@ kernels::ElementArrays Model::elements() const {
 
 std::vector<std::array<double, 3>> Model::place(const std::vector<std::array<double, 3>>& points) const {
   std::vector<std::array<double, 3>> out = points;
-  if (!out.empty()) place_points(scene.transform, out.front().data(), out.size());
+  if (!out.empty()) place_points(options.transform, out.front().data(), out.size());
   return out;
 }
 
 bool Model::uses_cholesky() const {
-  return scene.solver.linear == LinearSolverKind::Cholmod ||
-         scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
+  return options.solver.linear == LinearSolverKind::Cholmod ||
+         options.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
 }
 
 std::shared_ptr<const Model> build_model(const SceneDef& scene) {
@@ -505,7 +518,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene) {
 
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   auto m = std::make_shared<Model>();
-  m->scene = scene;
+  m->options = compile_options(scene);
   place_points(scene.transform, mesh.nodes.data(), mesh.n_nodes());
   m->n_reoriented = int32_t(orient_tets(mesh).reoriented);
   if (m->n_reoriented > 0)
@@ -564,15 +577,16 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
     });
   }
   if (m->uses_cholesky()) ++g_symbolic_analyses;
-  if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, cholesky_options(scene.solver));
+  if (m->uses_cholesky()) m->symbolic = solvers::analyze_cholesky(m->pattern, scene.solver.cholesky);
   return m;
 }
 
-std::shared_ptr<const Model> with_material(const Model& base, const MaterialDef& material) {
+std::shared_ptr<const Model> with_material(const Model& base, const SceneDef& scene, const MaterialDef& material) {
   auto m = std::make_shared<Model>(base);
-  m->scene.material = material;
-  assign_materials(*m, m->scene);
-  build_loads(*m, m->scene);
+  SceneDef s = scene;
+  s.material = material;
+  assign_materials(*m, s);
+  build_loads(*m, s);
   return m;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "engine/constraints/constraints.hpp"
+#include "engine/options.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "kernels/assemble.hpp"
 #include "kernels/element_arrays.hpp"
@@ -25,6 +26,32 @@ struct PrescribedGroup {
   bool has_rotation = false;
   std::array<double, 3> center{}, axis{1, 0, 0};
   double angle_rad = 0;
+};
+
+/// The settings a Model runs with, resolved at build (enums and numbers; the strings are only the
+/// provenance written to result.json). Copied from the scene by build_model; the task and mode
+/// are not among them (TaskSpec: an argument of the tasks).
+struct ModelOptions {
+  Formulation formulation = Formulation::Corotational;
+  kernels::RotationMethod method = kernels::RotationMethod::Polar;
+  SolverOptions solver;
+  DynamicOptions dynamic;            ///< task dynamic's scheme, time step and damping
+  Units units = Units::SI;
+  double epsilon = 1e-3;             ///< energy weight of the inverse QP (3.26)
+  bool epsilon_trace_scaling = false;
+  double lambda_tolerance = 1e-8;    ///< converged mode: relative change of lambda
+  double effector_tolerance = 1e-9;  ///< converged mode: effector motion relative to the body size
+  double goal_tolerance = 1e-4;      ///< as given (goalTolerance)
+  bool goal_tolerance_relative = true;
+  int steps = 1;                     ///< steps mode: steps of the static task
+  int steps_per_goal = 1;            ///< steps mode: steps spent on each trajectory entry
+  bool free_motion_keeps_actuation = false;
+  TransformDef transform;            ///< the load-time placement (Model::place)
+  // provenance, for output only
+  std::string source;                ///< the scene file
+  std::string mesh_source;           ///< the mesh file ("" for a generated mesh)
+  std::string units_name = "SI";     ///< the `units` key as written
+  bool linear() const { return formulation == Formulation::Linear; }
 };
 
 struct Model {
@@ -87,7 +114,7 @@ struct Model {
   ConstraintSet constraints;
 
   // ---- settings ----
-  SceneDef scene;                    ///< the validated scene it was built from
+  ModelOptions options;
   double length_scale = 1;           ///< bounding-box diagonal, for relative tolerances
 
   kernels::ElementArrays elements() const;
@@ -107,11 +134,12 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene);
 struct TetMesh;
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh);
 
-/// A Model equal to `base` but for the base material (youngModulus, poissonRatio, massDensity
-/// or totalMass): Lame parameters, masses and weights are recomputed; the mesh, DOF map,
-/// pattern, scatter map and constraints are copied and the symbolic factorization is shared
-/// (the same pointer: no new analysis). For design sweeps over material only.
-std::shared_ptr<const Model> with_material(const Model& base, const MaterialDef& material);
+/// A Model equal to `base` (built from `scene`) but for the base material (youngModulus,
+/// poissonRatio, massDensity or totalMass): Lame parameters, masses and weights are recomputed
+/// from the scene's material regions and loads; the mesh, DOF map, pattern, scatter map and
+/// constraints are copied and the symbolic factorization is shared (the same pointer: no new
+/// analysis). For design sweeps over material only.
+std::shared_ptr<const Model> with_material(const Model& base, const SceneDef& scene, const MaterialDef& material);
 
 /// How many symbolic Cholesky analyses build_model has run in this process (for tests).
 long symbolic_analysis_count();

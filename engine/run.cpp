@@ -67,9 +67,9 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   if (scene.task == TaskKind::Dynamic)
     cr = solve_dynamic(*model, st, observer);
   else if (constrained)
-    static_cast<ConstrainedResult&>(cr) = solve_constrained(*model, st, observer);
+    static_cast<ConstrainedResult&>(cr) = solve_constrained(*model, st, scene.task_spec(), observer);
   else
-    static_cast<StaticResult&>(cr) = solve_static(*model, st, observer);
+    static_cast<StaticResult&>(cr) = solve_static(*model, st, scene.mode, observer);
   // the round-off floor for result.json (one more pass over the elements: here, not in the solves,
   // which sweeps call per sample)
   cr.norms.floor = step::round_off_floor(*model, st, cr.norms);
@@ -84,7 +84,7 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
                                                             : "forward";
     add_constrained_json(j, *model, st, cr);
     if (scene.task == TaskKind::Dynamic) {
-      const DynamicDef& d = scene.dynamic;
+      const DynamicOptions& d = scene.dynamic;
       j["dynamic"] = {{"dt", d.dt},
                       {"steps", d.steps},
                       {"steps_taken", cr.steps_taken},

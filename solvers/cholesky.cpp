@@ -241,6 +241,22 @@ FactorKind parse_factor_kind(const std::string& name) {
   throw std::invalid_argument("unknown factorization kind '" + name + "'");
 }
 
+const char* ordering_name(Ordering o) {
+  switch (o) {
+    case Ordering::Amd: return "amd";
+    case Ordering::Metis: return "metis";
+    case Ordering::Natural: return "natural";
+    case Ordering::Auto: break;
+  }
+  return "auto";
+}
+
+Ordering parse_ordering(const std::string& name) {
+  for (Ordering o : {Ordering::Auto, Ordering::Amd, Ordering::Metis, Ordering::Natural})
+    if (name == ordering_name(o)) return o;
+  throw std::invalid_argument("unknown ordering '" + name + "'");
+}
+
 FactorKind choose_factor_kind(double flops, double nnz_factor) {
   if (flops < kNativeMaxFlops) return FactorKind::Native;
   return flops >= kSupernodalMinFlopsPerEntry * nnz_factor ? FactorKind::Supernodal : FactorKind::Simplicial;

@@ -37,6 +37,10 @@ struct CholeskyOptions {
 const char* factor_kind_name(FactorKind kind);
 /// The kind named by factor_kind_name (std::invalid_argument otherwise).
 FactorKind parse_factor_kind(const std::string& name);
+/// "auto", "amd", "metis" or "natural".
+const char* ordering_name(Ordering o);
+/// The ordering named by ordering_name (std::invalid_argument otherwise).
+Ordering parse_ordering(const std::string& name);
 
 /// The calibrated deterministic rule (bench/bench_cholesky.cpp) choosing the factorization kind
 /// from the pattern (runs an AMD analysis of it).

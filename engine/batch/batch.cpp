@@ -99,7 +99,7 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
       BatchResult b;
       b.id = s;
       try {
-        const ConstrainedResult r = solve_constrained(m, st);
+        const ConstrainedResult r = solve_constrained(m, st, req.task);
         b.converged = r.converged;
         b.iterations = r.iterations;
         b.residual = r.residual;

@@ -29,6 +29,7 @@ struct BatchResult {
 /// A batch: imposed values values[s][k] for actuator `actuators[k]` of sample s, and chains of
 /// sample indices. on_chain runs (serialized) with each finished chain's results, in chain order.
 struct BatchRequest {
+  TaskSpec task{TaskKind::Forward};           ///< forward (workspace, design) or inverse (reachability)
   std::vector<int> actuators;                 ///< actuator indices whose value is imposed
   std::vector<std::vector<double>> values;    ///< n_samples x actuators.size()
   std::vector<std::vector<int>> chains;       ///< each a list of sample indices

@@ -42,7 +42,7 @@ namespace fs = std::filesystem;
 std::vector<std::vector<double>> sweep_samples(const SweepDef& w) {
   const std::size_t d = w.inputs.size();
   std::vector<std::vector<double>> out;
-  if (w.sampling == "grid") {
+  if (w.sampling == Sampling::Grid) {
     std::vector<int> idx(d, 0), dir(d, 1);
     std::size_t total = 1;
     for (const auto& in : w.inputs) total *= std::size_t(in.count);
@@ -70,11 +70,11 @@ std::vector<std::vector<double>> sweep_samples(const SweepDef& w) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const int n = w.samples;
   out.assign(n, std::vector<double>(d));
-  if (w.sampling == "sobol") {
+  if (w.sampling == Sampling::Sobol) {
     const std::vector<double> u = sobol_points(n, int(d), w.scramble, w.seed);
     for (int s = 0; s < n; ++s)
       for (std::size_t k = 0; k < d; ++k) out[s][k] = w.inputs[k].lo + (w.inputs[k].hi - w.inputs[k].lo) * u[s * d + k];
-  } else if (w.sampling == "random") {
+  } else if (w.sampling == Sampling::Random) {
     for (int s = 0; s < n; ++s)
       for (std::size_t k = 0; k < d; ++k) out[s][k] = w.inputs[k].lo + (w.inputs[k].hi - w.inputs[k].lo) * unit(rng);
   } else {  // lhs: one sample per stratum and input, strata shuffled per input
@@ -92,7 +92,7 @@ std::vector<std::vector<double>> sweep_samples(const SweepDef& w) {
 std::vector<std::vector<int>> sweep_chains(const SweepDef& w, const std::vector<std::vector<double>>& samples) {
   std::vector<int> order(samples.size());
   std::iota(order.begin(), order.end(), 0);
-  if (w.sampling != "grid") {
+  if (w.sampling != Sampling::Grid) {
     const std::size_t d = w.inputs.size();
     const int bits = int(std::min<std::size_t>(63 / std::max<std::size_t>(d, 1), 21));
     std::vector<uint64_t> key(samples.size(), 0);
@@ -299,6 +299,7 @@ Plan workspace_plan(const SceneDef& scene) {
   for (const auto& in : scene.sweep.inputs) p.header += "," + in.actuator + ".input";
   p.header += constraint_columns(scene) + ",energy,converged,iterations,residual,qp";
   auto req = std::make_shared<BatchRequest>();
+  req->task = scene.task_spec();
   for (const auto& in : scene.sweep.inputs)
     for (int i = 0; i < model->constraints.n_actuators(); ++i)
       if (model->constraints.actuators[i].def.name == in.actuator) req->actuators.push_back(i);
@@ -354,6 +355,7 @@ Plan reachability_plan(const SceneDef& scene) {
   for (const auto& a : scene.actuators) p.header += "," + a.name + ".active";
   p.header += ",reached,energy,converged,iterations,residual,qp";
   auto req = std::make_shared<BatchRequest>();
+  req->task = scene.task_spec();
   req->chains = p.chains;
   req->values.assign(samples->size(), {});
   for (std::size_t s = 0; s < samples->size(); ++s) {
@@ -503,10 +505,11 @@ Plan design_plan(const SceneDef& scene) {
       else if (n == "material.poissonRatio") mat.poisson = v;
       else mat.mass_density = v;
     }
-    return with_material(*geo.model, mat);
+    return with_material(*geo.model, *scene_copy, mat);
   };
   auto request = [nl, load_index, scene_copy](int d, const Geometry& geo) {
     BatchRequest req;
+    req.task = scene_copy->task_spec();
     req.actuators = {load_index};
     req.values.assign(std::size_t(d + 1) * nl, {0.0});
     std::vector<int> chain;
@@ -526,7 +529,7 @@ Plan design_plan(const SceneDef& scene) {
         const MappedPoint& p = m.constraints.effectors[0].point;
         for (int k = 0; k < 4; ++k) probe.push_back(m.tets[4 * p.tet + k]), weights.push_back(p.w[k]);
       }
-      const std::array<double, 9> c = point_compliance(m, st, probe, weights);
+      const std::array<double, 9> c = point_compliance(m, st, TaskSpec{TaskKind::Forward}, probe, weights);
       if (!tip.empty()) {
         for (int32_t n : tip)
           for (int a = 0; a < 3; ++a) du[a] += st.u[3 * n + a] / double(tip.size());
@@ -645,14 +648,14 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
   std::string csv = "design";
   for (const auto& in : w.inputs) csv += "," + in.name;
   csv += ",converged,max_load,elongation_at_max_load,tip_displacement_at_max_load,tip_gain,tip_kx_first_load,tip_ky_first_load,tip_kz_first_load,tip_kz_max_load,workspace_extent,peak_strain";
-  if (w.has_target) csv += "," + w.target_metric + "_at_target_load,target_error,best";
+  if (w.has_target) csv += "," + std::string(metric_name(w.target_metric)) + "_at_target_load,target_error,best";
   csv += "\n";
   int best = -1;
   double best_err = INFINITY;
   std::map<int, double> at_target;
   for (auto& [d, cv] : curves) {
     if (!w.has_target) continue;
-    const double v = at_load(cv.load, w.target_metric == "elongation" ? cv.elong : cv.disp, w.target_load);
+    const double v = at_load(cv.load, w.target_metric == DesignMetric::Elongation ? cv.elong : cv.disp, w.target_load);
     at_target[d] = v;
     if (cv.converged && std::isfinite(v) && std::abs(v - w.target_value) < best_err) best_err = std::abs(v - w.target_value), best = d;
   }
@@ -675,7 +678,7 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
   }
   write_file_atomic((dir / "designs.csv").string(), csv);
   if (w.has_target) {
-    nlohmann::json t = {{"metric", w.target_metric}, {"value", w.target_value}, {"load", w.target_load},
+    nlohmann::json t = {{"metric", metric_name(w.target_metric)}, {"value", w.target_value}, {"load", w.target_load},
                         {"rule", "the converged design whose metric at the target load (interpolated linearly between loads) is closest to the value"}};
     if (best >= 0) {
       t["best_design"] = best;
@@ -734,8 +737,8 @@ void design_outputs(const SceneDef& scene, const fs::path& dir, const std::strin
     cp.x_label = w.load_actuator + " load (its valueType)";
     cp.y_label = pl.y;
     for (const auto& [d, cv] : curves) cp.series.push_back({label(cv), cv.load, cv.*pl.field});
-    if (w.has_target && ((w.target_metric == "elongation" && pl.field == &Curve::elong) ||
-                         (w.target_metric == "tipDisplacement" && pl.field == &Curve::disp))) {
+    if (w.has_target && ((w.target_metric == DesignMetric::Elongation && pl.field == &Curve::elong) ||
+                         (w.target_metric == DesignMetric::TipDisplacement && pl.field == &Curve::disp))) {
       cp.has_target = true;
       cp.target_x = w.target_load;
       cp.target_y = w.target_value;
@@ -861,9 +864,9 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   j["scene_fnv1a64"] = hex64(fnv1a(definition));
   j["input_files"] = files;
   j["kind"] = kind == SweepKind::Reachability ? "reachability" : kind == SweepKind::Design ? "design" : "workspace";
-  j["sampling"] = scene.sweep.sampling;
+  j["sampling"] = sampling_name(scene.sweep.sampling);
   j["seed"] = scene.sweep.seed;
-  if (scene.sweep.sampling == "sobol") j["scramble"] = scene.sweep.scramble;
+  if (scene.sweep.sampling == Sampling::Sobol) j["scramble"] = scene.sweep.scramble;
   j["samples"] = total;
   j["chains"] = chains.size();
   j["chain_length"] = kind == SweepKind::Design ? int(scene.sweep.loads.size()) : scene.sweep.chain_length;

@@ -90,11 +90,11 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   j["diverged"] = r.diverged;
   j["load_fraction"] = r.load_fraction;
   if (r.diverged)
-    j["divergence"] = {{m.scene.mode == StaticMode::Steps || m.scene.task == TaskKind::Dynamic ? "step" : "goal",
+    j["divergence"] = {{r.spec.steps() || r.spec.task == TaskKind::Dynamic ? "step" : "goal",
                         r.diverged_goal},
                        {"load_fraction", r.load_fraction},
                        {"reason", r.divergence},
-                       {"note", m.scene.mode == StaticMode::Steps || m.scene.task == TaskKind::Dynamic
+                       {"note", r.spec.steps() || r.spec.task == TaskKind::Dynamic
                                     ? "the step failed: the results are those of the last step that held"
                                     : "the goal could not be followed even in increments of 1/1024 of it: the "
                                       "results are the last good state, at load_fraction of the way from the "
@@ -118,14 +118,14 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   }
   j["load_increments"] = r.load_increments;
   j["pseudo_transient"] = {{"goals", r.pseudo_transient_goals}, {"steps", r.pseudo_transient_steps}};
-  if (m.scene.solver.refactor_pcg_tolerance > 0) j["pcg_refinement_failures"] = r.pcg_refinement_failures;
-  if (m.scene.task == TaskKind::Inverse) {
+  if (m.options.solver.refactor_pcg_tolerance > 0) j["pcg_refinement_failures"] = r.pcg_refinement_failures;
+  if (r.spec.inverse()) {
     json goals = json::array();
     for (const ConstraintSample& g : r.samples) {
       json lim = json::array();
       for (std::size_t i = 0; i < g.limit.size(); ++i)
         if (g.limit[i] != step::ActiveLimit::None) lim.push_back(describe_limit(m, int(i), g.limit[i]));
-      goals.push_back({{m.scene.mode == StaticMode::Steps ? "step" : "goal", g.index}, {"reached", g.reached},
+      goals.push_back({{r.spec.mode == StaticMode::Steps ? "step" : "goal", g.index}, {"reached", g.reached},
                        {"error", g.goal_error}, {"limits_active", lim}, {"qp", step::qp_outcome_name(g.qp)}});
     }
     j["goals"] = goals;
@@ -133,17 +133,17 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                            {"definition", "a goal is reached when every controlled direction (useDirections) of "
                                           "every effector is within value of its goal; the error is the largest "
                                           "such |position - goal|"},
-                           {"given", m.scene.goal_tolerance_relative ? "relative to the body size" : "absolute"}};
+                           {"given", m.options.goal_tolerance_relative ? "relative to the body size" : "absolute"}};
   }
   j["goals_reached"] = r.goals_reached;
   j["qp_feasible"] = r.qp_feasible;
   j["qp_status"] = step::qp_outcome_name(r.worst_qp);
-  j["epsilon"] = m.scene.epsilon;
+  j["epsilon"] = m.options.epsilon;
 }
 
 void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r) {
   const ConstraintSet& c = m.constraints;
-  const bool dynamic = m.scene.task == TaskKind::Dynamic;
+  const bool dynamic = r.spec.task == TaskKind::Dynamic;
   std::string out = dynamic ? "index,time" : "index";
   for (const auto& e : c.effectors)
     for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + ".goal." + ax;

@@ -23,7 +23,7 @@ void element_stress_strain(const Model& m, const State& st, std::vector<double>&
   using namespace kernels;
   stress.assign(6 * std::size_t(m.n_tets), 0.0);
   strain.assign(6 * std::size_t(m.n_tets), 0.0);
-  const bool linear = m.scene.formulation == Formulation::Linear;
+  const bool linear = m.options.linear();
   for (int32_t e = 0; e < m.n_tets; ++e) {
     Eigen::Matrix<double, 3, 4> ue;
     for (int k = 0; k < 4; ++k) ue.col(k) = Eigen::Map<const Vec3>(&st.u[3 * m.tets[4 * e + k]]);
@@ -88,13 +88,13 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
   using nlohmann::json;
   json j;
   j["task"] = "static";
-  j["mode"] = m.scene.mode == StaticMode::Steps ? "steps" : "converged";
-  j["scene"] = m.scene.path;
-  j["mesh"] = m.scene.mesh_path;
-  j["formulation"] = m.scene.formulation == Formulation::Linear ? "linear" : "corotational";
-  j["method"] = m.scene.method == kernels::RotationMethod::Large ? "large" : "polar";
-  j["linear_solver"] = m.scene.solver.linear == LinearSolverKind::Pcg
-                           ? (m.scene.solver.preconditioner == PcgPreconditionerKind::Jacobi ? "pcg-jacobi" : "pcg-cholesky")
+  j["mode"] = r.spec.mode == StaticMode::Steps ? "steps" : "converged";
+  j["scene"] = m.options.source;
+  j["mesh"] = m.options.mesh_source;
+  j["formulation"] = m.options.linear() ? "linear" : "corotational";
+  j["method"] = m.options.method == kernels::RotationMethod::Large ? "large" : "polar";
+  j["linear_solver"] = m.options.solver.linear == LinearSolverKind::Pcg
+                           ? (m.options.solver.preconditioner == PcgPreconditionerKind::Jacobi ? "pcg-jacobi" : "pcg-cholesky")
                            : "cholmod";
   j["converged"] = r.converged;
   j["completed"] = r.completed;
@@ -132,7 +132,7 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
                                         "DOFs (the magnitudes of the element forces that cancel in F(x)) over the same "
                                         "denominator; a lower bound of the level where Newton stagnates in double precision (measured 1-100x "
                                         "above it); reported only, convergence is judged against the tolerance"},
-                   {"tolerance", m.scene.solver.tolerance}};
+                   {"tolerance", m.options.solver.tolerance}};
   json hist = json::array();
   for (const NewtonRecord& h : r.history)
     hist.push_back({{"increment", h.increment}, {"iteration", h.iteration}, {"residual", h.residual},
@@ -166,7 +166,7 @@ nlohmann::json static_result_json(const Model& m, const State& st, const StaticR
   j["elastic_energy"] = r.energy;
   if (m.has_hyperelastic()) j["hyperelastic"] = hyperelastic_report(m, st);
   j["total_mass"] = m.total_mass;
-  j["units"] = m.scene.units;
+  j["units"] = m.options.units_name;
   return j;
 }
 

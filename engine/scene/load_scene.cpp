@@ -363,7 +363,7 @@ std::array<bool, 3> parse_axes(const Field& f) {
   return axes;
 }
 
-void parse_dynamic(const Field& f, DynamicDef& d) {
+void parse_dynamic(const Field& f, DynamicOptions& d) {
   f.only_keys({"dt", "steps", "rayleighStiffness", "rayleighMass", "firstOrder", "scheme", "settleTolerance",
                "outputEvery"});
   if (!f.has("dt")) f.fail("a dynamic task needs dt (the time step)");
@@ -390,7 +390,7 @@ void parse_dynamic(const Field& f, DynamicDef& d) {
   }
 }
 
-void parse_solver(const Field& f, SolverDef& s) {
+void parse_solver(const Field& f, SolverOptions& s) {
   f.only_keys({"linear", "tolerance", "incrementTolerance", "maxIterations", "loadIncrements", "preconditioner",
                "pcgTolerance", "pcgMaxIterations", "factorization", "ordering", "cableStiffness", "refactorDrift",
                "refactorPcgTolerance", "newton", "tangent", "pseudoTransient", "anderson"});
@@ -419,8 +419,9 @@ void parse_solver(const Field& f, SolverDef& s) {
     s.pcg_max_iterations = f["pcgMaxIterations"].integer();
     if (s.pcg_max_iterations < 1) f["pcgMaxIterations"].fail("must be at least 1");
   }
-  if (f.has("factorization")) s.factor = f["factorization"].choice({"auto", "native", "supernodal", "simplicial"});
-  if (f.has("ordering")) s.ordering = f["ordering"].choice({"auto", "amd", "metis", "natural"});
+  if (f.has("factorization"))
+    s.cholesky.kind = solvers::parse_factor_kind(f["factorization"].choice({"auto", "native", "supernodal", "simplicial"}));
+  if (f.has("ordering")) s.cholesky.ordering = solvers::parse_ordering(f["ordering"].choice({"auto", "amd", "metis", "natural"}));
   if (f.has("cableStiffness")) s.cable_stiffness = f["cableStiffness"].boolean();
   if (f.has("tangent")) s.consistent_tangent = f["tangent"].choice({"elastic", "consistent"}) == "consistent";
   if (f.has("refactorDrift")) {
@@ -429,7 +430,7 @@ void parse_solver(const Field& f, SolverDef& s) {
       f["refactorDrift"].fail("must be an angle in radians between 0 and pi (0: refactor every step)");
   }
   if (f.has("refactorPcgTolerance")) s.refactor_pcg_tolerance = f["refactorPcgTolerance"].positive();
-  if (f.has("newton")) s.modified_newton = f["newton"].choice({"full", "modified"}) == "modified";
+  if (f.has("newton")) s.newton = f["newton"].choice({"full", "modified"}) == "modified" ? NewtonKind::Modified : NewtonKind::Full;
 }
 
 std::vector<std::array<double, 3>> point_list(const Field& f) {
@@ -604,7 +605,7 @@ void parse_input_values(const Field& in, SweepDef& w, SweepInputDef& d, bool all
   d.lo = r[0];
   d.hi = r[1];
   if (!(d.lo < d.hi)) in["range"].fail("the range is empty (lo must be below hi)");
-  if (w.sampling == "grid") {
+  if (w.sampling == Sampling::Grid) {
     if (!in.has("count")) in.fail("grid sampling needs count (grid points of this input)");
     d.count = in["count"].integer();
     if (d.count < 1) in["count"].fail("the sample count must be at least 1");
@@ -634,17 +635,20 @@ void parse_sweep(const Field& f, SceneDef& s) {
     kf.fail("a design sweep runs the forward task (task: forward) with its load actuator imposed");
   if (w.kind == SweepKind::Reachability && s.task != TaskKind::Inverse)
     kf.fail("a reachability sweep runs the inverse task (task: inverse)");
-  if (f.has("sampling")) w.sampling = f["sampling"].choice({"grid", "random", "lhs", "sobol"});
-  if (w.kind == SweepKind::Design && w.sampling != "grid") f["sampling"].fail("a design sweep is a grid of designs (sampling: grid)");
+  if (f.has("sampling")) {
+    const std::string k = f["sampling"].choice({"grid", "random", "lhs", "sobol"});
+    w.sampling = k == "random" ? Sampling::Random : k == "lhs" ? Sampling::Lhs : k == "sobol" ? Sampling::Sobol : Sampling::Grid;
+  }
+  if (w.kind == SweepKind::Design && w.sampling != Sampling::Grid) f["sampling"].fail("a design sweep is a grid of designs (sampling: grid)");
   if (f.has("samples")) {
     w.samples = f["samples"].integer();
     if (w.samples < 1) f["samples"].fail("the sample count must be at least 1");
   }
-  if (w.sampling != "grid" && w.samples == 0) f.fail("random, lhs and sobol sampling need `samples`");
+  if (w.sampling != Sampling::Grid && w.samples == 0) f.fail("random, lhs and sobol sampling need `samples`");
   if (f.has("seed")) w.seed = uint64_t(f["seed"].integer());
   if (f.has("scramble")) {
     w.scramble = f["scramble"].boolean();
-    if (w.scramble && w.sampling != "sobol") f["scramble"].fail("scramble applies to sobol sampling");
+    if (w.scramble && w.sampling != Sampling::Sobol) f["scramble"].fail("scramble applies to sobol sampling");
   }
   if (f.has("chainLength")) {
     w.chain_length = f["chainLength"].integer();
@@ -719,7 +723,7 @@ void parse_sweep(const Field& f, SceneDef& s) {
       if (other.name == d.name) in.fail("'" + d.name + "' is swept twice");
     w.inputs.push_back(d);
   }
-  if (w.sampling == "sobol" && w.inputs.size() > 21) list.fail("sobol sampling supports at most 21 inputs");
+  if (w.sampling == Sampling::Sobol && w.inputs.size() > 21) list.fail("sobol sampling supports at most 21 inputs");
   if (w.kind == SweepKind::Design) {
     // every combination of the geometry parameters must make a valid mesh
     std::vector<std::size_t> geo;
@@ -766,7 +770,9 @@ void parse_sweep(const Field& f, SceneDef& s) {
       t.only_keys({"metric", "value", "load"});
       if (!t.has("value") || !t.has("load")) t.fail("target needs value and load (the design goal: metric = value at load)");
       w.has_target = true;
-      if (t.has("metric")) w.target_metric = t["metric"].choice({"elongation", "tipDisplacement"});
+      if (t.has("metric"))
+        w.target_metric = t["metric"].choice({"elongation", "tipDisplacement"}) == "elongation" ? DesignMetric::Elongation
+                                                                                             : DesignMetric::TipDisplacement;
       w.target_value = t["value"].number();
       w.target_load = t["load"].number();
       const auto [lo, hi] = std::minmax_element(w.loads.begin(), w.loads.end());
@@ -901,7 +907,10 @@ SceneDef load_scene(const std::string& path) {
                  "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "pointMapping", "stepsPerGoal", "freeMotionActuation",
                  "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic"});
 
-  if (top.has("units")) s.units = top["units"].text();
+  if (top.has("units")) {
+    s.units_name = top["units"].text();
+    s.units = s.units_name == "SI" ? Units::SI : s.units_name == "mm-kg-s" ? Units::MmKgS : Units::Other;
+  }
   if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
   if (top["mesh"].node.IsMap()) {
     s.generator = parse_mesh_generator(top["mesh"].node, s.path, "mesh");
@@ -919,7 +928,7 @@ SceneDef load_scene(const std::string& path) {
     if (t.has("scale")) s.transform.scale = t["scale"].positive();
   }
   if (!top.has("material")) top.fail("the key 'material' is required");
-  const std::string* units = top.has("units") ? &s.units : nullptr;
+  const std::string* units = top.has("units") ? &s.units_name : nullptr;
   parse_material(top["material"], s.material, units);
   if (top.has("materials")) {
     const Field list = top["materials"];
@@ -1061,7 +1070,7 @@ SceneDef load_scene(const std::string& path) {
     if (s.steps < 1) top["steps"].fail("must be at least 1");
   }
   const bool newton_given = top.has("solver") && top["solver"].has("newton");
-  if (s.solver.modified_newton &&
+  if (s.solver.newton == NewtonKind::Modified &&
       (s.mode != StaticMode::Converged || s.solver.linear != LinearSolverKind::Cholmod || s.task == TaskKind::Static))
     top["solver"]["newton"].fail("modified Newton needs mode: converged, solver.linear: cholmod and a forward, inverse "
                                  "or forward_kinematics task");
@@ -1070,7 +1079,7 @@ SceneDef load_scene(const std::string& path) {
   // sweeps solve many nearby equilibria: kept factors by default there
   if (!newton_given && s.sweep.present && s.mode == StaticMode::Converged &&
       s.solver.linear == LinearSolverKind::Cholmod && s.task != TaskKind::Static)
-    s.solver.modified_newton = true;
+    s.solver.newton = NewtonKind::Modified;
   if (s.solver.refactor_drift > 0 && (s.mode != StaticMode::Steps || s.solver.linear != LinearSolverKind::Cholmod))
     top["solver"]["refactorDrift"].fail("the real-time mode needs mode: steps and solver.linear: cholmod");
   return s;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/constraints/point_map.hpp"
+#include "engine/options.hpp"
 #include "kernels/material.hpp"
 #include "kernels/rotation.hpp"
 
@@ -70,17 +71,6 @@ struct MaterialRegionDef {
   std::string where;
 };
 
-struct TransformDef {
-  std::array<double, 3> rotation_deg{};  ///< about x, then y, then z
-  std::array<double, 3> translation{};
-  double scale = 1;
-};
-
-enum class Formulation { Linear, Corotational };
-enum class LinearSolverKind { Cholmod, Pcg };
-enum class PcgPreconditionerKind { Jacobi, StaleCholesky };
-enum class TaskKind { Static, Forward, Inverse, ForwardKinematics, Dynamic };
-
 /// An end-effector point (thesis 3.5): mapped barycentrically into its tetrahedron.
 struct EffectorDef {
   std::string name;
@@ -91,9 +81,6 @@ struct EffectorDef {
   std::array<double, 3> payload{};            ///< a known force on the point (lambda_e = m g)
   std::string where;
 };
-
-enum class ActuatorType { Cable, Cavity };
-enum class ValueType { Free, Force, Displacement };  ///< cavity: pressure / volumeGrowth
 
 /// A cable through frictionless guides (3.6-3.11) or a pneumatic cavity (3.12). lambda is the
 /// tension or pressure; delta the cable shortening L0 - L or the volume growth V - V0.
@@ -129,75 +116,6 @@ struct SensorDef {
   std::vector<double> trajectory; ///< forward_kinematics: measured lengths in turn
   std::string where;
 };
-enum class StaticMode { Converged, Steps };
-
-struct SolverDef {
-  LinearSolverKind linear = LinearSolverKind::Cholmod;
-  double tolerance = 1e-10;             ///< relative force residual
-  double increment_tolerance = 1e-10;   ///< ||dx|| / max(||u||, ...) at convergence
-  int max_iterations = 50;              ///< Newton iterations per load increment
-  int load_increments = 1;              ///< converged mode: load ramped in this many increments
-  PcgPreconditionerKind preconditioner = PcgPreconditionerKind::Jacobi;
-  double pcg_tolerance = 1e-12;         ///< relative residual of each inner PCG solve
-  int pcg_max_iterations = 20000;
-  std::string factor = "auto";          ///< auto | native | supernodal | simplicial
-  std::string ordering = "auto";        ///< auto | amd | metis | natural
-  /// cableStiffness: add the cable tension curvature lambda d2L/dx2 (positive semi-definite for
-  /// lambda >= 0) to the tangent of constrained tasks. Unset: the mode's default (build_model).
-  std::optional<bool> cable_stiffness;
-  /// tangent: elastic (R K0 R^T, SOFA's) or consistent (the exact Hessian of the polar energy plus
-  /// the cable curvature and the cavities' pressure stiffness). Unset: elastic, in converged
-  /// mode too for now (opt-in: see docs/nonlinear.md for where it wins and where it still fails).
-  std::optional<bool> consistent_tangent;
-  /// Real-time mode (steps mode, direct solver): refactor the tangent only when some element
-  /// has rotated more than this many radians since the last factorization; in between the
-  /// stale factor solves the free motion and the correction and gives the compliance. 0: refactor
-  /// every step.
-  double refactor_drift = 0;
-  /// Real-time mode: when > 0, the free motion of a step with a stale factor is refined by PCG
-  /// on the current (matrix-free) tangent, preconditioned by the stale factor, to this relative
-  /// residual; 0: one solve with the stale factor.
-  double refactor_pcg_tolerance = 0;
-  /// Converged mode, direct solver: `newton: modified` factorizes the tangent at the first
-  /// iteration of each goal (load increment, sweep sample) and keeps that factor for the later
-  /// iterations while each of them divides the residual by at least 1 / kModifiedNewtonContraction;
-  /// an iteration that contracts less refactors at the next. Same convergence test as `full`.
-  bool modified_newton = false;
-  /// Forward tasks, converged mode: when a goal's load increments fail, settle it dynamically with
-  /// SOFA's scheme before declaring it out of reach (constrained_task.cpp, pseudo_transient). On
-  /// by default; off by default in a scene with a `sweep:` (a failing sample would cost up to
-  /// 4,000 dynamic steps).
-  bool pseudo_transient = true;
-  /// Converged forward, inverse and forward-kinematics goals on an inexact tangent (SOFA's
-  /// `large` frame, or the elastic tangent), full Newton: Anderson acceleration over this many
-  /// past iterates of (u, lambda) (0: off). Those iterations converge linearly, the Trunk's at a
-  /// rate near 0.98; the accelerated ones take a fraction of the steps (constrained_task.cpp).
-  int anderson = 5;
-};
-
-/// `task: dynamic` (docs/scene-format.md "Dynamics"): implicit Euler in time with a lumped mass,
-/// Rayleigh damping D = rayleighMass M + rayleighStiffness K, and the constraints solved at every
-/// step (free motion, compliance, QP, correction), SOFA's EulerImplicitSolver under its
-/// FreeMotionAnimationLoop.
-enum class DynamicScheme {
-  SemiImplicit,   ///< SOFA's: one linearization per step
-  BackwardEuler,  ///< the implicit Euler equations iterated to solver.tolerance each step
-};
-struct DynamicDef {
-  double dt = 0;                  ///< time step (required)
-  int steps = 0;                  ///< time steps to run (required)
-  double rayleigh_stiffness = 0;  ///< r_K (SOFA's rayleighStiffness)
-  double rayleigh_mass = 0;       ///< r_M (SOFA's rayleighMass)
-  bool first_order = false;       ///< SOFA's firstOrder: M v = f (no inertia, no Rayleigh terms)
-  DynamicScheme scheme = DynamicScheme::SemiImplicit;
-  /// stop once no node moved more than this times the body size in one step (0: run every step)
-  double settle_tolerance = 0;
-  int output_every = 0;           ///< a .vtu every this many steps (0: about 100 in all)
-};
-
-/// Modified Newton keeps its factor while every iteration multiplies the relative residual by
-/// at most this.
-inline constexpr double kModifiedNewtonContraction = 0.35;
 
 /// One swept input over [lo, hi] (count grid points) or an explicit list of values.
 ///   workspace:    an actuator's imposed value (its valueType), `actuator: NAME`
@@ -216,13 +134,33 @@ struct SweepInputDef {
 };
 
 enum class SweepKind { Workspace, Reachability, Design };
+enum class Sampling { Grid, Random, Lhs, Sobol };
+/// a design sweep's target metric: the axial elongation or the tip displacement
+enum class DesignMetric { Elongation, TipDisplacement };
+/// The scene-file names of the sampling and the metric (for sweep.json and the CSV header).
+inline const char* sampling_name(Sampling s) {
+  switch (s) {
+    case Sampling::Grid: return "grid";
+    case Sampling::Random: return "random";
+    case Sampling::Lhs: return "lhs";
+    case Sampling::Sobol: return "sobol";
+  }
+  return "?";
+}
+inline const char* metric_name(DesignMetric d) {
+  switch (d) {
+    case DesignMetric::Elongation: return "elongation";
+    case DesignMetric::TipDisplacement: return "tipDisplacement";
+  }
+  return "?";
+}
 
 /// The `sweep:` section: workspace (forward equilibria over actuator values), reachability
 /// (inverse solves over effector targets) or design (parameter grid, a load sweep per design).
 struct SweepDef {
   bool present = false;
   SweepKind kind = SweepKind::Workspace;
-  std::string sampling = "grid";  ///< grid | random | lhs | sobol
+  Sampling sampling = Sampling::Grid;
   int samples = 0;                ///< random / lhs / sobol sample count
   uint64_t seed = 1;
   bool scramble = false;          ///< sobol: a seeded random digital shift
@@ -233,7 +171,7 @@ struct SweepDef {
   std::string load_actuator;
   std::vector<double> loads;
   bool has_target = false;
-  std::string target_metric = "elongation";
+  DesignMetric target_metric = DesignMetric::Elongation;
   double target_value = 0, target_load = 0;
   std::string where;
 };
@@ -249,7 +187,8 @@ struct MeshGeneratorDef {
 
 struct SceneDef {
   std::string path;        ///< the scene file
-  std::string units = "SI";
+  Units units = Units::SI;
+  std::string units_name = "SI";  ///< the `units` key as written (echoed in result.json)
   std::string mesh_path;   ///< resolved relative to the scene file (empty with a generator)
   MeshGeneratorDef generator;  ///< mesh: {generator: ...}
   TransformDef transform;
@@ -260,11 +199,11 @@ struct SceneDef {
   std::vector<LoadDef> loads;
   Formulation formulation = Formulation::Corotational;
   kernels::RotationMethod method = kernels::RotationMethod::Polar;
-  SolverDef solver;
+  SolverOptions solver;
   TaskKind task = TaskKind::Static;
   StaticMode mode = StaticMode::Converged;
   int steps = 1;
-  DynamicDef dynamic;                 ///< task: dynamic
+  DynamicOptions dynamic;                 ///< task: dynamic
 
   std::vector<EffectorDef> effectors;
   std::vector<ActuatorDef> actuators;
@@ -284,6 +223,9 @@ struct SceneDef {
   double goal_tolerance = 1e-4;
   bool goal_tolerance_relative = true;
   SweepDef sweep;                     ///< `tendril sweep`
+
+  /// The task and mode to hand to the tasks (the Model does not keep them).
+  TaskSpec task_spec() const { return {task, mode}; }
 };
 
 /// Parses and validates a scene file; InputError naming "file:line: field" on any problem.

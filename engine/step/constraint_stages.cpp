@@ -31,13 +31,12 @@ double inf_norm(const MatMap& a) {
 
 const char* qp_outcome_name(const QpOutcome& q) { return q.ran ? solvers::qp_status_name(q.status) : "none"; }
 
-bool actuator_is_unknown(const Model& m, int i) {
+bool actuator_is_unknown(const Model& m, int i, const TaskSpec& task) {
   const ValueType v = m.constraints.actuators[i].def.value_type;
-  return v == ValueType::Displacement ||
-         (v == ValueType::Free && (m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics));
+  return v == ValueType::Displacement || (v == ValueType::Free && task.solves_for_free_actuators());
 }
 
-ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown) {
+ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, const TaskSpec& task, bool keep_unknown) {
   const ConstraintSet& c = m.constraints;
   evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
   Eigen::Map<Eigen::VectorXd> r(st.residual.data(), m.n_free);
@@ -52,7 +51,7 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool
       if (f != 0) known += f * ht.col(3 * e + a);
     }
   for (int i = 0; i < c.n_actuators(); ++i) {
-    if (actuator_is_unknown(m, i)) {
+    if (actuator_is_unknown(m, i, task)) {
       unknown += st.lambda[i] * ht.col(c.actuator_row(i));
       st.lambda_base[i] = keep_unknown ? st.lambda[i] : 0.0;
     } else {
@@ -149,7 +148,8 @@ void compliance(const Model& m, State& st) {
   MatMap(st.w.data(), k, k).noalias() = y.transpose() * y;
 }
 
-QpOutcome qp(const Model& m, State& st, bool steps) {
+QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) {
+  const bool steps = step_limits;
   ScopedStageTimer t{st.times.qp, st.times.n_qp};
   const ConstraintSet& c = m.constraints;
   const int k = c.n_rows();
@@ -157,14 +157,14 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   auto& b = st.qp;
   b.vars.clear();
   for (int i = 0; i < c.n_actuators(); ++i)
-    if (actuator_is_unknown(m, i)) b.vars.push_back(i);
+    if (actuator_is_unknown(m, i, task)) b.vars.push_back(i);
   const int n = int(b.vars.size());
   QpOutcome out;
   std::fill(st.active_limit.begin(), st.active_limit.end(), int8_t(ActiveLimit::None));
   if (n == 0) return out;
   // forward_kinematics (3.28) is the inverse problem with sensor lengths as the tracked rows
-  const bool inverse = m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics;
-  const bool track_sensors = m.scene.task == TaskKind::ForwardKinematics;
+  const bool inverse = task.solves_for_free_actuators();
+  const bool track_sensors = task.task == TaskKind::ForwardKinematics;
 
   // inverse: rows keep each free actuator's delta within its limits, and make a
   // displacement-controlled actuator's delta equal its value. forward: no rows; the
@@ -224,12 +224,12 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
         for (int ax = 0; ax < 3; ++ax)
           if (c.effectors[e].def.use[ax]) track(3 * int(e) + ax, st.goals[e][ax]);
     }
-    if (m.scene.epsilon > 0) {
+    if (m.options.epsilon > 0) {
       const auto& waa = a;  // the rows' matrix is W_uu
-      const double scale = m.scene.epsilon_trace_scaling ? q.trace() / std::max(waa.trace(), 1e-300)
+      const double scale = m.options.epsilon_trace_scaling ? q.trace() / std::max(waa.trace(), 1e-300)
                                                          : inf_norm(q) / std::max(inf_norm(waa), 1e-300);
       // a scene with no used effector direction has q = 0: fall back on the plain weight
-      const double eps = m.scene.epsilon * (scale > 0 ? scale : 1.0);
+      const double eps = m.options.epsilon * (scale > 0 ? scale : 1.0);
       q += eps * waa;
       // the energy term is on the total multiplier base + change
       for (int p = 0; p < n; ++p)
@@ -300,14 +300,14 @@ QpOutcome qp(const Model& m, State& st, bool steps) {
   return out;
 }
 
-void correction(const Model& m, State& st) {
+void correction(const Model& m, State& st, const TaskSpec& task) {
   ScopedStageTimer t{st.times.correction, st.times.n_correction};
   const ConstraintSet& c = m.constraints;
   Eigen::Map<Eigen::VectorXd> v(st.correction.data(), m.n_free);
   v.setZero();
   ConstMatMap y(st.y.data(), m.n_free, c.n_rows());
   for (int i = 0; i < c.n_actuators(); ++i)
-    if (actuator_is_unknown(m, i) && st.lambda[i] != st.lambda_base[i])
+    if (actuator_is_unknown(m, i, task) && st.lambda[i] != st.lambda_base[i])
       v += (st.lambda[i] - st.lambda_base[i]) * y.col(c.actuator_row(i));
   st.factor->solve_backward(st.correction.data(), st.correction.data(), 1);
   for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i] + st.correction[i];

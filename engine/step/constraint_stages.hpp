@@ -12,6 +12,7 @@
 #include <vector>
 #include <string>
 
+#include "engine/options.hpp"
 #include "solvers/inertia.hpp"
 #include "solvers/qp.hpp"
 
@@ -55,7 +56,7 @@ struct ConstraintForceNorms {
 /// this so that at its fixed point x_free = x and the answer does not depend on where H is
 /// evaluated. Without it (steps mode, the real-time scheme of the thesis) the free motion has
 /// lambda_a = 0. Call after internal_forces.
-ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, bool keep_unknown);
+ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, const TaskSpec& task, bool keep_unknown);
 
 /// Adds the load terms of the consistent tangent at the current x to the assembled tangent
 /// (st.values), with the multipliers of the last evaluation: the cable tension curvature
@@ -101,14 +102,16 @@ void constraints(const Model& m, State& st, RowsAt at = RowsAt::FreeMotion);
 /// Stage compliance: st.y and st.w from st.ht_free.
 void compliance(const Model& m, State& st);
 
-/// Stage qp: unknown multipliers into st.lambda. `steps` applies the per-step variation limits.
-QpOutcome qp(const Model& m, State& st, bool steps);
+/// Stage qp: unknown multipliers into st.lambda: the inverse QP (3.22-3.27) for the inverse and
+/// forward-kinematics tasks, the displacement-control QP otherwise. `step_limits` applies the
+/// per-step variation limits (steps mode and the semi-implicit dynamic step).
+QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits);
 
 /// Stage correction: u += dx + K^-1 H_u^T lambda_u (the free motion and the constraint response).
-void correction(const Model& m, State& st);
+void correction(const Model& m, State& st, const TaskSpec& task);
 
 /// True when actuator i's multiplier is found by the QP (free in an inverse task, or
 /// displacement-controlled).
-bool actuator_is_unknown(const Model& m, int i);
+bool actuator_is_unknown(const Model& m, int i, const TaskSpec& task);
 
 }  // namespace tendril::step

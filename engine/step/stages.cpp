@@ -30,14 +30,13 @@ double norm(const double* a, std::size_t n) {
   return std::sqrt(s);
 }
 
-bool direct(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
+bool direct(const Model& m) { return m.options.solver.linear == LinearSolverKind::Cholmod; }
 bool stale_factor_pcg(const Model& m) {
-  return !direct(m) && m.scene.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
+  return !direct(m) && m.options.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
 }
-// The real-time mode: steps, a direct solver, refactor only after rotations drifted.
-bool realtime(const Model& m) {
-  return m.scene.mode == StaticMode::Steps && direct(m) && m.scene.solver.refactor_drift > 0;
-}
+// The real-time mode: a direct solver that refactors only after rotations drifted
+// (solver.refactorDrift > 0, which the scene allows in steps mode only).
+bool realtime(const Model& m) { return direct(m) && m.options.solver.refactor_drift > 0; }
 
 // The tangent restricted to the free DOFs, applied matrix-free from the element blocks.
 class ElementTangentOperator final : public solvers::LinearOperator {
@@ -48,7 +47,7 @@ class ElementTangentOperator final : public solvers::LinearOperator {
     double* full = st_.full_a.data();
     std::fill(st_.full_a.begin(), st_.full_a.end(), 0.0);
     for (int32_t i = 0; i < m_.n_free; ++i) full[m_.free_dofs[i]] = x[i];
-    const double* rot = m_.scene.formulation == Formulation::Linear ? nullptr : st_.rot.data();
+    const double* rot = m_.options.linear() ? nullptr : st_.rot.data();
     kernels::tangent_multiply(m_.elements(), m_.coloring, rot, m_.n_nodes, full, st_.full_b.data(), st_.u.data(),
                               m_.tangent);
     for (int32_t i = 0; i < m_.n_free; ++i) y[i] = st_.full_b[m_.free_dofs[i]];
@@ -88,7 +87,7 @@ double ResidualNorms::relative() const {
 }
 
 double round_off_floor(const Model& m, State& st, const ResidualNorms& n) {
-  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  const double* rot = m.options.linear() ? nullptr : st.rot.data();
   kernels::force_magnitudes(m.elements(), st.u.data(), rot, m.n_nodes, st.full_a.data());
   double s = 0;
   for (int32_t i = 0; i < m.n_free; ++i) s += st.full_a[m.free_dofs[i]] * st.full_a[m.free_dofs[i]];
@@ -117,22 +116,22 @@ void apply_prescribed(const Model& m, State& st, double s) {
 }
 
 void rotations(const Model& m, State& st) {
-  if (m.scene.formulation == Formulation::Linear) {
+  if (m.options.linear()) {
     st.refactor_due = st.refactor_due || !realtime(m) || !st.factor_valid;
     return;
   }
   ScopedTimer t{st.times.rotations, st.times.n_rotations};
-  kernels::compute_rotations(m.elements(), m.scene.method, st.u.data(), st.rot.data());
+  kernels::compute_rotations(m.elements(), m.options.method, st.u.data(), st.rot.data());
   // real-time mode: refactor once some element turned more than refactorDrift since the factor
   // (or when a stale-factor PCG asked for it: refactor_due stays set until factorize runs)
   st.refactor_due = st.refactor_due || !realtime(m) || !st.factor_valid || st.rot_factored.size() != st.rot.size() ||
                     kernels::max_rotation_drift(st.rot.data(), st.rot_factored.data(), m.n_tets) >
-                        m.scene.solver.refactor_drift;
+                        m.options.solver.refactor_drift;
 }
 
 ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
-  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  const double* rot = m.options.linear() ? nullptr : st.rot.data();
   // the real-time mode assembles the tangent only for the steps that refactor
   const bool assemble = tangent && !m.pattern.colptr.empty() && st.refactor_due;
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
@@ -147,7 +146,7 @@ void tangent(const Model& m, State& st) { tangent(m, st, m.tangent); }
 void tangent(const Model& m, State& st, const kernels::TangentSpec& spec) {
   if (m.pattern.colptr.empty()) return;
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
-  const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+  const double* rot = m.options.linear() ? nullptr : st.rot.data();
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()), spec);
   add_inertia_tangent(m, st);
@@ -221,12 +220,12 @@ void factorize(const Model& m, State& st) {
 }
 
 int free_motion(const Model& m, State& st) {
-  if (direct(m) && realtime(m) && !st.factor_fresh && m.scene.solver.refactor_pcg_tolerance > 0) {
+  if (direct(m) && realtime(m) && !st.factor_fresh && m.options.solver.refactor_pcg_tolerance > 0) {
     // stale factor: PCG on the current matrix-free tangent, preconditioned by it
     ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
     solvers::PcgOptions opt;
-    opt.rel_tolerance = m.scene.solver.refactor_pcg_tolerance;
-    opt.max_iterations = m.scene.solver.pcg_max_iterations;
+    opt.rel_tolerance = m.options.solver.refactor_pcg_tolerance;
+    opt.max_iterations = m.options.solver.pcg_max_iterations;
     st.factor->solve(st.residual.data(), st.dx.data(), 1);  // the stale solve is the first guess
     solvers::CholeskyPreconditioner pre(st.factor.get());
     const solvers::PcgResult res =
@@ -256,11 +255,11 @@ int free_motion(const Model& m, State& st) {
     factorize(m, st);
   ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
   solvers::PcgOptions opt;
-  opt.rel_tolerance = m.scene.solver.pcg_tolerance;
+  opt.rel_tolerance = m.options.solver.pcg_tolerance;
   const double b_norm = norm(st.residual.data(), st.residual.size());
   if (st.pcg_absolute_target > 0 && b_norm > 0)
     opt.rel_tolerance = std::max(opt.rel_tolerance, std::min(0.5, st.pcg_absolute_target / b_norm));
-  opt.max_iterations = m.scene.solver.pcg_max_iterations;
+  opt.max_iterations = m.options.solver.pcg_max_iterations;
   std::fill(st.dx.begin(), st.dx.end(), 0.0);
   solvers::PcgResult res;
   if (stale_factor_pcg(m)) {
@@ -269,7 +268,7 @@ int free_motion(const Model& m, State& st) {
     solvers::CholeskyPreconditioner pre(st.factor.get());
     res = solvers::pcg_solve(*st.csc_operator, pre, st.residual.data(), st.dx.data(), opt, st.pcg);
   } else {
-    const double* rot = m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data();
+    const double* rot = m.options.linear() ? nullptr : st.rot.data();
     kernels::tangent_diagonal(m.elements(), m.coloring, rot, m.n_nodes, st.full_a.data(), st.u.data(), m.tangent);
     for (int32_t i = 0; i < m.n_free; ++i) st.diag[i] = st.full_a[m.free_dofs[i]];
     st.jacobi->set_diagonal(st.diag.data(), m.n_free);

@@ -31,15 +31,16 @@ struct Iterate {
 
 /// The force balance at the current x with all multipliers (and the free-motion right-hand side),
 /// with the tangent unless `tangent` is false. Throws SolveError on a non-finite balance.
-Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent = true);
+Iterate evaluate(const Model& m, State& st, const TaskSpec& t, bool keep_unknown, bool tangent = true);
 
 /// As evaluate, reusing the forces and tangent already assembled at this x (a new goal).
-Iterate refresh(const Model& m, State& st, bool keep_unknown);
+Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown);
 
 /// One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP,
-/// correction. `steps` applies the per-step variation limits; `rows` says where the constraint
+/// correction. `step_limits` applies the per-step variation limits; `rows` says where the constraint
 /// rows are taken (step::RowsAt).
-step::QpOutcome linearized_step(const Model& m, State& st, bool steps, step::RowsAt rows = step::RowsAt::FreeMotion);
+step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits,
+                                step::RowsAt rows = step::RowsAt::FreeMotion);
 
 /// Effector positions at the current x.
 void effector_positions(const Model& m, const State& st, std::vector<std::array<double, 3>>& out);
@@ -49,13 +50,13 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
                         const step::QpOutcome& q);
 
 /// Inverse: the goal error and whether it is within the goal tolerance (a no-op for other tasks).
-void judge_goal(const Model& m, ConstraintSample& s);
+void judge_goal(const Model& m, const TaskSpec& t, ConstraintSample& s);
 
 /// The result-level flags from one goal's (or step's) final sample.
-void account_goal(const Model& m, const ConstraintSample& s, ConstrainedResult& r);
+void account_goal(const Model& m, const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r);
 
 /// The status line after "converged" / "steps completed" / "diverged": goals, limits, QP.
-std::string describe_outcome(const Model& m, const ConstrainedResult& r);
+std::string describe_outcome(const Model& m, const ConstrainedResult& r);  // reads r.spec
 
 // Where the converged iterations of one goal (or one load increment of it) ended.
 struct Attempt {
@@ -71,7 +72,7 @@ struct Attempt {
 /// of lambda and the effector motion settle (see constrained_task.cpp). An attempt that stalls far
 /// from a solution is ended early: after 30 iterations with `give_up_early` (the cut-back's
 /// increments), after 100 otherwise (a goal's first attempt).
-Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
+Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
                  std::vector<std::array<double, 3>>& after, bool give_up_early = false);
 
 // A copy of the state a failed attempt returns to.

@@ -52,11 +52,11 @@ void set_goal(const Model& m, State& st, int g) {
 
 // The force balance at the current x with all multipliers (and the free-motion right-hand side),
 // with the tangent unless `tangent` is false.
-Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent) {
+Iterate evaluate(const Model& m, State& st, const TaskSpec& t, bool keep_unknown, bool tangent) {
   step::rotations(m, st);
   Iterate it;
   it.norms = step::internal_forces(m, st, tangent);
-  const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, keep_unknown);
+  const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, t, keep_unknown);
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
   it.relative = it.norms.relative();
@@ -66,10 +66,10 @@ Iterate evaluate(const Model& m, State& st, bool keep_unknown, bool tangent) {
 }
 
 // As evaluate, reusing the forces and tangent already assembled at this x (a new goal).
-Iterate refresh(const Model& m, State& st, bool keep_unknown) {
+Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown) {
   Iterate it;
   it.norms = step::residual_from_forces(m, st);
-  const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, keep_unknown);
+  const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, t, keep_unknown);
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
   it.relative = it.norms.relative();
@@ -77,13 +77,13 @@ Iterate refresh(const Model& m, State& st, bool keep_unknown) {
 }
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
-step::QpOutcome linearized_step(const Model& m, State& st, bool steps, step::RowsAt rows) {
+step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits, step::RowsAt rows) {
   step::factorize_tangent(m, st);
   step::free_motion(m, st);
   step::constraints(m, st, rows);
   step::compliance(m, st);
-  const step::QpOutcome q = step::qp(m, st, steps);
-  step::correction(m, st);
+  const step::QpOutcome q = step::qp(m, st, t, step_limits);
+  step::correction(m, st, t);
   return q;
 }
 
@@ -134,8 +134,8 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
 
 // An inverse goal is reached when every controlled direction of every effector is within the
 // goal tolerance; whether a limit is active is reported beside it, never instead of it.
-void judge_goal(const Model& m, ConstraintSample& s) {
-  if (m.scene.task != TaskKind::Inverse) return;
+void judge_goal(const Model& m, const TaskSpec& t, ConstraintSample& s) {
+  if (!t.inverse()) return;
   double err = 0;
   for (std::size_t e = 0; e < s.goals.size(); ++e)
     for (int k = 0; k < 3; ++k)
@@ -157,17 +157,17 @@ int qp_severity(const step::QpOutcome& q) {
 }
 
 // The result-level flags from one goal's final sample.
-void account_goal(const Model& m, const ConstraintSample& s, ConstrainedResult& r) {
+void account_goal(const Model&, const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r) {
   r.qp_feasible &= s.qp_feasible;
   if (qp_severity(s.qp) > qp_severity(r.worst_qp)) r.worst_qp = s.qp;
-  if (m.scene.task != TaskKind::Inverse) return;
+  if (!t.inverse()) return;
   ++r.goals_total;
   if (!s.reached) ++r.goals_missed;
   r.worst_goal_error = std::max(r.worst_goal_error, s.goal_error);
   r.goals_reached = r.goals_missed == 0;
 }
 
-const char* length_unit(const Model& m) { return m.scene.units == "mm-kg-s" ? "mm" : "m"; }
+const char* length_unit(const Model& m) { return m.options.units == Units::MmKgS ? "mm" : "m"; }
 
 // "" without closed segments, else "; cable L0: points[13] and points[14] have met (...)".
 std::string describe_closed_segments(const Model& m, const std::vector<ClosedSegment>& closed) {
@@ -192,7 +192,7 @@ std::string describe_closed_segments(const Model& m, const std::vector<ClosedSeg
 std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
   std::string out;
   char buf[256];
-  if (m.scene.task == TaskKind::Inverse && r.goals_total > 0) {
+  if (r.spec.inverse() && r.goals_total > 0) {
     const char* unit = length_unit(m);
     if (r.goals_missed == 0 && r.goals_total == 1)
       std::snprintf(buf, sizeof buf, "; goal reached within %.2g %s", r.worst_goal_error, unit);
@@ -426,12 +426,13 @@ class Anderson {
   double best_ = INFINITY;
 };
 
-Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::vector<std::array<double, 3>>& before,
-                 std::vector<std::array<double, 3>>& after, bool give_up_early) {
-  const SolverDef& sol = m.scene.solver;
+Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, ConstrainedResult& r,
+                 std::vector<std::array<double, 3>>& before, std::vector<std::array<double, 3>>& after,
+                 bool give_up_early) {
+  const SolverOptions& sol = m.options.solver;
   // modified Newton: a factor is kept while the iterations on it contract enough (across goals
   // too); the tangent is assembled only for the iterations that refactor
-  const bool modified = sol.modified_newton;
+  const bool modified = (sol.newton == NewtonKind::Modified);
   struct Release {  // whatever runs after this goal factorizes again
     State& st;
     ~Release() { st.hold_factor = false; }
@@ -444,27 +445,27 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
   // (the energy term, redundant actuators): under modified Newton its last QP must run on a
   // factor of the tangent at the converged x, so a goal that converged on a kept factor takes
   // one more iteration on a fresh one and is checked again.
-  const bool answer_needs_fresh_w = m.scene.task == TaskKind::Inverse || m.scene.task == TaskKind::ForwardKinematics;
+  const bool answer_needs_fresh_w = t.solves_for_free_actuators();
   bool last_step_fresh = false;
   // With no effector and no unknown multiplier the lambda and effector tests hold trivially:
   // the increment test of the static task stands in for them (||du|| relative to ||u||).
   bool any_unknown = false;
-  for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i);
+  for (int i = 0; i < m.constraints.n_actuators(); ++i) any_unknown |= step::actuator_is_unknown(m, i, t);
   const bool test_increment = m.constraints.effectors.empty() && !any_unknown;
   double d_u = INFINITY;
   std::vector<double> history;
   // Anderson acceleration where the tangent is inexact and every iteration refactors (full Newton)
   // (hyperelastic elements have their exact tangent whatever `method` says: no mixing there)
   const bool inexact = !m.has_hyperelastic() &&
-                       ((m.scene.formulation == Formulation::Corotational && m.scene.method == kernels::RotationMethod::Large) ||
+                       ((m.options.formulation == Formulation::Corotational && m.options.method == kernels::RotationMethod::Large) ||
                         !m.tangent.consistent);
-  Anderson anderson(inexact && !modified && m.scene.task != TaskKind::Dynamic ? sol.anderson : 0, m.n_free,
+  Anderson anderson(inexact && !modified && t.task != TaskKind::Dynamic ? sol.anderson : 0, m.n_free,
                     m.constraints.n_actuators());
   std::vector<double> x_before;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
       const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
-      a.it = evaluate(m, st, true, with_tangent);
+      a.it = evaluate(m, st, t, true, with_tangent);
       if (modified && k > 0) {
         st.factor_contraction = a.it.relative / std::max(previous, 1e-300);
         st.hold_factor = st.factor_contraction <= kModifiedNewtonContraction;
@@ -481,8 +482,8 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
         return a;
       }
       const double lambda_scale = std::max(norm(st.lambda), 1e-300);
-      if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.scene.lambda_tolerance * lambda_scale &&
-          a.d_effector <= m.scene.effector_tolerance * m.length_scale &&
+      if (k > 0 && a.it.relative <= sol.tolerance && a.d_lambda <= m.options.lambda_tolerance * lambda_scale &&
+          a.d_effector <= m.options.effector_tolerance * m.length_scale &&
           (!test_increment || d_u <= sol.increment_tolerance)) {
         if (!(modified && answer_needs_fresh_w && !last_step_fresh)) {
           a.ok = true;
@@ -495,7 +496,7 @@ Attempt converge(const Model& m, State& st, int g, ConstrainedResult& r, std::ve
       st.lambda_prev = st.lambda;
       if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       if (anderson.on()) anderson.gather(m, st, x_before);
-      a.q = linearized_step(m, st, false);
+      a.q = linearized_step(m, st, t, false);
       if (anderson.on()) anderson.step(m, st, x_before, a.it.relative);
       last_step_fresh = st.factor_fresh;
       if (test_increment) {
@@ -574,17 +575,17 @@ std::vector<double> load_direction(const Model& m, const State& st, const GoalRa
 // 1e-8, then 1e-10 of the body size, with Newton (converge) tried after each; at most
 // kSettleSteps steps in all. Returns whether Newton converged (a then holds its attempt).
 constexpr int kSettleSteps = 4000;
-bool pseudo_transient(const Model& m, State& st, int g, ConstrainedResult& r, const GoalRamp& ramp,
+bool pseudo_transient(const Model& m, State& st, const TaskSpec& t, int g, ConstrainedResult& r, const GoalRamp& ramp,
                       std::vector<std::array<double, 3>>& before, std::vector<std::array<double, 3>>& after, Attempt& a,
                       int& iters) {
   ramp.apply(m, st, 1.0);
-  DynamicDef d;
+  DynamicOptions d;
   d.dt = 0.01;
   d.rayleigh_mass = 0.1;
   d.rayleigh_stiffness = 0.1;
   int steps = 0;
   for (double tolerance : {1e-6, 1e-8, 1e-10}) {
-    const SettleOutcome so = settle(m, st, d, kSettleSteps - steps, tolerance);
+    const SettleOutcome so = settle(m, st, t, d, kSettleSteps - steps, tolerance);
     steps += so.steps;
     r.iterations += so.steps;
     iters += so.steps;
@@ -593,7 +594,7 @@ bool pseudo_transient(const Model& m, State& st, int g, ConstrainedResult& r, co
       a.failure = so.failure;
       return false;
     }
-    a = converge(m, st, g, r, before, after);
+    a = converge(m, st, t, g, r, before, after);
     iters += a.iterations;
     if (a.ok) {
       ++r.pseudo_transient_goals;
@@ -608,12 +609,13 @@ bool pseudo_transient(const Model& m, State& st, int g, ConstrainedResult& r, co
 
 using namespace constrained_steps;
 
-ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer) {
+ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t, const StepObserver& observer) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "constrained tasks need the Cholesky factor");
   const ConstraintSet& c = m.constraints;
-  const SolverDef& sol = m.scene.solver;
+  const SolverOptions& sol = m.options.solver;
   ConstrainedResult r;
+  r.spec = t;
   st.residual_reference = 0;
   st.pcg_absolute_target = 0;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
@@ -622,40 +624,40 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   const int goals = n_goals(c);
   std::vector<std::array<double, 3>> before, after;
 
-  if (m.scene.mode == StaticMode::Steps) {
-    const int n_steps = goals * m.scene.steps_per_goal;
+  if (t.mode == StaticMode::Steps) {
+    const int n_steps = goals * m.options.steps_per_goal;
     // freeMotionActuation: zero (the thesis and SOFA: lambda_a = 0 in the free motion) or
     // previous (the last step's multipliers stay applied and the QP solves for their change)
-    const bool keep = m.scene.free_motion_keeps_actuation;
+    const bool keep = m.options.free_motion_keeps_actuation;
     Iterate it;
     GoodState good;
     for (int k = 0; k < n_steps; ++k) {
-      set_goal(m, st, k / m.scene.steps_per_goal);
+      set_goal(m, st, k / m.options.steps_per_goal);
       good.save(st);
       try {
         // the evaluation that closed the previous step assembled this x already
-        it = k == 0 ? evaluate(m, st, keep) : refresh(m, st, keep);
+        it = k == 0 ? evaluate(m, st, t, keep) : refresh(m, st, t, keep);
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
-        const step::QpOutcome q = linearized_step(m, st, true);
+        const step::QpOutcome q = linearized_step(m, st, t, true);
         ++r.iterations;
-        const Iterate after_step = evaluate(m, st, keep);
-        if ((k + 1) % m.scene.steps_per_goal == 0) check_goal_held(after_step, k / m.scene.steps_per_goal);
+        const Iterate after_step = evaluate(m, st, t, keep);
+        if ((k + 1) % m.options.steps_per_goal == 0) check_goal_held(after_step, k / m.options.steps_per_goal);
         ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
-        judge_goal(m, s);
+        judge_goal(m, t, s);
         // the run's flags from the last step of each goal (every step has its own in trajectory.csv)
-        if ((k + 1) % m.scene.steps_per_goal == 0 || k + 1 == n_steps) account_goal(m, s, r);
+        if ((k + 1) % m.options.steps_per_goal == 0 || k + 1 == n_steps) account_goal(m, t, s, r);
         r.samples.push_back(std::move(s));
       } catch (const SolveError& e) {
         // the step diverged: stop at the last step that held (with the forces it applied), flagged
         good.restore(st);
         for (int i = 0; i < c.n_actuators(); ++i)
           if (c.actuators[i].def.value_type == ValueType::Force) st.imposed[i] = good.lambda[i];
-        const Iterate held = evaluate(m, st, false);
+        const Iterate held = evaluate(m, st, t, false);
         if (r.samples.empty()) {
           r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
-          judge_goal(m, r.samples.back());
-          account_goal(m, r.samples.back(), r);
+          judge_goal(m, t, r.samples.back());
+          account_goal(m, t, r.samples.back(), r);
         }
         r.diverged = true;
         r.diverged_goal = k;
@@ -665,7 +667,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
       }
       if (observer) observer(k + 1, n_steps, st);
     }
-    it = refresh(m, st, false);
+    it = refresh(m, st, t, false);
     r.norms = it.norms;
     r.residual = it.relative;
     r.converged = !r.diverged && r.residual <= sol.tolerance;
@@ -680,7 +682,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
     for (int g = 0; g < goals; ++g) {
       set_goal(m, st, g);
       good.save(st);
-      Attempt a = converge(m, st, g, r, before, after);
+      Attempt a = converge(m, st, t, g, r, before, after);
       int iters = a.iterations;
       if (!a.ok) {
         // Cut back: follow the goal in load increments from the last good state, halving the
@@ -692,7 +694,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         double reached = 0, inc = 0.5;
         while (reached < 1) {
           ramp.apply(m, st, reached + inc);
-          a = converge(m, st, g, r, before, after, true);
+          a = converge(m, st, t, g, r, before, after, true);
           iters += a.iterations;
           ++r.load_increments;
           if (a.ok) {
@@ -711,21 +713,21 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
           // motion), say whether the load peaked at the last good state; under displacement
           // control a singular tangent is no limit point (the imposed value can go on)
           ramp.apply(m, st, reached);
-          a.it = evaluate(m, st, true);
+          a.it = evaluate(m, st, t, true);
           bool unknown = false;
-          for (int i = 0; i < c.n_actuators(); ++i) unknown |= step::actuator_is_unknown(m, i);
+          for (int i = 0; i < c.n_actuators(); ++i) unknown |= step::actuator_is_unknown(m, i, t);
           if (!unknown && !has_prescribed_motion(m)) {
             r.limit = limit_check(m, st, reached, load_direction(m, st, ramp));
-            a.it = evaluate(m, st, true);  // the tangent values back (the check overwrote them)
+            a.it = evaluate(m, st, t, true);  // the tangent values back (the check overwrote them)
           }
         }
         // past a limit point there is no equilibrium to settle on: no fallback there
         if (reached < 1 && !r.limit.limit_point && sol.pseudo_transient && m.total_mass > 0 &&
-            m.scene.task == TaskKind::Forward) {
+            t.task == TaskKind::Forward) {
           // the pseudo-transient fallback: from the last good state, settle dynamically on the
           // goal's targets the way SOFA does, then polish with Newton
           const std::string why = a.failure;
-          if (pseudo_transient(m, st, g, r, ramp, before, after, a, iters)) {
+          if (pseudo_transient(m, st, t, g, r, ramp, before, after, a, iters)) {
             reached = 1;
             loads_applied = true;
             r.limit = {};
@@ -733,7 +735,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
             good.restore(st);
             a.failure = why + "; the pseudo-transient fallback did not settle either (" + a.failure + ")";
             ramp.apply(m, st, reached);
-            a.it = evaluate(m, st, true);
+            a.it = evaluate(m, st, t, true);
           }
         }
         if (reached < 1) {
@@ -750,8 +752,8 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
         s.goals = ramp.goal_to;
         s.converged = a.it.relative <= sol.tolerance;
       }
-      judge_goal(m, s);
-      account_goal(m, s, r);
+      judge_goal(m, t, s);
+      account_goal(m, t, s, r);
       r.samples.push_back(std::move(s));
       r.norms = a.it.norms;
       r.residual = a.it.relative;
@@ -764,13 +766,13 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
   r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
-                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+                                     m.options.linear() ? nullptr : st.rot.data());
   r.closed = closed_segments(m, st.u.data());
   if (r.diverged) {
     r.status = "diverged" + describe_outcome(m, r);
     if (r.limit.checked) r.status += "; " + r.limit.description;
   } else if (r.status.empty()) {
-    r.status = (m.scene.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
+    r.status = (t.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
   }
   if (r.pseudo_transient_goals > 0)
     r.status += "; " + std::to_string(r.pseudo_transient_goals) + " goal" + (r.pseudo_transient_goals > 1 ? "s" : "") +
@@ -780,7 +782,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserve
 }
 
 double goal_tolerance(const Model& m) {
-  return m.scene.goal_tolerance_relative ? m.scene.goal_tolerance * m.length_scale : m.scene.goal_tolerance;
+  return m.options.goal_tolerance_relative ? m.options.goal_tolerance * m.length_scale : m.options.goal_tolerance;
 }
 
 const char* limit_key(const Model& m, int actuator, step::ActiveLimit l) {

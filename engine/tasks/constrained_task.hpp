@@ -93,9 +93,10 @@ struct ConstrainedResult : StaticResult {
                                         ///< (each step refactored and solved directly instead)
 };
 
-/// Runs the scene's forward or inverse task from the State's current displacement. A solve that
+/// Runs `task` (forward, inverse or forward kinematics, in task.mode) from the State's current
+/// displacement; a Model serves any of them (SceneDef::task_spec gives the scene's). A solve that
 /// fails on the way is not an exception: see ConstrainedResult::diverged.
-ConstrainedResult solve_constrained(const Model& m, State& st, const StepObserver& observer = {});
+ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& task, const StepObserver& observer = {});
 
 /// Kinematic Jacobian W_ea W_aa^-1 (3.21) from the last compliance: n_effector_rows x n_actuators,
 /// column-major (least squares when W_aa is singular).

@@ -23,12 +23,12 @@ namespace {
 // SOFA damps with). Otherwise D is assembled from the elastic tangent on its own: the consistent
 // tangent may be indefinite, and damping with it pumps energy in (measured: the Trunk with L0 at
 // 20 mm never settled, its kinetic energy stuck near 2e-3 for 25 s).
-bool scaled_damping(const Model& m, const DynamicDef& d) {
+bool scaled_damping(const Model& m, const DynamicOptions& d) {
   return d.scheme == DynamicScheme::SemiImplicit && !m.tangent.consistent;
 }
 
 // The Inertia coefficients of the scene's scheme for a step of length h (State::Inertia).
-void set_coefficients(const Model& m, const DynamicDef& d, State& st, double h) {
+void set_coefficients(const Model& m, const DynamicOptions& d, State& st, double h) {
   State::Inertia& in = st.inertia;
   in.on = true;
   in.stiffness_scale = 1;
@@ -44,7 +44,7 @@ void set_coefficients(const Model& m, const DynamicDef& d, State& st, double h) 
 
 // Backward Euler's stiffness damping D = rayleighStiffness / h K_el(x_t) for a step of length h
 // from the current x (State::Inertia::damping; left empty without it).
-void assemble_damping(const Model& m, const DynamicDef& d, State& st, double h) {
+void assemble_damping(const Model& m, const DynamicOptions& d, State& st, double h) {
   State::Inertia& in = st.inertia;
   if (d.first_order || scaled_damping(m, d) || d.rayleigh_stiffness == 0) {
     in.damping.clear();
@@ -55,13 +55,13 @@ void assemble_damping(const Model& m, const DynamicDef& d, State& st, double h) 
   spec.consistent = false;
   spec.project = true;
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
-                                   m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data(), m.n_nodes,
+                                   m.options.linear() ? nullptr : st.rot.data(), m.n_nodes,
                                    nullptr, in.damping.data(), int64_t(in.damping.size()), spec);
   const double c = d.rayleigh_stiffness / h;
   for (double& v : in.damping) v *= c;
 }
 
-void set_inertia(const Model& m, const DynamicDef& d, State& st) {
+void set_inertia(const Model& m, const DynamicOptions& d, State& st) {
   set_coefficients(m, d, st, d.dt);
   State::Inertia& in = st.inertia;
   const std::size_t n = std::size_t(3) * m.n_nodes;
@@ -73,7 +73,7 @@ void set_inertia(const Model& m, const DynamicDef& d, State& st) {
 }
 
 // A step of length h starts at the current x (where the last evaluation was made) with velocity v.
-void begin_step(const Model& m, const DynamicDef& d, State& st, const std::vector<double>& v, double h) {
+void begin_step(const Model& m, const DynamicOptions& d, State& st, const std::vector<double>& v, double h) {
   State::Inertia& in = st.inertia;
   in.u_start = st.u;
   in.v_start = v;
@@ -111,7 +111,7 @@ void add_energies(const Model& m, const State& st, const std::vector<double>& v,
   s.kinetic_energy = kinetic;
   s.load_potential = load;
   s.elastic_energy = kernels::elastic_energy(m.elements(), st.u.data(),
-                                             m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+                                             m.options.linear() ? nullptr : st.rot.data());
 }
 
 // Turns the inertia off for the lifetime of the scope's end (whatever way the task leaves).
@@ -125,11 +125,16 @@ struct InertiaOff {
 DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "the dynamic task needs the Cholesky factor");
-  TENDRIL_CHECK(m.scene.task == TaskKind::Dynamic, "solve_dynamic needs a dynamic scene");
-  const DynamicDef& d = m.scene.dynamic;
+  const DynamicOptions& d = m.options.dynamic;
+  if (!(d.dt > 0) || d.steps < 1 || !(m.total_mass > 0))
+    throw InputError(m.options.source + ": dynamic: the dynamic task needs dt > 0, steps >= 1 and a mass (a scene "
+                     "with task: dynamic, or options.dynamic set and massDensity or totalMass)");
   const ConstraintSet& c = m.constraints;
-  const SolverDef& sol = m.scene.solver;
+  const SolverOptions& sol = m.options.solver;
   DynamicResult r;
+  // the free actuators are not unknowns (no inverse dynamics); each step is one of steps mode
+  const TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};  // a dynamic scene has no mode key
+  r.spec = spec;
   st.residual_reference = 0;
   st.pcg_absolute_target = 0;
   st.qp_warm = false;
@@ -137,7 +142,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   step::apply_prescribed(m, st, 1.0);
   set_inertia(m, d, st);
   InertiaOff off{st};
-  const bool keep = m.scene.free_motion_keeps_actuation;
+  const bool keep = m.options.free_motion_keeps_actuation;
   const bool iterate = d.scheme == DynamicScheme::BackwardEuler;
   std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
   std::vector<std::array<double, 3>> before, after;
@@ -145,7 +150,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   r.completed = true;
   try {
     set_goal(m, st, 0);
-    evaluate(m, st, keep);  // F(x_0) for the first step
+    evaluate(m, st, spec, keep);  // F(x_0) for the first step
   } catch (const SolveError& e) {
     r.diverged = true;
     r.diverged_goal = 0;
@@ -159,7 +164,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
     if (c.actuators[i].def.value_type == ValueType::Displacement) imposed_before[i] = st.delta[c.actuator_row(i)];
   for (int k = 0; k < d.steps && !r.diverged; ++k) {
     if (k > 0) imposed_before = st.imposed;
-    set_goal(m, st, k / m.scene.steps_per_goal);
+    set_goal(m, st, k / m.options.steps_per_goal);
     const std::vector<double> imposed_step = st.imposed;
     good.save(st);
     const std::vector<double> v_good = v;
@@ -176,7 +181,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
               st.imposed[i] = p + 1 == parts ? imposed_step[i] : imposed_before[i] + t * (imposed_step[i] - imposed_before[i]);
             set_coefficients(m, d, st, d.dt / parts);
             begin_step(m, d, st, v, d.dt / parts);
-            a = converge(m, st, k, r, before, after);
+            a = converge(m, st, spec, k, r, before, after);
             iterations += a.iterations;
             if (!a.ok) break;
             end_step(st, d.dt / parts, v);
@@ -191,14 +196,14 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
                              std::to_string(parts) + " substeps: " + a.failure);
           good.restore(st);
           v = v_good;
-          evaluate(m, st, keep);  // the forces at the step's start again
+          evaluate(m, st, spec, keep);  // the forces at the step's start again
         }
       } else {
         begin_step(m, d, st, v, d.dt);
-        refresh(m, st, keep);
+        refresh(m, st, spec, keep);
         for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];
         st.lambda_prev = st.lambda;
-        q = linearized_step(m, st, true, step::RowsAt::Current);
+        q = linearized_step(m, st, spec, true, step::RowsAt::Current);
         ++r.iterations;
         iterations = 1;
         end_step(st, d.dt, v);
@@ -206,15 +211,15 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
       r.last_motion = largest_motion(m, st, good.u) / m.length_scale;
       // the step's own equation at x_(t+h) (zero for backward Euler; the semi-implicit step's
       // linearization error otherwise), and the forces the next step starts from
-      const Iterate at_end = evaluate(m, st, keep);
+      const Iterate at_end = evaluate(m, st, spec, keep);
       // converged: backward Euler, the step's equation holds to solver.tolerance (converge saw to
       // it); semi-implicit, whether the one linearization happened to satisfy it (a linear or
       // settled run)
       ConstraintSample s =
           sample(m, st, k, iterations, at_end.relative, iterate || at_end.relative <= sol.tolerance, q);
-      judge_goal(m, s);
+      judge_goal(m, spec, s);
       add_energies(m, st, v, (k + 1) * d.dt, s);
-      account_goal(m, s, r);
+      account_goal(m, spec, s, r);
       r.samples.push_back(std::move(s));
       r.steps_taken = k + 1;
       r.time = (k + 1) * d.dt;
@@ -235,7 +240,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   r.load_fraction = double(r.steps_taken) / d.steps;
   // the static balance of the final state (no inertia)
   st.inertia.on = false;
-  const Iterate fin = evaluate(m, st, false);
+  const Iterate fin = evaluate(m, st, spec, false);
   r.norms = fin.norms;
   r.residual = fin.relative;
   r.converged = !r.diverged && r.residual <= sol.tolerance;
@@ -243,7 +248,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   r.w = st.w;
   r.closed = closed_segments(m, st.u.data());
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
-                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+                                     m.options.linear() ? nullptr : st.rot.data());
   char buf[256];
   if (r.diverged) {
     std::snprintf(buf, sizeof buf, "diverged at time step %d of %d (t = %.6g)", r.diverged_goal + 1, d.steps,
@@ -260,20 +265,21 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   return r;
 }
 
-SettleOutcome settle(const Model& m, State& st, const DynamicDef& d, int max_steps, double motion_tolerance) {
+SettleOutcome settle(const Model& m, State& st, const TaskSpec& t, const DynamicOptions& d, int max_steps,
+                     double motion_tolerance) {
   SettleOutcome out;
   set_inertia(m, d, st);
   InertiaOff off{st};
   std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
   try {
-    evaluate(m, st, true);
+    evaluate(m, st, t, true);
     for (int k = 0; k < max_steps; ++k) {
       const std::vector<double> u0 = st.u;
       begin_step(m, d, st, v, d.dt);
-      refresh(m, st, true);
-      linearized_step(m, st, false, step::RowsAt::Current);
+      refresh(m, st, t, true);
+      linearized_step(m, st, t, false, step::RowsAt::Current);
       end_step(st, d.dt, v);
-      evaluate(m, st, true);
+      evaluate(m, st, t, true);
       ++out.steps;
       out.last_motion = largest_motion(m, st, u0) / m.length_scale;
       if (out.last_motion <= motion_tolerance) {

@@ -50,9 +50,10 @@ struct SettleOutcome {
 /// the State's displacement at rest, on the State's current targets, until a step moves no node
 /// more than motion_tolerance times the body size or max_steps were taken: how SOFA settles a
 /// scene, used as the quasi-static tasks' pseudo-transient fallback. Needs the Model's mass.
-SettleOutcome settle(const Model& m, State& st, const DynamicDef& d, int max_steps, double motion_tolerance);
+SettleOutcome settle(const Model& m, State& st, const TaskSpec& task, const DynamicOptions& d, int max_steps,
+                     double motion_tolerance);
 
-/// Runs the scene's dynamic task from the State's displacement, at rest (zero velocity).
+/// Runs the dynamic task (Model::options.dynamic; InputError without dt, steps or mass) from the State's displacement, at rest (zero velocity).
 DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer = {});
 
 }  // namespace tendril

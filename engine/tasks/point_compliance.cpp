@@ -10,8 +10,8 @@
 
 namespace tendril {
 
-std::array<double, 9> point_compliance(const Model& m, State& st, const std::vector<int32_t>& nodes,
-                                       const std::vector<double>& weights) {
+std::array<double, 9> point_compliance(const Model& m, State& st, const TaskSpec& task,
+                                       const std::vector<int32_t>& nodes, const std::vector<double>& weights) {
   std::array<double, 9> out{};
   if (nodes.empty()) return out;
   step::rotations(m, st);
@@ -36,7 +36,7 @@ std::array<double, 9> point_compliance(const Model& m, State& st, const std::vec
   const ConstraintSet& cs = m.constraints;
   std::vector<int> rows;
   for (int i = 0; i < cs.n_actuators(); ++i)
-    if (step::actuator_is_unknown(m, i)) rows.push_back(cs.actuator_row(i));
+    if (step::actuator_is_unknown(m, i, task)) rows.push_back(cs.actuator_row(i));
   if (!rows.empty()) {
     evaluate_constraints(m, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
     Eigen::Map<const Eigen::MatrixXd> ht_all(st.ht.data(), nf, cs.n_rows());

@@ -52,13 +52,13 @@ step::ResidualNorms apply_load_scale(const Model& m, State& st, double s) {
   return norms;
 }
 
-bool needs_factor(const Model& m) { return m.scene.solver.linear == LinearSolverKind::Cholmod; }
+bool needs_factor(const Model& m) { return m.options.solver.linear == LinearSolverKind::Cholmod; }
 
 // Whether the internal forces are the gradient of the elastic energy (linear or polar), so that the
 // total potential is an exact merit for the line search; method large has none (its forces are not
 // that gradient, and accepting steps on it stalled the Tripod).
 bool has_potential(const Model& m) {
-  if (m.scene.formulation == Formulation::Linear || m.scene.method == kernels::RotationMethod::Polar) return true;
+  if (m.options.linear() || m.options.method == kernels::RotationMethod::Polar) return true;
   // with `large`, only when no element has a linear part (hyperelastic elements alone)
   for (int32_t e = 0; e < m.n_tets; ++e)
     if (m.lambda[e] != 0 || m.mu[e] != 0) return false;
@@ -78,7 +78,7 @@ double potential_energy(const Model& m, const State& st) {
   double work = 0;
   for (std::size_t d = 0; d < st.u.size(); ++d) work += m.f_ext[d] * st.u[d];
   return kernels::elastic_energy(m.elements(), st.u.data(),
-                                 m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data()) -
+                                 m.options.linear() ? nullptr : st.rot.data()) -
          st.load_scale * work;
 }
 
@@ -100,12 +100,12 @@ double finish(const Model& m, State& st, StaticResult& r, const step::ResidualNo
   r.norms = norms ? *norms : evaluate(m, st, false);
   r.residual = r.norms.relative();
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
-                                     m.scene.formulation == Formulation::Linear ? nullptr : st.rot.data());
+                                     m.options.linear() ? nullptr : st.rot.data());
   return r.residual;
 }
 
 void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver& observer) {
-  const int n = std::max(1, m.scene.steps);
+  const int n = std::max(1, m.options.steps);
   for (int k = 1; k <= n; ++k) {
     const step::ResidualNorms norms = apply_load_scale(m, st, double(k) / n);
     if (needs_factor(m)) step::factorize(m, st);
@@ -123,7 +123,7 @@ void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver&
     }
   }
   finish(m, st, r);
-  r.converged = r.residual <= m.scene.solver.tolerance;
+  r.converged = r.residual <= m.options.solver.tolerance;
   r.completed = true;
   r.status = r.converged ? "steps completed, equilibrium within tolerance"
                          : "steps completed (one linearization per step; not iterated to equilibrium)";
@@ -133,7 +133,7 @@ void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver&
 // converge in maxIterations or an iterate cannot be evaluated.
 bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc, const Merit& merit,
                step::ResidualNorms& norms, std::string& reason, bool& stalled) {
-  const SolverDef& sol = m.scene.solver;
+  const SolverOptions& sol = m.options.solver;
   double first_rel = INFINITY;
   double last_increment = INFINITY;
   bool rotations_current = false;
@@ -253,7 +253,7 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
 // increment that ran out of iterations while converging (its residual down by 1e-3 or more) is not
 // cut back: it ends the solve unconverged, in that state.
 void solve_converged(const Model& m, State& st, StaticResult& r) {
-  const SolverDef& sol = m.scene.solver;
+  const SolverOptions& sol = m.options.solver;
   const int n_inc = std::max(1, sol.load_increments);
   const double full_step = 1.0 / n_inc;
   constexpr int kMaxHalvings = 10, kMaxCutBacks = 40;
@@ -320,12 +320,13 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
 
 }  // namespace
 
-StaticResult solve_static(const Model& m, State& st, const StepObserver& observer) {
+StaticResult solve_static(const Model& m, State& st, StaticMode mode, const StepObserver& observer) {
   st.check_compatible(m);
   st.residual_reference = 0;
   st.pcg_absolute_target = 0;
   StaticResult r;
-  if (m.scene.mode == StaticMode::Steps)
+  r.spec = {TaskKind::Static, mode};
+  if (mode == StaticMode::Steps)
     solve_steps(m, st, r, observer);
   else
     solve_converged(m, st, r);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/options.hpp"
 #include "engine/step/stages.hpp"
 
 namespace tendril {
@@ -52,6 +53,7 @@ LimitCheck limit_check(const Model& m, State& st, double load_fraction, const st
 bool has_prescribed_motion(const Model& m);
 
 struct StaticResult {
+  TaskSpec spec;                    ///< the task and mode it was solved with
   bool converged = false;           ///< equilibrium within solver.tolerance at the end
   bool completed = false;           ///< the mode did its job: converged (mode converged) or all steps taken
   std::string status;               ///< "converged", "steps completed", or why not
@@ -66,9 +68,10 @@ struct StaticResult {
 /// Called between steps (never inside one) in steps mode with the 1-based step number.
 using StepObserver = std::function<void(int step, int n_steps, const State& st)>;
 
-/// Solves the static problem from the State's current displacement (rest, or a warm start).
+/// Solves the static problem from the State's current displacement (rest, or a warm start), in
+/// `mode`: converged (Newton to solver.tolerance) or steps (options.steps linearized steps).
 /// A Newton run that does not converge returns converged = false with the reason in status;
 /// a singular tangent or a diverging step throws SolveError.
-StaticResult solve_static(const Model& m, State& st, const StepObserver& observer = {});
+StaticResult solve_static(const Model& m, State& st, StaticMode mode, const StepObserver& observer = {});
 
 }  // namespace tendril

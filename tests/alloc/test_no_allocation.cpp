@@ -201,7 +201,7 @@ SceneDef scene(LinearSolverKind kind, const std::string& factor, PcgPrecondition
   s.material.mass_density = 1;
   s.gravity = {0, 0, -1};
   s.solver.linear = kind;
-  s.solver.factor = factor;
+  s.solver.cholesky.kind = solvers::parse_factor_kind(factor);
   s.solver.preconditioner = pre;
   if (kind == LinearSolverKind::Pcg) return s;
   EffectorDef e;
@@ -238,7 +238,7 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
   auto m = build_model(s, box_mesh({4, 1, 1}, {4 * cells, cells, cells}));
   State st = m->make_state();
   if (!s.effectors.empty()) st.goals[0] = s.effectors[0].goal;
-  const bool steps = s.mode == StaticMode::Steps;
+  const TaskSpec task = s.task_spec();
   // PCG (no factor) runs the static task's stages; it has no constrained tasks
   const std::vector<Stage> static_stages = {
       {"rotations", [&] { step::rotations(*m, st); }},
@@ -248,13 +248,13 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
   const std::vector<Stage> constrained_stages = {
       {"rotations", [&] { step::rotations(*m, st); }},
       {"internal_forces", [&] { step::internal_forces(*m, st, true); }},
-      {"known_constraint_forces", [&] { step::add_known_constraint_forces(*m, st, true); }},
-      {"factorize_tangent", [&] { step::factorize_tangent(*m, st); }, s.solver.factor == "native"},
+      {"known_constraint_forces", [&] { step::add_known_constraint_forces(*m, st, task, true); }},
+      {"factorize_tangent", [&] { step::factorize_tangent(*m, st); }, s.solver.cholesky.kind == solvers::FactorKind::Native},
       {"free_motion", [&] { step::free_motion(*m, st); }},
       {"constraints", [&] { step::constraints(*m, st); }},
       {"compliance", [&] { step::compliance(*m, st); }},
-      {"qp", [&] { step::qp(*m, st, steps); }},
-      {"correction", [&] { step::correction(*m, st); }},
+      {"qp", [&] { step::qp(*m, st, task, task.steps()); }},
+      {"correction", [&] { step::correction(*m, st, task); }},
   };
   const std::vector<Stage>& stages = s.solver.linear == LinearSolverKind::Pcg ? static_stages : constrained_stages;
   // warm up: the first factorization and solves size their workspaces
@@ -276,7 +276,7 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
     }
   }
   std::printf("%s (%d tets, factor %s): %s%s; the libraries allocated %ld block(s)%s%s\n", name.c_str(), m->n_tets,
-              s.solver.factor.c_str(), open.empty() ? "no allocation in Tendril's code" : "open: ", open.c_str(),
+              solvers::factor_kind_name(s.solver.cholesky.kind), open.empty() ? "no allocation in Tendril's code" : "open: ", open.c_str(),
               library_total, libraries.empty() ? "" : ": ", libraries.c_str());
   if (!open.empty()) ::testing::Test::RecordProperty(name + "_open", open);
   ::testing::Test::RecordProperty(name + "_library_allocations", libraries.empty() ? "none" : libraries);

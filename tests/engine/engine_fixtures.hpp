@@ -54,7 +54,7 @@ inline TaskRun run_task(const SceneDef& s) {
   TaskRun r;
   r.model = build_model(s);
   State st = r.model->make_state();
-  r.result = solve_constrained(*r.model, st);
+  r.result = solve_constrained(*r.model, st, s.task_spec());
   return r;
 }
 
@@ -67,7 +67,7 @@ inline Solved solve_scene(const SceneDef& s) {
   auto model = build_model(s);
   State st = model->make_state();
   Solved r;
-  r.result = solve_constrained(*model, st);
+  r.result = solve_constrained(*model, st, s.task_spec());
   r.factorizations = st.refactorizations;
   return r;
 }

@@ -129,9 +129,10 @@ TEST(BellowsMesh, InflationObeysClapeyron) {
       "actuators:\n  - {name: chamber, type: cavity, surfaceRegion: cavity, valueType: pressure, value: 0.01}\n"
       "effectors:\n  - {name: tip, point: [0, 0, 15]}\n"
       "task: forward\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 50}\n");
-  auto m = build_model(load_scene(scene));
+  const SceneDef sd = load_scene(scene);
+  auto m = build_model(sd);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, sd.task_spec());
   ASSERT_TRUE(r.converged) << r.status;
   const double p = 0.01, dv = r.samples.back().delta[0];
   EXPECT_GT(dv, 0);
@@ -163,9 +164,10 @@ TEST(BellowsMesh, CliMeshFileGivesTheGeneratorsEquilibrium) {
   ConstraintSample s[2];
   int i = 0;
   for (const std::string& path : {generated, from_file}) {
-    auto m = build_model(load_scene(path));
+    const SceneDef sd = load_scene(path);
+    auto m = build_model(sd);
     State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st);
+    const ConstrainedResult r = solve_constrained(*m, st, sd.task_spec());
     ASSERT_TRUE(r.converged) << path << ": " << r.status;
     s[i++] = r.samples.back();
   }
@@ -185,7 +187,7 @@ TEST(BellowsMesh, DragonSkinBellowsInflatesWithEnergyBalance) {
   s.actuators[0].trajectory.insert(s.actuators[0].trajectory.begin(), 0.0);
   auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   ASSERT_TRUE(r.converged) << r.status;
   ASSERT_EQ(r.samples.size(), 9u);
   double work = 0;

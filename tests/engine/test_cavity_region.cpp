@@ -185,9 +185,10 @@ TEST_F(CavityRegion, EquilibriumUnderPressureMatchesTheStl) {
   std::vector<std::vector<double>> u;
   std::vector<double> growth;
   for (const char* cavity : {"surfaceRegion: cavity", "surface: cavity.stl"}) {
-    const auto m = build_model(load_scene(write_scene(*dir_, "p.yaml", cavity, 3.0)));
+    const SceneDef sd = load_scene(write_scene(*dir_, "p.yaml", cavity, 3.0));
+    const auto m = build_model(sd);
     State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st);
+    const ConstrainedResult r = solve_constrained(*m, st, sd.task_spec());
     ASSERT_TRUE(r.converged) << cavity << ": " << r.status;
     u.push_back(st.u);
     growth.push_back(r.samples.back().delta[0]);

@@ -26,7 +26,7 @@ StaticResult bend(bool consistent, kernels::RotationMethod method) {
   s.solver.tolerance = 1e-11;
   auto m = build_model(s, box_mesh({1, 0.1, 0.1}, {20, 2, 2}));
   State st = m->make_state();
-  return solve_static(*m, st);
+  return solve_static(*m, st, s.mode);
 }
 
 // The smallest ratio r_(k+1) / r_k over the iterations above `floor`.
@@ -95,7 +95,7 @@ TEST(ConsistentTangent, PneuNetAt100kPaMatchesSofa) {
   s.solver.consistent_tangent = true;
   const auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   ASSERT_TRUE(r.converged) << r.status;
   const ConstraintSample& last = r.samples.back();
   EXPECT_NEAR(last.delta[0], 7737.8, 0.01 * 7737.8);
@@ -161,7 +161,7 @@ TEST(ConsistentTangent, TrunkUnderGravityWithL0At20mmConvergesWhereTheNeckCloses
   const SceneDef s = trunk_l0_20mm();
   auto fm = build_model(s);
   State fs = fm->make_state();
-  const ConstrainedResult fr = solve_constrained(*fm, fs);
+  const ConstrainedResult fr = solve_constrained(*fm, fs, s.task_spec());
   ASSERT_TRUE(fr.converged) << fr.status << " " << fr.divergence;
   EXPECT_EQ(fr.pseudo_transient_goals, 0);
   // measured: 156 (its first, full-load attempt wanders 100 iterations before it is given up). An
@@ -210,7 +210,7 @@ TEST(ConsistentTangent, AndersonMixingConvergesTheLargeTrunk) {
   s.method = kernels::RotationMethod::Large;
   auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   ASSERT_TRUE(r.converged) << r.status;
   EXPECT_EQ(r.load_increments, 0);
   EXPECT_EQ(r.pseudo_transient_goals, 0);
@@ -220,7 +220,7 @@ TEST(ConsistentTangent, AndersonMixingConvergesTheLargeTrunk) {
   plain.solver.max_iterations = 3000;
   auto pm = build_model(plain);
   State ps = pm->make_state();
-  const ConstrainedResult pr = solve_constrained(*pm, ps);
+  const ConstrainedResult pr = solve_constrained(*pm, ps, plain.task_spec());
   ASSERT_TRUE(pr.converged) << pr.status;
   EXPECT_EQ(pr.load_increments, 0);
   EXPECT_GT(pr.iterations, 800);  // measured: 945
@@ -270,7 +270,7 @@ TEST(ConsistentTangent, RoundOffFloorPredictsWhereNewtonStagnates) {
   s.solver.increment_tolerance = 1e-30;
   auto m = build_model(s, box_mesh({1, 0.1, 0.1}, {20, 2, 2}));
   State st = m->make_state();
-  StaticResult r = solve_static(*m, st);
+  StaticResult r = solve_static(*m, st, s.mode);
   ASSERT_FALSE(r.converged);
   r.norms.floor = step::round_off_floor(*m, st, r.norms);
   ASSERT_GT(r.norms.floor, 1e-16);
@@ -295,7 +295,7 @@ TEST(ConsistentTangent, CbhaAllSixChambersAtOneBar) {
   s.solver.consistent_tangent = true;
   const auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   ASSERT_TRUE(r.converged) << r.status;
   EXPECT_EQ(r.samples.size(), 5u);
   EXPECT_LE(r.iterations, 40);

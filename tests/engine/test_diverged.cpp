@@ -56,9 +56,10 @@ std::string bar_scene(const fs::path& dir, double pressure, const std::string& n
 }
 
 ConstrainedResult run(const std::string& scene, State* out = nullptr) {
-  const auto m = build_model(load_scene(scene));
+  const SceneDef sd = load_scene(scene);
+  const auto m = build_model(sd);
   State st = m->make_state();
-  ConstrainedResult r = solve_constrained(*m, st);
+  ConstrainedResult r = solve_constrained(*m, st, sd.task_spec());
   if (out) *out = std::move(st);
   return r;
 }

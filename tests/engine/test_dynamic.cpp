@@ -207,7 +207,7 @@ TEST(Dynamic, FingerSettlesOnTheStaticAnswer) {
   SceneDef stat = load_scene(test::source_path("scenes/finger/finger.yaml"));
   auto ms = build_model(stat);
   State ss = ms->make_state();
-  const ConstrainedResult rs = solve_constrained(*ms, ss);
+  const ConstrainedResult rs = solve_constrained(*ms, ss, stat.task_spec());
   ASSERT_TRUE(rs.converged);
   double worst = 0;
   for (std::size_t i = 0; i < st.u.size(); ++i) worst = std::max(worst, std::abs(st.u[i] - ss.u[i]));
@@ -336,7 +336,7 @@ TEST(Dynamic, FirstOrderSettlesWithoutOvershoot) {
   st_def.task = TaskKind::Static;
   auto ms = build_model(st_def, mesh);
   State ss = ms->make_state();
-  ASSERT_TRUE(solve_static(*ms, ss).converged);
+  ASSERT_TRUE(solve_static(*ms, ss, st_def.mode).converged);
   EXPECT_NEAR(st.u[tip_dof], ss.u[tip_dof], 1e-8 * std::abs(ss.u[tip_dof]));
 }
 

@@ -147,9 +147,9 @@ TEST(GoalStatus, ModifiedNewtonAnswersLikeFullNewton) {
   SceneDef s = finger_two_cables(-3);
   s.epsilon = 1e-3;
   s.effectors[0].trajectory = {{-110, 8, 7.5}, {-110, 11, 7.5}, {-110, 13, 7.5}, {-110, 14, 7.5}};
-  s.solver.modified_newton = false;
+  s.solver.newton = NewtonKind::Full;
   const TaskRun full = run(s);
-  s.solver.modified_newton = true;
+  s.solver.newton = NewtonKind::Modified;
   const TaskRun mod = run(s);
   ASSERT_TRUE(full.result.converged && mod.result.converged);
   for (std::size_t g = 0; g < full.result.samples.size(); ++g)

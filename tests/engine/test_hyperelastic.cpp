@@ -166,7 +166,7 @@ TEST(Hyperelastic, PatchTestReproducesLargeAffineField) {
     s.solver.load_increments = 2;
     auto m = build_model(s, mesh);
     State st = m->make_state();
-    const StaticResult r = solve_static(*m, st);
+    const StaticResult r = solve_static(*m, st, s.mode);
     ASSERT_TRUE(r.converged) << nl.name << ": " << r.status;
     for (int n : interior) {
       const Eigen::Vector3d x(mesh.nodes[3 * n], mesh.nodes[3 * n + 1], mesh.nodes[3 * n + 2]);
@@ -198,7 +198,7 @@ TEST(Hyperelastic, SmallStrainLimitIsTheLinearMaterial) {
     s.solver.consistent_tangent = true;  // the linear reference converges quadratically too
     auto m = build_model(s, box_mesh({4, 0.5, 0.5}, {16, 2, 2}));
     State st = m->make_state();
-    const StaticResult r = solve_static(*m, st);
+    const StaticResult r = solve_static(*m, st, s.mode);
     EXPECT_TRUE(r.converged) << r.status;
     double w = 0;
     int count = 0;
@@ -230,7 +230,7 @@ TEST(Hyperelastic, NewtonConvergesQuadratically) {
     s.solver.tolerance = 1e-11;
     auto m = build_model(s, box_mesh({1, 0.1, 0.1}, {20, 2, 2}));
     State st = m->make_state();
-    const StaticResult r = solve_static(*m, st);
+    const StaticResult r = solve_static(*m, st, s.mode);
     ASSERT_TRUE(r.converged) << nl.name << ": " << r.status;
     std::vector<double> res;
     for (const NewtonRecord& h : r.history) res.push_back(h.residual);
@@ -258,7 +258,7 @@ TEST(Hyperelastic, InvertedElementsStopTheSolveWithAStatus) {
   s.fixed = {bottom, top};
   auto m = build_model(s, box_mesh({1, 1, 1}, {2, 2, 2}));
   State st = m->make_state();
-  const StaticResult r = solve_static(*m, st);
+  const StaticResult r = solve_static(*m, st, s.mode);
   EXPECT_FALSE(r.converged);
   EXPECT_NE(r.status.find("inverted"), std::string::npos) << r.status;
   EXPECT_NE(r.status.find("load fraction"), std::string::npos) << r.status;

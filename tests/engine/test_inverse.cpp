@@ -191,3 +191,37 @@ TEST(Inverse, CableStiffnessChangesThePathNotTheAnswer) {
   RecordProperty("iterations_without", std::to_string(without.result.iterations));
   RecordProperty("iterations_with", std::to_string(with.result.iterations));
 }
+
+// The Model keeps no task: the task is an argument, so one Model built from the inverse scene
+// also runs the forward and the static task. Forward, the free cable carries no force, so its
+// equilibrium is the static task's under the same gravity (a second method on the same Model);
+// the inverse run after them, on a fresh State, repeats the first one to the last bit.
+TEST(Inverse, OneModelServesEveryTask) {
+  const SceneDef s = finger_inverse();
+  const auto m = build_model(s);
+  State a = m->make_state();
+  const ConstrainedResult inv = solve_constrained(*m, a, {TaskKind::Inverse, StaticMode::Converged});
+  ASSERT_TRUE(inv.converged) << inv.status;
+  EXPECT_TRUE(inv.goals_reached);
+  EXPECT_GT(inv.samples.back().lambda[0], 0.0);
+
+  State f = m->make_state();
+  const ConstrainedResult fwd = solve_constrained(*m, f, {TaskKind::Forward, StaticMode::Converged});
+  ASSERT_TRUE(fwd.converged) << fwd.status;
+  EXPECT_EQ(fwd.samples.back().lambda[0], 0.0);
+  State g = m->make_state();
+  const StaticResult sta = solve_static(*m, g, StaticMode::Converged);
+  ASSERT_TRUE(sta.converged) << sta.status;
+  double diff = 0, size = 0;
+  for (std::size_t i = 0; i < f.u.size(); ++i) {
+    diff = std::max(diff, std::abs(f.u[i] - g.u[i]));
+    size = std::max(size, std::abs(g.u[i]));
+  }
+  EXPECT_GT(size, 5e-3);  // the finger (0.5 kg) sags about 0.01 mm under its weight
+  EXPECT_LT(diff, 1e-8 * size);
+
+  State b = m->make_state();
+  const ConstrainedResult again = solve_constrained(*m, b, {TaskKind::Inverse, StaticMode::Converged});
+  EXPECT_EQ(a.u, b.u);
+  EXPECT_EQ(inv.iterations, again.iterations);
+}

@@ -24,7 +24,7 @@ namespace {
 using test::Solved;
 
 Solved solve(SceneDef s, bool modified) {
-  s.solver.modified_newton = modified;
+  s.solver.newton = modified ? NewtonKind::Modified : NewtonKind::Full;
   return test::solve_scene(s);
 }
 
@@ -92,11 +92,11 @@ TEST(ModifiedNewton, SettingsAndDefaults) {
     return test::write_text(dir + "/scene.yaml", text);
   };
   const std::string no_sweep = base.substr(0, base.find("\nsweep:") + 1);
-  EXPECT_TRUE(load_scene(scene(base, "solver: {", "solver: {")).solver.modified_newton);
-  EXPECT_FALSE(load_scene(scene(base, "solver: {", "solver: {newton: full, ")).solver.modified_newton);
-  EXPECT_FALSE(load_scene(scene(no_sweep, "solver: {", "solver: {")).solver.modified_newton);
-  EXPECT_TRUE(load_scene(scene(no_sweep, "solver: {", "solver: {newton: modified, ")).solver.modified_newton);
-  EXPECT_FALSE(load_scene(scene(base, "mode: converged", "mode: steps")).solver.modified_newton);
+  EXPECT_EQ(load_scene(scene(base, "solver: {", "solver: {")).solver.newton, NewtonKind::Modified);
+  EXPECT_EQ(load_scene(scene(base, "solver: {", "solver: {newton: full, ")).solver.newton, NewtonKind::Full);
+  EXPECT_EQ(load_scene(scene(no_sweep, "solver: {", "solver: {")).solver.newton, NewtonKind::Full);
+  EXPECT_EQ(load_scene(scene(no_sweep, "solver: {", "solver: {newton: modified, ")).solver.newton, NewtonKind::Modified);
+  EXPECT_EQ(load_scene(scene(base, "mode: converged", "mode: steps")).solver.newton, NewtonKind::Full);
   // modified Newton in steps mode, and a value that is no choice
   std::string steps = base;
   steps.replace(steps.find("solver: {"), 9, "solver: {newton: modified, ");

@@ -44,7 +44,7 @@ double tip_y(SceneDef s, double f_y) {
   s.loads.push_back(l);
   auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   EXPECT_TRUE(r.converged) << r.status << ": " << r.divergence;
   const std::vector<int32_t> nodes = tip_nodes(*m);
   double y = 0;
@@ -66,7 +66,7 @@ TEST(PointCompliance, MatchesFiniteDifferencesWithTheCableHeldOrFree) {
     State st = m->make_state();
     const std::vector<int32_t> nodes = tip_nodes(*m);
     ASSERT_GT(nodes.size(), 3u);
-    const std::array<double, 9> c = point_compliance(*m, st, nodes);
+    const std::array<double, 9> c = point_compliance(*m, st, s.task_spec(), nodes);
     c_yy[held] = c[4];
     const double f = -0.1;
     const double fd = (tip_y(s, 2 * f) - tip_y(s, f)) / f;
@@ -84,5 +84,5 @@ TEST(PointCompliance, MatchesFiniteDifferencesWithTheCableHeldOrFree) {
 TEST(PointCompliance, EmptyGroupIsZero) {
   auto m = build_model(finger(true));
   State st = m->make_state();
-  for (double v : point_compliance(*m, st, {})) EXPECT_EQ(v, 0);
+  for (double v : point_compliance(*m, st, TaskSpec{TaskKind::Forward}, {})) EXPECT_EQ(v, 0);
 }

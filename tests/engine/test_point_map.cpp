@@ -169,7 +169,7 @@ DiamondRun run_diamond(const std::string& mapping) {
   const SceneDef s = load_scene(test::write_text(dir / "diamond.yaml", diamond_north20(mapping)));
   auto m = build_model(s);
   State st = m->make_state();
-  const ConstrainedResult r = solve_constrained(*m, st);
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
   EXPECT_TRUE(r.converged) << r.status;
   DiamondRun out;
   out.tip = r.samples.back().effector[0];

@@ -138,7 +138,7 @@ double volume_growth(double h, double p, const std::optional<kernels::HyperLaw>&
   for (int k = 1; k <= steps; ++k) sp.scene.actuators[0].trajectory.push_back(p * k / steps);
   auto model = build_model(sp.scene, sp.mesh);
   State st = model->make_state();
-  const ConstrainedResult r = solve_constrained(*model, st);
+  const ConstrainedResult r = solve_constrained(*model, st, sp.scene.task_spec());
   EXPECT_TRUE(r.converged) << r.status;
   return r.samples.back().delta[0];
 }
@@ -317,7 +317,7 @@ TEST(PressureSphere, NeoHookeLimitPressureByVolumeControl) {
   vol.scene.actuators[0].trajectory = {5, 10, 15, 18, 19, 20};
   auto mv = build_model(vol.scene, vol.mesh);
   State sv = mv->make_state();
-  const ConstrainedResult rv = solve_constrained(*mv, sv);
+  const ConstrainedResult rv = solve_constrained(*mv, sv, vol.scene.task_spec());
   ASSERT_TRUE(rv.converged) << rv.status;
   ASSERT_EQ(rv.samples.size(), 6u);
   // the vertex of the parabola through the last three samples: the pressure's peak
@@ -345,7 +345,7 @@ TEST(PressureSphere, NeoHookeLimitPointByInertia) {
     pre.scene.solver.max_iterations = max_iterations;
     auto mp = build_model(pre.scene, pre.mesh);
     State sp = mp->make_state();
-    const ConstrainedResult r = solve_constrained(*mp, sp);
+    const ConstrainedResult r = solve_constrained(*mp, sp, pre.scene.task_spec());
     EXPECT_TRUE(r.diverged) << r.status;
     EXPECT_TRUE(r.limit.checked) << r.status;
     return r;

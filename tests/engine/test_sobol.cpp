@@ -96,7 +96,7 @@ TEST(Sobol, BadDimensionsThrow) {
 // A sweep's sobol samples lie in the input ranges and are the unit points scaled to them.
 TEST(Sobol, SweepSamplesHonourTheRanges) {
   SweepDef w;
-  w.sampling = "sobol";
+  w.sampling = Sampling::Sobol;
   w.samples = 64;
   w.inputs = {{"a", "a", -1, -1, -2, 3, 0, {}, ""}, {"b", "b", -1, -1, 10, 10.5, 0, {}, ""}};
   const auto s = sweep_samples(w);

@@ -31,7 +31,7 @@ struct CantileverRun {
   StaticResult result;
 };
 
-CantileverRun run_cantilever(int n, Formulation f, double q, SolverDef solver = {},
+CantileverRun run_cantilever(int n, Formulation f, double q, SolverOptions solver = {},
                              kernels::RotationMethod method = kernels::RotationMethod::Polar, double l = 10, double h = 1) {
   SceneDef s = test::cantilever_scene(l, h, 1000, 0.3);
   test::add_body_load(s, q);
@@ -40,7 +40,7 @@ CantileverRun run_cantilever(int n, Formulation f, double q, SolverDef solver = 
   s.solver = solver;
   auto m = build_model(s, box_mesh({l, h, h}, {n * int(l / h), n, n}));
   State st = m->make_state();
-  StaticResult r = solve_static(*m, st);
+  StaticResult r = solve_static(*m, st, s.mode);
   return {tip_deflection(*m, st, l), r};
 }
 
@@ -66,7 +66,7 @@ TEST(Static, PatchTestReproducesAffineField) {
     prescribe_affine(s, mesh, boundary, a, b);
     auto m = build_model(s, mesh);
     State st = m->make_state();
-    const StaticResult r = solve_static(*m, st);
+    const StaticResult r = solve_static(*m, st, s.mode);
     ASSERT_TRUE(r.converged) << r.status;
     for (int n : interior) {
       const Eigen::Vector3d x(mesh.nodes[3 * n], mesh.nodes[3 * n + 1], mesh.nodes[3 * n + 2]);
@@ -94,7 +94,7 @@ TEST(Static, PrescribedRigidRotationIsStressFree) {
   s.solver.load_increments = 3;
   auto m = build_model(s, mesh);
   State st = m->make_state();
-  const StaticResult r = solve_static(*m, st);
+  const StaticResult r = solve_static(*m, st, s.mode);
   ASSERT_TRUE(r.converged) << r.status;
   const Eigen::Matrix3d q = Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Vector3d c(0.5, 0.5, 0);
@@ -123,7 +123,7 @@ TEST(Static, CantileverConvergesUnderRefinement) {
     s.formulation = Formulation::Linear;
     auto m = build_model(s, box_mesh({l, h, h}, {20 * k, k, 2 * k}));
     State st = m->make_state();
-    ASSERT_TRUE(solve_static(*m, st).converged);
+    ASSERT_TRUE(solve_static(*m, st, s.mode).converged);
     w.push_back(tip_deflection(*m, st, l));
   }
   const double coarse_order = std::log2((w[1] - w[0]) / (w[2] - w[1]));
@@ -176,10 +176,10 @@ TEST(Static, LargeAgainstPolarOnBentBeam) {
 // Second method: CHOLMOD, PCG with Jacobi and PCG with a stale Cholesky factor give the
 // same converged equilibrium (to 1e-7 of the tip deflection).
 TEST(Static, LinearSolversAgree) {
-  SolverDef direct;
-  SolverDef jacobi;
+  SolverOptions direct;
+  SolverOptions jacobi;
   jacobi.linear = LinearSolverKind::Pcg;
-  SolverDef stale = jacobi;
+  SolverOptions stale = jacobi;
   stale.preconditioner = PcgPreconditionerKind::StaleCholesky;
   const CantileverRun a = run_cantilever(1, Formulation::Corotational, 5e-3, direct);
   const CantileverRun b = run_cantilever(1, Formulation::Corotational, 5e-3, jacobi);
@@ -197,12 +197,12 @@ TEST(Static, StepsModeApproachesConverged) {
   const TetMesh mesh = box_mesh({10, 1, 1}, {10, 1, 1});
   auto conv = build_model(s, mesh);
   State a = conv->make_state();
-  ASSERT_TRUE(solve_static(*conv, a).converged);
+  ASSERT_TRUE(solve_static(*conv, a, s.mode).converged);
   s.mode = StaticMode::Steps;
   s.steps = 20;
   auto steps = build_model(s, mesh);
   State b = steps->make_state();
-  const StaticResult r = solve_static(*steps, b);
+  const StaticResult r = solve_static(*steps, b, s.mode);
   EXPECT_EQ(r.iterations, 20);
   const double ta = tip_deflection(*conv, a, 10), tb = tip_deflection(*steps, b, 10);
   EXPECT_NEAR(tb / ta, 1.0, 0.02);
@@ -278,7 +278,7 @@ TEST(Static, UniaxialBarUnderEndDisplacement) {
     s.fixed.push_back(pull);
     auto m = build_model(s, mesh);
     State st = m->make_state();
-    ASSERT_TRUE(solve_static(*m, st).converged);
+    ASSERT_TRUE(solve_static(*m, st, s.mode).converged);
     const double strain = d / l;
     for (int32_t n = 0; n < m->n_nodes; ++n) {
       EXPECT_NEAR(st.displacement(n, 0), strain * m->rest[3 * n], 1e-9 * d);
@@ -306,7 +306,7 @@ TEST(Static, BoxLoadsAreBalancedBySupports) {
     s.loads.push_back(load);
     auto m = build_model(s, mesh);
     State st = m->make_state();
-    ASSERT_TRUE(solve_static(*m, st).converged);
+    ASSERT_TRUE(solve_static(*m, st, s.mode).converged);
     const double total = per_node ? 0.5 * 9 : 0.5;  // 3 x 3 end-face nodes
     EXPECT_NEAR(reaction_x(*m, st), -total, 1e-9 * total);  // the support pulls back
   }
@@ -338,7 +338,7 @@ TEST(Static, MaterialRegionsInSeries) {
     s.fixed.push_back(pull);
     auto m = build_model(s, mesh);
     State st = m->make_state();
-    ASSERT_TRUE(solve_static(*m, st).converged);
+    ASSERT_TRUE(solve_static(*m, st, s.mode).converged);
     const double stress = d / (l / 2 / e + l / 2 / e2);
     EXPECT_NEAR(reaction_x(*m, st), -stress * w * w, 1e-9 * stress);
     for (int32_t n = 0; n < m->n_nodes; ++n)
@@ -362,7 +362,7 @@ TEST(Static, ReactionsBalanceWeight) {
     auto m = build_model(s, mesh);
     EXPECT_NEAR(m->total_mass, 0.75, 1e-12);
     State st = m->make_state();
-    ASSERT_TRUE(solve_static(*m, st).converged);
+    ASSERT_TRUE(solve_static(*m, st, s.mode).converged);
     double reaction[3] = {0, 0, 0};
     for (int32_t n = 0; n < m->n_nodes; ++n)
       for (int a = 0; a < 3; ++a)

@@ -73,7 +73,7 @@ TEST(Batch, EqualsSingleRuns) {
     single.actuators[0].value = req.values[k][0];
     auto m = build_model(single);
     State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st);
+    const ConstrainedResult r = solve_constrained(*m, st, single.task_spec());
     ASSERT_TRUE(r.converged && batch[k].converged);
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(batch[k].last.effector[0][a], r.samples.back().effector[0][a], 1e-6);
     EXPECT_NEAR(batch[k].last.delta[0], req.values[k][0], 1e-8);
@@ -438,7 +438,7 @@ TEST(Reachability, TargetsThroughTheInverseModel) {
     single.effectors[0].goal[1] = t;
     auto m = build_model(single);
     State st = m->make_state();
-    const ConstrainedResult cr = solve_constrained(*m, st);
+    const ConstrainedResult cr = solve_constrained(*m, st, single.task_spec());
     EXPECT_NEAR(cr.samples.back().effector[0][1], std::stod(r[y]), 1e-6) << "target " << t;
     EXPECT_NEAR(cr.samples.back().lambda[0], std::stod(r[lambda]), 1e-6 * std::max(1.0, std::abs(cr.samples.back().lambda[0])));
   }
@@ -484,7 +484,7 @@ TEST(DesignSweep, MaterialOnlyReusesTheSymbolicFactorization) {
   MaterialDef mat = s.material;
   mat.young = 30000;
   const long before = symbolic_analysis_count();
-  auto soft = with_material(*base, mat);
+  auto soft = with_material(*base, s, mat);
   EXPECT_EQ(symbolic_analysis_count(), before);
   EXPECT_EQ(soft->symbolic.get(), base->symbolic.get());
   EXPECT_EQ(soft->lambda[0] / base->lambda[0], 30000.0 / 18000.0);
@@ -514,7 +514,7 @@ TEST(DesignSweep, RowsEqualSingleRunsAndCurvesAreDrawn) {
     single.actuators[0].value = std::stod(rows[i][load]);
     auto m = build_model(single);
     State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st);
+    const ConstrainedResult r = solve_constrained(*m, st, single.task_spec());
     ASSERT_TRUE(r.converged) << r.status << " " << r.divergence;
     EXPECT_NEAR(r.samples.back().effector[0][1], std::stod(rows[i][ty]), 1e-6) << i;
     EXPECT_NEAR(std::stod(rows[i][dy]), std::stod(rows[i][ty]) - 7.5, 1e-9);

@@ -18,7 +18,7 @@ int main() {
   s.fixed.push_back(clamp);
   auto model = tendril::build_model(s, tendril::box_mesh({4, 1, 1}, {8, 2, 2}));
   tendril::State state = model->make_state();
-  const tendril::StaticResult r = tendril::solve_static(*model, state);
+  const tendril::StaticResult r = tendril::solve_static(*model, state, s.mode);
   std::printf("converged %d, tip uz %g\n", int(r.converged), state.displacement(model->n_nodes - 1, 2));
   return r.converged && state.displacement(model->n_nodes - 1, 2) < 0 ? 0 : 1;
 }
