@@ -127,7 +127,7 @@ void BM_ShippedSweep(benchmark::State& bs) {
     c.modified = s.solver.newton == NewtonKind::Modified;
     for (const auto& in : s.sweep.inputs)
       for (int i = 0; i < c.model->constraints.n_actuators(); ++i)
-        if (c.model->constraints.actuators[i].def.name == in.actuator) c.chained.actuators.push_back(i);
+        if (c.model->constraints.actuators[i].name == in.actuator) c.chained.actuators.push_back(i);
     c.chained.values = sweep_samples(s.sweep);
     c.chained.chains = sweep_chains(s.sweep, c.chained.values);
   }

@@ -13,6 +13,8 @@
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
+#include "engine/constraints/cable.hpp"
+#include "engine/constraints/cavity.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/generate.hpp"
 #include "engine/mesh_io/read_mesh.hpp"
@@ -273,35 +275,9 @@ void build_dofs(Model& m, const SceneDef& s) {
   if (m.n_free == 0) throw InputError(s.path + ": fixed: every node is fixed; nothing to solve");
 }
 
-// The 8 nodes of cable segment j's two ends (a fixed pull point: its tetrahedron's nodes with
-// weight 0, here -1), in the order of kernels::segment_length_hessian.
-std::array<int32_t, 8> segment_nodes(const Model& m, const ActuatorModel& a, int j) {
-  std::array<int32_t, 8> n;
-  n.fill(-1);
-  const int first = a.def.has_pull_point ? 1 : 0;  // path point p is a.points[p - first]
-  for (int end = 0; end < 2; ++end) {
-    const int p = j + end - first;
-    if (p < 0) continue;
-    for (int k = 0; k < 4; ++k) n[4 * end + k] = m.tets[4 * a.points[p].tet + k];
-  }
-  return n;
-}
-
-int n_segments(const ActuatorModel& a) {
-  return a.def.type == ActuatorType::Cable ? int(a.points.size()) + (a.def.has_pull_point ? 1 : 0) - 1 : 0;
-}
-
-int n_cavity_edges(const ActuatorModel& a) {
-  return a.def.type == ActuatorType::Cavity ? int(a.edges.size() / 4) : 0;
-}
-
-// The 8 nodes of cavity edge e's two mapped ends (a's four, then b's).
-std::array<int32_t, 8> edge_nodes(const Model& m, const ActuatorModel& a, int e) {
-  std::array<int32_t, 8> n;
-  for (int v = 0; v < 2; ++v)
-    for (int k = 0; k < 4; ++k) n[4 * v + k] = m.tets[4 * a.vertices[a.edges[4 * e + v]].tet + k];
-  return n;
-}
+// The load-stiffness blocks of each type (cable.hpp, cavity.hpp): none for the other type.
+int n_segments(const ActuatorModel& a) { return a.type == ActuatorType::Cable ? cable::n_blocks(a) : 0; }
+int n_cavity_edges(const ActuatorModel& a) { return a.type == ActuatorType::Cavity ? cavity::n_blocks(a) : 0; }
 
 // The load-stiffness blocks of the tangent (cable segments, cavity triangles): for each actuator
 // its blocks' node lists, visited in order.
@@ -328,8 +304,8 @@ void build_pattern(Model& m) {
       for (int32_t q : n)
         if (p >= 0 && q >= 0) pairs.push_back(uint64_t(p) << 32 | uint32_t(q));
   };
-  for_each_block<8>(m, m.cable_stiffness, n_segments, segment_nodes, add_pairs);
-  for_each_block<8>(m, m.pressure_stiffness, n_cavity_edges, edge_nodes, add_pairs);
+  for_each_block<8>(m, m.cable_stiffness, n_segments, cable::block_nodes, add_pairs);
+  for_each_block<8>(m, m.pressure_stiffness, n_cavity_edges, cavity::block_nodes, add_pairs);
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   std::vector<int64_t> adj_ptr(m.n_nodes + 1, 0);  // pairs are (q, p) sorted by q then p
@@ -390,14 +366,14 @@ void build_pattern(Model& m) {
     m.cable_segment_begin.assign(acts.size() + 1, 0);
     for (std::size_t i = 0; i < acts.size(); ++i) m.cable_segment_begin[i + 1] = m.cable_segment_begin[i] + n_segments(acts[i]);
     m.cable_slots.reserve(std::size_t(24 * 24) * m.cable_segment_begin.back());
-    for_each_block<8>(m, true, n_segments, segment_nodes, [&](const auto& n) { block_slots(n, m.cable_slots); });
+    for_each_block<8>(m, true, n_segments, cable::block_nodes, [&](const auto& n) { block_slots(n, m.cable_slots); });
   }
   if (m.pressure_stiffness) {
     m.cavity_edge_begin.assign(acts.size() + 1, 0);
     for (std::size_t i = 0; i < acts.size(); ++i) m.cavity_edge_begin[i + 1] = m.cavity_edge_begin[i] + n_cavity_edges(acts[i]);
     m.cavity_slots.reserve(std::size_t(144) * m.cavity_edge_begin.back());
     m.cavity_times.reserve(m.cavity_slots.capacity());
-    for_each_block<8>(m, true, n_cavity_edges, edge_nodes, [&](const auto& n) {
+    for_each_block<8>(m, true, n_cavity_edges, cavity::block_nodes, [&](const auto& n) {
       for (int k = 0; k < 4; ++k)
         for (int l = 0; l < 4; ++l)
           for (int r = 0; r < 3; ++r)
@@ -558,7 +534,7 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   m->cable_stiffness = !matrix_free && scene.solver.cable_stiffness.value_or(consistent);
   m->pressure_stiffness = !matrix_free && consistent &&
                           std::any_of(m->constraints.actuators.begin(), m->constraints.actuators.end(),
-                                      [](const ActuatorModel& a) { return a.def.type == ActuatorType::Cavity; });
+                                      [](const ActuatorModel& a) { return a.type == ActuatorType::Cavity; });
   if (!matrix_free) build_pattern(*m);
   if (scene.task == TaskKind::Inverse) {
     int used = 0, free_actuators = 0;

@@ -134,7 +134,7 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
   if (constrained && !cr.samples.empty()) {
     const ConstraintSample& s = cr.samples.back();
     for (std::size_t i = 0; i < s.lambda.size(); ++i)
-      out.actuation.push_back({model->constraints.actuators[i].def.name, s.lambda[i], s.delta[i]});
+      out.actuation.push_back({model->constraints.actuators[i].name, s.lambda[i], s.delta[i]});
   }
   return out;
 }

@@ -137,7 +137,7 @@ std::string constraint_columns(const SceneDef& s) {
   std::string h;
   for (const auto& e : s.effectors) h += "," + e.name + ".x," + e.name + ".y," + e.name + ".z";
   for (const auto& a : s.actuators)
-    h += "," + a.name + ".lambda," + a.name + ".delta," + a.name + (a.type == ActuatorType::Cable ? ".length" : ".volume");
+    h += "," + a.name + ".lambda," + a.name + ".delta," + a.name + "." + vocabulary(a.type).measure;
   for (const auto& d : s.sensors) h += "," + d.name + ".length";
   return h;
 }
@@ -302,7 +302,7 @@ Plan workspace_plan(const SceneDef& scene) {
   req->task = scene.task_spec();
   for (const auto& in : scene.sweep.inputs)
     for (int i = 0; i < model->constraints.n_actuators(); ++i)
-      if (model->constraints.actuators[i].def.name == in.actuator) req->actuators.push_back(i);
+      if (model->constraints.actuators[i].name == in.actuator) req->actuators.push_back(i);
   req->values = *samples;
   req->chains = p.chains;
   p.run = [model, samples, req](const std::vector<char>& skip, const Sink& sink) {
@@ -360,7 +360,7 @@ Plan reachability_plan(const SceneDef& scene) {
   req->values.assign(samples->size(), {});
   for (std::size_t s = 0; s < samples->size(); ++s) {
     std::vector<std::array<double, 3>> g;
-    for (const auto& e : cs.effectors) g.push_back(e.def.goal);
+    for (const auto& e : cs.effectors) g.push_back(e.goal);
     for (std::size_t k = 0; k < scene.sweep.inputs.size(); ++k)
       g[scene.sweep.inputs[k].effector][scene.sweep.inputs[k].axis] = (*samples)[s][k];
     req->goals.push_back(g);
@@ -376,7 +376,7 @@ Plan reachability_plan(const SceneDef& scene) {
         for (std::size_t e = 0; e < c.effectors.size(); ++e) {
           double d2 = 0;
           for (int a = 0; a < 3; ++a)
-            if (c.effectors[e].def.use[a]) d2 += std::pow(r.last.effector[e][a] - req->goals[r.id][e][a], 2);
+            if (c.effectors[e].use[a]) d2 += std::pow(r.last.effector[e][a] - req->goals[r.id][e][a], 2);
           (s += ',') += fmt_num(std::sqrt(d2));
         }
         for (int i = 0; i < c.n_actuators(); ++i)
@@ -535,7 +535,7 @@ Plan design_plan(const SceneDef& scene) {
           for (int a = 0; a < 3; ++a) du[a] += st.u[3 * n + a] / double(tip.size());
       } else {
         const auto x = mapped_position(m, m.constraints.effectors[0].point, st.u.data());
-        const auto x0 = m.constraints.effectors[0].def.point;
+        const auto x0 = m.constraints.effectors[0].position;
         for (int a = 0; a < 3; ++a) du[a] = x[a] - x0[a];
       }
       b.extra = {du[0], du[1], du[2], du[2] / length, peak_principal_strain(m, st), 1 / c[0], 1 / c[4], 1 / c[8]};

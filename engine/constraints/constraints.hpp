@@ -7,6 +7,8 @@
 //   cavity:        delta = V - V0 (volume growth, pressure inflates),   H = dV/dx
 //   length sensor: delta = L,                                           H = dL/dx (no force)
 #include <array>
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,14 +20,35 @@ namespace tendril {
 
 struct Model;
 
+// The compiled constraints: what the stages and outputs need of each, resolved at build (the
+// scene's text, file names and source locations stay in the SceneDef).
+
+/// An end-effector point (3.5): three rows, its x, y and z.
 struct EffectorModel {
-  EffectorDef def;
-  MappedPoint point;
+  std::string name;
+  std::array<double, 3> position{};                ///< the point at rest (placed frame)
+  std::array<double, 3> goal{};                    ///< effectorGoal
+  std::array<bool, 3> use{true, true, true};       ///< useDirections: the rows the inverse QP tracks
+  std::vector<std::array<double, 3>> trajectory;   ///< goals in turn (replaces goal when given)
+  std::array<double, 3> payload{};                 ///< a known force on the point
+  MappedPoint point;                               ///< its barycentric map
 };
 
+/// A cable (3.6-3.11) or a pneumatic cavity (3.12): one row; lambda the tension or pressure, delta
+/// the shortening L0 - L or the volume growth V - V0.
 struct ActuatorModel {
-  ActuatorDef def;
+  std::string name;
+  ActuatorType type = ActuatorType::Cable;
+  ValueType value_type = ValueType::Free;
+  double value = 0;
+  std::vector<double> trajectory;                  ///< imposed values in turn (replaces value when given)
+  // limits (infinite where absent): on lambda, on delta, and their per-step variations
+  double min_force = 0, max_force = INFINITY;
+  double min_delta = -INFINITY, max_delta = INFINITY;
+  double max_delta_variation = INFINITY, max_force_variation = INFINITY;
   // cable: the optional fixed pull point, then the mapped points in order
+  bool has_pull_point = false;
+  std::array<double, 3> pull_point{};
   std::vector<MappedPoint> points;
   // cavity: mapped vertices and triangles oriented so that the volume is positive
   std::vector<MappedPoint> vertices;
@@ -39,11 +62,38 @@ struct ActuatorModel {
   std::vector<double> segment_eps;
 };
 
+/// A string-length sensor (3.13): one row, its length; no force.
 struct SensorModel {
-  SensorDef def;
+  std::string name;
+  std::optional<double> target;    ///< forward_kinematics: the measured length
+  std::vector<double> trajectory;  ///< forward_kinematics: measured lengths in turn
   std::vector<MappedPoint> points;
   double rest_length = 0;
   std::vector<double> segment_eps;  ///< as ActuatorModel::segment_eps
+};
+
+/// What the scene format and the outputs call an actuator type's quantities (each type's module
+/// defines its own: cable.cpp, cavity.cpp). Output columns, JSON keys, limit names and messages
+/// take them from here, never from a test of the type.
+struct ActuatorVocabulary {
+  const char* type;              ///< "cable" | "cavity"
+  const char* measure;           ///< the measured quantity: "length" | "volume"
+  const char* force_value;       ///< valueType of an imposed lambda: "force" | "pressure"
+  const char* delta_value;       ///< valueType of an imposed delta: "displacement" | "volumeGrowth"
+  const char* zero_force_key;    ///< the limit lambda = 0: "slack" | "zeroPressure"
+  const char* zero_force_words;  ///< the same in a sentence, after the name: " slack" | " at zero pressure"
+  const char* min_force_key, *max_force_key, *min_delta_key, *max_delta_key;  ///< the scene's limit keys
+  const char* force_variation_key, *delta_variation_key;
+  double min_delta_sign;         ///< the scene's lower delta limit is this times min_delta
+};
+
+/// The vocabulary of an actuator type (a switch over every type).
+const ActuatorVocabulary& vocabulary(ActuatorType type);
+
+/// How constraint points are mapped (the scene's barycentricTolerance and pointMapping).
+struct PointMapSettings {
+  double tolerance = 0.5;
+  PointMapping rule = PointMapping::Sofa;
 };
 
 /// A cable or sensor segment shorter than this fraction of its rest length is smoothed

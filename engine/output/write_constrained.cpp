@@ -23,13 +23,13 @@ nlohmann::json block(const std::vector<double>& w, int k, int r0, int nr, int c0
   return rows;
 }
 
-const char* value_type_name(const ActuatorDef& d) {
-  const bool cable = d.type == ActuatorType::Cable;
+const char* value_type_name(const ActuatorModel& d) {
   switch (d.value_type) {
-    case ValueType::Force: return cable ? "force" : "pressure";
-    case ValueType::Displacement: return cable ? "displacement" : "volumeGrowth";
-    default: return "free";
+    case ValueType::Force: return vocabulary(d.type).force_value;
+    case ValueType::Displacement: return vocabulary(d.type).delta_value;
+    case ValueType::Free: break;
   }
+  return "free";
 }
 
 }  // namespace
@@ -41,12 +41,12 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   const ConstraintSample& s = r.samples.back();
   json acts = json::array();
   for (int i = 0; i < c.n_actuators(); ++i) {
-    const ActuatorDef& d = c.actuators[i].def;
+    const ActuatorModel& d = c.actuators[i];
     const step::ActiveLimit l = i < int(s.limit.size()) ? s.limit[i] : step::ActiveLimit::None;
-    json a = {{"name", d.name}, {"type", d.type == ActuatorType::Cable ? "cable" : "cavity"},
+    json a = {{"name", d.name}, {"type", vocabulary(d.type).type},
               {"valueType", value_type_name(d)}, {"lambda", s.lambda[i]}, {"delta", s.delta[i]},
               {"limit", l == step::ActiveLimit::None ? json() : json(limit_key(m, i, l))}};
-    a[d.type == ActuatorType::Cable ? "length" : "volume"] = s.measure[i];
+    a[vocabulary(d.type).measure] = s.measure[i];
     acts.push_back(a);
   }
   j["actuators"] = acts;
@@ -54,13 +54,13 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   for (std::size_t e = 0; e < c.effectors.size(); ++e) {
     double err = 0;
     for (int k = 0; k < 3; ++k)
-      if (c.effectors[e].def.use[k]) err += std::pow(s.effector[e][k] - s.goals[e][k], 2);
-    effs.push_back({{"name", c.effectors[e].def.name}, {"position", s.effector[e]}, {"goal", s.goals[e]},
-                    {"error", std::sqrt(err)}, {"useDirections", c.effectors[e].def.use}});
+      if (c.effectors[e].use[k]) err += std::pow(s.effector[e][k] - s.goals[e][k], 2);
+    effs.push_back({{"name", c.effectors[e].name}, {"position", s.effector[e]}, {"goal", s.goals[e]},
+                    {"error", std::sqrt(err)}, {"useDirections", c.effectors[e].use}});
   }
   j["effectors"] = effs;
   json sens = json::array();
-  for (std::size_t i = 0; i < c.sensors.size(); ++i) sens.push_back({{"name", c.sensors[i].def.name}, {"length", s.sensor[i]}});
+  for (std::size_t i = 0; i < c.sensors.size(); ++i) sens.push_back({{"name", c.sensors[i].name}, {"length", s.sensor[i]}});
   j["sensors"] = sens;
   const int k = c.n_rows(), ne = c.n_effector_rows(), na = c.n_actuators(), ns = int(c.sensors.size());
   j["W"] = {{"note", "W = H K^-1 H^T at the last step's x_free; rows and columns: 3 per effector (x, y, z), "
@@ -104,7 +104,7 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
     for (const ClosedSegment& cs : r.closed) {
       const int first = cs.first_point;
       closed.push_back({{cs.sensor ? "sensor" : "cable",
-                         cs.sensor ? c.sensors[cs.index].def.name : c.actuators[cs.index].def.name},
+                         cs.sensor ? c.sensors[cs.index].name : c.actuators[cs.index].name},
                         {"points", {first < 0 ? json("pull point") : json(first), first + 1}},
                         {"length", cs.length},
                         {"rest_length", cs.rest_length}});
@@ -146,13 +146,13 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
   const bool dynamic = r.spec.task == TaskKind::Dynamic;
   std::string out = dynamic ? "index,time" : "index";
   for (const auto& e : c.effectors)
-    for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + ".goal." + ax;
+    for (const char* ax : {"x", "y", "z"}) out += "," + e.name + ".goal." + ax;
   for (const auto& e : c.effectors)
-    for (const char* ax : {"x", "y", "z"}) out += "," + e.def.name + "." + ax;
+    for (const char* ax : {"x", "y", "z"}) out += "," + e.name + "." + ax;
   for (const auto& a : c.actuators)
-    out += "," + a.def.name + ".lambda," + a.def.name + ".delta," + a.def.name +
-           (a.def.type == ActuatorType::Cable ? ".length" : ".volume");
-  for (const auto& s : c.sensors) out += "," + s.def.name + ".length";
+    out += "," + a.name + ".lambda," + a.name + ".delta," + a.name +
+           "." + vocabulary(a.type).measure;
+  for (const auto& s : c.sensors) out += "," + s.name + ".length";
   out += ",iterations,residual,converged,qp_feasible,qp,goal_error,reached,limits";
   out += dynamic ? ",kinetic_energy,elastic_energy,load_potential\n" : "\n";
   char buf[64];
@@ -181,7 +181,7 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
       if (s.limit[i] != step::ActiveLimit::None) {
         if (!first) out += ';';
         first = false;
-        (out += c.actuators[i].def.name) += ':';
+        (out += c.actuators[i].name) += ':';
         out += limit_key(m, int(i), s.limit[i]);
       }
     if (dynamic) num(s.kinetic_energy), num(s.elastic_energy), num(s.load_potential);

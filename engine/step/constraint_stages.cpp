@@ -32,7 +32,7 @@ double inf_norm(const MatMap& a) {
 const char* qp_outcome_name(const QpOutcome& q) { return q.ran ? solvers::qp_status_name(q.status) : "none"; }
 
 bool actuator_is_unknown(const Model& m, int i, const TaskSpec& task) {
-  const ValueType v = m.constraints.actuators[i].def.value_type;
+  const ValueType v = m.constraints.actuators[i].value_type;
   return v == ValueType::Displacement || (v == ValueType::Free && task.solves_for_free_actuators());
 }
 
@@ -47,7 +47,7 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, cons
   unknown.setZero();
   for (std::size_t e = 0; e < c.effectors.size(); ++e)
     for (int a = 0; a < 3; ++a) {
-      const double f = c.effectors[e].def.payload[a] * st.load_scale;
+      const double f = c.effectors[e].payload[a] * st.load_scale;
       if (f != 0) known += f * ht.col(3 * e + a);
     }
   for (int i = 0; i < c.n_actuators(); ++i) {
@@ -56,7 +56,7 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, cons
       st.lambda_base[i] = keep_unknown ? st.lambda[i] : 0.0;
     } else {
       st.lambda_base[i] = 0;
-      st.lambda[i] = c.actuators[i].def.value_type == ValueType::Force ? st.imposed[i] : 0.0;
+      st.lambda[i] = c.actuators[i].value_type == ValueType::Force ? st.imposed[i] : 0.0;
       known += st.lambda[i] * ht.col(c.actuator_row(i));
     }
   }
@@ -89,7 +89,10 @@ TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<doub
   constraint_curvature(m, st, true);
   for (int i = 0; i < m.constraints.n_actuators(); ++i)
     if (st.lambda[i] != 0)
-      out.complete &= m.constraints.actuators[i].def.type == ActuatorType::Cable ? m.cable_stiffness : m.pressure_stiffness;
+      switch (m.constraints.actuators[i].type) {
+        case ActuatorType::Cable: out.complete &= m.cable_stiffness; break;
+        case ActuatorType::Cavity: out.complete &= m.pressure_stiffness; break;
+      }
   out.exact = solvers::ldlt_inertia(solvers::SymCsc{&m.pattern, st.values.data()}, load_direction.data(), y.data());
   const solvers::Inertia at_rest = solvers::ldlt_inertia(solvers::SymCsc{&m.pattern, rest.data()}, load_direction.data(), y0.data());
   double fy = 0, fy0 = 0;
@@ -182,7 +185,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
   MatMap q(b.q.data(), n, n), a(b.a.data(), n, n);
   Eigen::Map<Eigen::VectorXd> cv(b.c.data(), n);
   for (int p = 0; p < n; ++p) {
-    const ActuatorDef& d = c.actuators[b.vars[p]].def;
+    const ActuatorModel& d = c.actuators[b.vars[p]];
     const int rp = c.actuator_row(b.vars[p]);
     double lo = d.min_force, hi = d.max_force;
     if (steps && !st.lambda_prev.empty() && std::isfinite(d.max_force_variation)) {
@@ -204,7 +207,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
   }
   if (inverse) {
     for (int p = 0; p < n; ++p)
-      if (c.actuators[b.vars[p]].def.value_type == ValueType::Displacement)
+      if (c.actuators[b.vars[p]].value_type == ValueType::Displacement)
         b.a_lo[p] = b.a_hi[p] = st.imposed[b.vars[p]] - st.delta_free[c.actuator_row(b.vars[p])];
     // min 1/2 |W_tu lambda + (delta_t_free - target)|^2 over the tracked rows t: the used
     // effector directions (inverse) or the sensors with a measured length (forward kinematics)
@@ -222,7 +225,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
     } else {
       for (std::size_t e = 0; e < c.effectors.size(); ++e)
         for (int ax = 0; ax < 3; ++ax)
-          if (c.effectors[e].def.use[ax]) track(3 * int(e) + ax, st.goals[e][ax]);
+          if (c.effectors[e].use[ax]) track(3 * int(e) + ax, st.goals[e][ax]);
     }
     if (m.options.epsilon > 0) {
       const auto& waa = a;  // the rows' matrix is W_uu
@@ -280,7 +283,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
   const auto& row = st.qp_solver->row_state();
   for (int p = 0; p < n; ++p) {
     const int i = b.vars[p];
-    const ActuatorDef& d = c.actuators[i].def;
+    const ActuatorModel& d = c.actuators[i];
     ActiveLimit l = ActiveLimit::None;
     if (bound[p] == solvers::kQpLower || bound[p] == solvers::kQpEquality)
       l = b.tight[p] & 1 ? ActiveLimit::ForceVariation : ActiveLimit::MinForce;

@@ -22,9 +22,9 @@ namespace constrained_steps {
 
 int n_goals(const ConstraintSet& c) {
   std::size_t n = 1;
-  for (const auto& e : c.effectors) n = std::max(n, e.def.trajectory.size());
-  for (const auto& a : c.actuators) n = std::max(n, a.def.trajectory.size());
-  for (const auto& s : c.sensors) n = std::max(n, s.def.trajectory.size());
+  for (const auto& e : c.effectors) n = std::max(n, e.trajectory.size());
+  for (const auto& a : c.actuators) n = std::max(n, a.trajectory.size());
+  for (const auto& s : c.sensors) n = std::max(n, s.trajectory.size());
   return int(n);
 }
 
@@ -32,17 +32,17 @@ int n_goals(const ConstraintSet& c) {
 void set_goal(const Model& m, State& st, int g) {
   const ConstraintSet& c = m.constraints;
   for (std::size_t e = 0; e < c.effectors.size(); ++e) {
-    const auto& t = c.effectors[e].def.trajectory;
-    st.goals[e] = t.empty() ? c.effectors[e].def.goal : t[std::min<std::size_t>(g, t.size() - 1)];
+    const auto& t = c.effectors[e].trajectory;
+    st.goals[e] = t.empty() ? c.effectors[e].goal : t[std::min<std::size_t>(g, t.size() - 1)];
     if (e < st.goal_override.size() && !std::isnan(st.goal_override[e][0])) st.goals[e] = st.goal_override[e];
   }
   for (int i = 0; i < c.n_actuators(); ++i) {
-    const auto& t = c.actuators[i].def.trajectory;
-    st.imposed[i] = t.empty() ? c.actuators[i].def.value : t[std::min<std::size_t>(g, t.size() - 1)];
+    const auto& t = c.actuators[i].trajectory;
+    st.imposed[i] = t.empty() ? c.actuators[i].value : t[std::min<std::size_t>(g, t.size() - 1)];
     if (!std::isnan(st.imposed_override[i])) st.imposed[i] = st.imposed_override[i];
   }
   for (std::size_t i = 0; i < c.sensors.size(); ++i) {
-    const SensorDef& d = c.sensors[i].def;
+    const SensorModel& d = c.sensors[i];
     st.sensor_targets[i] = !d.trajectory.empty() ? d.trajectory[std::min<std::size_t>(g, d.trajectory.size() - 1)]
                            : d.target            ? *d.target
                                                  : NAN;
@@ -139,7 +139,7 @@ void judge_goal(const Model& m, const TaskSpec& t, ConstraintSample& s) {
   double err = 0;
   for (std::size_t e = 0; e < s.goals.size(); ++e)
     for (int k = 0; k < 3; ++k)
-      if (m.constraints.effectors[e].def.use[k]) err = std::max(err, std::abs(s.effector[e][k] - s.goals[e][k]));
+      if (m.constraints.effectors[e].use[k]) err = std::max(err, std::abs(s.effector[e][k] - s.goals[e][k]));
   s.goal_error = err;
   s.reached = err <= goal_tolerance(m);  // NaN: not reached
 }
@@ -181,7 +181,7 @@ std::string describe_closed_segments(const Model& m, const std::vector<ClosedSeg
     std::snprintf(buf, sizeof buf,
                   "; %s %s: %s and points[%d] have met (%.3g %s apart, %.3g %s at rest): the body between them has "
                   "closed; the model has no contact, and below %g%% of its rest length a segment's length is smoothed",
-                  s.sensor ? "sensor" : "cable", (s.sensor ? c.sensors[s.index].def.name : c.actuators[s.index].def.name).c_str(),
+                  s.sensor ? "sensor" : "cable", (s.sensor ? c.sensors[s.index].name : c.actuators[s.index].name).c_str(),
                   a.c_str(), first + 1, s.length, unit, s.rest_length, unit, 100 * kSegmentSmoothing);
     out += buf;
   }
@@ -250,7 +250,7 @@ struct GoalRamp {
     effector_positions(m, st, goal_from);
     imposed_from = imposed_to;
     for (int i = 0; i < c.n_actuators(); ++i) {
-      const ValueType v = c.actuators[i].def.value_type;
+      const ValueType v = c.actuators[i].value_type;
       if (v == ValueType::Force) imposed_from[i] = applied[i];
       if (v == ValueType::Displacement) imposed_from[i] = st.delta[c.actuator_row(i)];
     }
@@ -550,7 +550,7 @@ std::vector<double> load_direction(const Model& m, const State& st, const GoalRa
   std::vector<double> f(m.n_free, 0.0);
   for (int i = 0; i < c.n_actuators(); ++i) {
     const double d = ramp.imposed_to[i] - ramp.imposed_from[i];
-    if (c.actuators[i].def.value_type != ValueType::Force || d == 0) continue;
+    if (c.actuators[i].value_type != ValueType::Force || d == 0) continue;
     const double* col = st.ht.data() + std::size_t(c.actuator_row(i)) * m.n_free;
     for (int32_t k = 0; k < m.n_free; ++k) f[k] += d * col[k];
   }
@@ -560,7 +560,7 @@ std::vector<double> load_direction(const Model& m, const State& st, const GoalRa
     // effector payloads scale with the loads (add_known_constraint_forces)
     for (std::size_t e = 0; e < c.effectors.size(); ++e)
       for (int a = 0; a < 3; ++a) {
-        const double p = d * c.effectors[e].def.payload[a];
+        const double p = d * c.effectors[e].payload[a];
         if (p == 0) continue;
         const double* col = st.ht.data() + std::size_t(3 * e + a) * m.n_free;
         for (int32_t k = 0; k < m.n_free; ++k) f[k] += p * col[k];
@@ -652,7 +652,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
         // the step diverged: stop at the last step that held (with the forces it applied), flagged
         good.restore(st);
         for (int i = 0; i < c.n_actuators(); ++i)
-          if (c.actuators[i].def.value_type == ValueType::Force) st.imposed[i] = good.lambda[i];
+          if (c.actuators[i].value_type == ValueType::Force) st.imposed[i] = good.lambda[i];
         const Iterate held = evaluate(m, st, t, false);
         if (r.samples.empty()) {
           r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
@@ -786,33 +786,33 @@ double goal_tolerance(const Model& m) {
 }
 
 const char* limit_key(const Model& m, int actuator, step::ActiveLimit l) {
-  const ActuatorDef& d = m.constraints.actuators[actuator].def;
-  const bool cable = d.type == ActuatorType::Cable;
+  const ActuatorModel& d = m.constraints.actuators[actuator];
+  const ActuatorVocabulary& v = vocabulary(d.type);
   switch (l) {
     case step::ActiveLimit::None: return "";
-    case step::ActiveLimit::MinForce: return d.min_force == 0 ? (cable ? "slack" : "zeroPressure") : cable ? "minForce" : "minPressure";
-    case step::ActiveLimit::MaxForce: return cable ? "maxForce" : "maxPressure";
-    case step::ActiveLimit::MinDelta: return cable ? "maxNegativeDisp" : "minVolumeGrowth";
-    case step::ActiveLimit::MaxDelta: return cable ? "maxPositiveDisp" : "maxVolumeGrowth";
-    case step::ActiveLimit::ForceVariation: return cable ? "forceVariation" : "maxPressureVariation";
-    case step::ActiveLimit::DeltaVariation: return cable ? "maxDispVariation" : "maxVolumeGrowthVariation";
+    case step::ActiveLimit::MinForce: return d.min_force == 0 ? v.zero_force_key : v.min_force_key;
+    case step::ActiveLimit::MaxForce: return v.max_force_key;
+    case step::ActiveLimit::MinDelta: return v.min_delta_key;
+    case step::ActiveLimit::MaxDelta: return v.max_delta_key;
+    case step::ActiveLimit::ForceVariation: return v.force_variation_key;
+    case step::ActiveLimit::DeltaVariation: return v.delta_variation_key;
   }
   return "";
 }
 
 std::string describe_limit(const Model& m, int actuator, step::ActiveLimit l) {
-  const ActuatorDef& d = m.constraints.actuators[actuator].def;
+  const ActuatorModel& d = m.constraints.actuators[actuator];
   const std::string key = limit_key(m, actuator, l);
   char buf[64] = "";
   switch (l) {
     case step::ActiveLimit::None: return d.name + " free";
     case step::ActiveLimit::MinForce:
-      if (d.min_force == 0) return d.name + (d.type == ActuatorType::Cable ? " slack" : " at zero pressure");
+      if (d.min_force == 0) return d.name + vocabulary(d.type).zero_force_words;
       std::snprintf(buf, sizeof buf, " %.6g", d.min_force);
       break;
     case step::ActiveLimit::MaxForce: std::snprintf(buf, sizeof buf, " %.6g", d.max_force); break;
     case step::ActiveLimit::MinDelta:
-      std::snprintf(buf, sizeof buf, " %.6g", d.type == ActuatorType::Cable ? -d.min_delta : d.min_delta);
+      std::snprintf(buf, sizeof buf, " %.6g", vocabulary(d.type).min_delta_sign * d.min_delta);
       break;
     case step::ActiveLimit::MaxDelta: std::snprintf(buf, sizeof buf, " %.6g", d.max_delta); break;
     case step::ActiveLimit::ForceVariation: return d.name + " at its per-step force variation limit";

@@ -161,7 +161,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   // step: the substeps of a backward Euler step ramp them to the step's own
   std::vector<double> imposed_before(c.n_actuators(), 0.0);
   for (int i = 0; i < c.n_actuators() && !r.diverged; ++i)
-    if (c.actuators[i].def.value_type == ValueType::Displacement) imposed_before[i] = st.delta[c.actuator_row(i)];
+    if (c.actuators[i].value_type == ValueType::Displacement) imposed_before[i] = st.delta[c.actuator_row(i)];
   for (int k = 0; k < d.steps && !r.diverged; ++k) {
     if (k > 0) imposed_before = st.imposed;
     set_goal(m, st, k / m.options.steps_per_goal);

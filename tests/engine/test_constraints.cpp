@@ -169,7 +169,7 @@ TEST(Constraints, RowsMatchFiniteDifferences) {
   // attachment towards the pull point shortens it (delta grows)
   const ActuatorModel& cab = m->constraints.actuators[0];
   auto length = [&](const std::vector<double>& uu) {
-    std::array<double, 3> prev = cab.def.pull_point;
+    std::array<double, 3> prev = cab.pull_point;
     double len = 0;
     for (const MappedPoint& p : cab.points) {
       const std::array<double, 3> x = mapped_position(*m, p, uu.data());
@@ -345,5 +345,37 @@ TEST(Constraints, BadConstraintsAreClearErrors) {
     FAIL() << "an open cavity surface was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos) << e.what();
+  }
+}
+
+// The limit names the outputs give (result.json's `limit`, the status line) come from each
+// type's vocabulary; each must be a key the scene format takes for that type, so a user can
+// find the limit in the scene that set it. Reference: the loader, which refuses unknown keys.
+TEST(Constraints, VocabularyLimitKeysAreSceneKeys) {
+  const auto dir = test::temp_dir("vocabulary");
+  write_box_stl(dir / "cavity.stl", {1, 0.2, 0.2}, {2, 0.8, 0.8}, false);
+  std::filesystem::copy_file(test::source_path("scenes/finger/finger.vtk"), dir / "finger.vtk");
+  auto accepts = [&](ActuatorType type, const std::string& key) {
+    const std::string actuator =
+        type == ActuatorType::Cable
+            ? "{name: a, type: cable, pullPoint: [0, 12.5, 2.5], points: [[-17.5, 12.5, 2.5], [-32.5, 12.5, 2.5]], "
+            : "{name: a, type: cavity, surface: cavity.stl, ";
+    const std::string path = test::write_text(dir / "s.yaml", "mesh: finger.vtk\nmaterial: {youngModulus: 1, poissonRatio: 0.3}\n"
+                                                            "fixed: [{box: [-15, 0, 0, 5, 10, 15]}]\ntask: forward\n"
+                                                            "actuators: [" + actuator + key + ": 1}]\n");
+    try {
+      load_scene(path);
+      return true;
+    } catch (const InputError& e) {
+      return std::string(e.what()).find("unknown key") == std::string::npos;  // another complaint: the key was known
+    }
+  };
+  for (ActuatorType type : {ActuatorType::Cable, ActuatorType::Cavity}) {
+    const ActuatorVocabulary& v = vocabulary(type);
+    std::vector<std::string> keys = {v.min_force_key, v.max_force_key, v.min_delta_key, v.max_delta_key,
+                                     v.delta_variation_key};
+    if (type == ActuatorType::Cavity) keys.push_back(v.force_variation_key);  // a cable has no force variation limit
+    for (const std::string& k : keys) EXPECT_TRUE(accepts(type, k)) << v.type << ": " << k;
+    EXPECT_FALSE(accepts(type, type == ActuatorType::Cable ? "maxPressure" : "maxForce")) << v.type;  // the test can fail
   }
 }
