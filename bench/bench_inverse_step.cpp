@@ -80,14 +80,7 @@ std::shared_ptr<const Model> step_model(const StepCase& c, int steps_per_goal, d
 }
 
 // Back to the rest state with no multipliers: every iteration runs the same trajectory.
-void reset(State& st) {
-  std::fill(st.u.begin(), st.u.end(), 0.0);
-  std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
-  std::fill(st.lambda_prev.begin(), st.lambda_prev.end(), 0.0);
-  std::fill(st.lambda_base.begin(), st.lambda_base.end(), 0.0);
-  std::fill(st.delta_prev.begin(), st.delta_prev.end(), 0.0);
-  st.qp_warm = false;
-}
+void reset(State& st) { st.reset(); }
 
 const char* kind_name(solvers::FactorKind k) { return solvers::factor_kind_name(k); }
 

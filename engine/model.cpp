@@ -611,6 +611,37 @@ State Model::make_state() const {
   return s;
 }
 
+void State::reset() {
+  std::fill(u.begin(), u.end(), 0.0);
+  std::fill(rot.begin(), rot.end(), 0.0);
+  for (std::size_t e = 0; 9 * e < rot.size(); ++e) rot[9 * e] = rot[9 * e + 4] = rot[9 * e + 8] = 1.0;
+  std::fill(force.begin(), force.end(), 0.0);
+  std::fill(values.begin(), values.end(), 0.0);
+  load_scale = 1;
+  residual_reference = 0;
+  factor_valid = false;
+  rot_factored.clear();
+  refactor_due = true;
+  factor_fresh = false;
+  hold_factor = false;
+  factor_contraction = INFINITY;
+  last_pcg_iterations = 0;
+  pcg_absolute_target = 0;
+  inertia.on = false;
+  inertia.mass_coef = inertia.inertia_coef = 0;
+  inertia.stiffness_scale = 1;
+  for (std::vector<double>* v : {&residual, &dx, &u_base, &full_a, &full_b, &diag, &lambda, &lambda_prev, &lambda_base,
+                                 &delta_prev, &imposed, &delta, &measure, &delta_free, &measure_free, &ht, &ht_free, &y,
+                                 &w, &correction})
+    std::fill(v->begin(), v->end(), 0.0);
+  std::fill(imposed_override.begin(), imposed_override.end(), NAN);
+  std::fill(sensor_targets.begin(), sensor_targets.end(), NAN);
+  goal_override.clear();
+  std::fill(goals.begin(), goals.end(), std::array<double, 3>{0, 0, 0});
+  std::fill(active_limit.begin(), active_limit.end(), int8_t(0));
+  qp_warm = false;
+}
+
 double State::position(int node, int axis) const { return model->rest[3 * node + axis] + u[3 * node + axis]; }
 
 std::vector<double> State::positions() const {

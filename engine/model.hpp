@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/constraints/constraints.hpp"
+#include "engine/constraints/constraint_set.hpp"
 #include "engine/options.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "kernels/assemble.hpp"

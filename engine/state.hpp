@@ -6,13 +6,13 @@
 #include <memory>
 #include <vector>
 
-#include "solvers/cholesky.hpp"
-#include "engine/step/stages.hpp"
-#include "solvers/pcg.hpp"
-#include "solvers/qp.hpp"
-
 #include <array>
 #include <cmath>
+
+#include "engine/step/stage_times.hpp"
+#include "solvers/cholesky.hpp"
+#include "solvers/pcg.hpp"
+#include "solvers/qp.hpp"
 
 namespace tendril {
 
@@ -105,6 +105,12 @@ struct State {
   std::unique_ptr<solvers::QpSolver> qp_solver;
   bool qp_warm = false;
 
+  /// Back to the state make_state gives: at rest (u = 0, identity rotations), no multipliers,
+  /// goals, overrides or imposed values, no valid factor, no kept factor or QP warm start, no
+  /// dynamic step in progress. The buffers keep their sizes (no allocation) and the statistics
+  /// (times, refactorizations, tangent_fallbacks, pcg_refinement_failures) keep counting. A run
+  /// after reset() is the run a fresh State makes, to the last bit.
+  void reset();
   /// Displacement of node n, axis a.
   double displacement(int node, int axis) const { return u[3 * node + axis]; }
   /// Current position X + u of node n, axis a.

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "engine/mesh_io/mesh.hpp"
-#include "engine/scene/scene_def.hpp"
+#include "engine/mesh_gen/generator_def.hpp"
 
 namespace tendril {
 

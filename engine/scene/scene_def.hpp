@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/constraints/point_map.hpp"
+#include "engine/mesh_gen/generator_def.hpp"
 #include "engine/options.hpp"
 #include "kernels/material.hpp"
 #include "kernels/rotation.hpp"
@@ -176,14 +177,6 @@ struct SweepDef {
   std::string where;
 };
 
-/// `mesh: {generator: NAME, ...}`: a parametric mesh generator (engine/mesh_gen/) instead of a
-/// mesh file; its parameters as given (validated by the generator).
-struct MeshGeneratorDef {
-  std::string kind;                               ///< "" (a mesh file) or "bellows"
-  std::vector<std::pair<std::string, double>> params;  ///< camelCase name, value
-  std::vector<std::string> param_where;           ///< "scene.yaml:3: mesh.folds" per parameter
-  std::string where;                              ///< "scene.yaml:3: mesh"
-};
 
 struct SceneDef {
   std::string path;        ///< the scene file

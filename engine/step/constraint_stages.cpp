@@ -8,6 +8,7 @@
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
+#include "engine/step/stages.hpp"
 
 namespace tendril::step {
 

@@ -225,3 +225,25 @@ TEST(Inverse, OneModelServesEveryTask) {
   EXPECT_EQ(a.u, b.u);
   EXPECT_EQ(inv.iterations, again.iterations);
 }
+
+// State::reset: a run after reset() repeats a fresh State's run to the last bit, after the State
+// was left far from rest by another goal (a batch-style goal override), in steps mode, with its
+// multipliers, factor, active limits and QP warm start from that run.
+TEST(Inverse, ResetStateRepeatsAFreshRun) {
+  const SceneDef s = finger_inverse();
+  const auto m = build_model(s);
+  State fresh = m->make_state();
+  const ConstrainedResult a = solve_constrained(*m, fresh, s.task_spec());
+  State used = m->make_state();
+  used.goal_override = {{-110, 60, 7.5}};  // out of reach: ends on the stroke limit
+  const ConstrainedResult first = solve_constrained(*m, used, {TaskKind::Inverse, StaticMode::Steps});
+  ASSERT_TRUE(first.completed) << first.status;
+  ASSERT_GT(used.lambda[0], a.samples.back().lambda[0]);  // the State really is elsewhere
+  used.reset();
+  const ConstrainedResult b = solve_constrained(*m, used, s.task_spec());
+  EXPECT_EQ(fresh.u, used.u);
+  EXPECT_EQ(fresh.lambda, used.lambda);
+  EXPECT_EQ(a.iterations, b.iterations);
+  ASSERT_EQ(a.samples.size(), b.samples.size());
+  for (std::size_t k = 0; k < a.samples.size(); ++k) EXPECT_EQ(a.samples[k].effector, b.samples[k].effector);
+}
