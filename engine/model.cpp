@@ -420,11 +420,9 @@ void check_arithmetic_range(const Model& m, const SceneDef& s) {
   constexpr double kLimit = 1e150;
   double k = 0;
   for (int32_t e = 0; e < m.n_tets; ++e)
-    k = std::max(k, std::abs(m.lambda[e] + 2 * m.mu[e] +
-                             (m.hyper_law.empty() || m.hyper_law[e] < 0
-                                  ? 0.0
-                                  : m.hyper_laws[m.hyper_law[e]].bulk_modulus() +
-                                        4.0 / 3.0 * m.hyper_laws[m.hyper_law[e]].shear_modulus())) *
+    k = std::max(k, std::abs(kernels::pwave_modulus(m.lambda[e], m.mu[e]) +
+                             (m.hyper_law.empty() || m.hyper_law[e] < 0 ? 0.0
+                                                                        : m.hyper_laws[m.hyper_law[e]].pwave_modulus())) *
                         m.volume[e] / std::max(m.length_scale, 1e-300));
   if (!(k < kLimit))
     throw InputError(s.path + ": material.youngModulus (or a materials entry): the stiffness is too large for double "

@@ -408,7 +408,7 @@ void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, co
     for (int i = 0; i < 4; ++i) {
       const Vec3 ri = rg.col(i);
       const double sq = ri.squaredNorm();
-      for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += v * ((lam + mu) * ri(a) * ri(a) + mu * sq);
+      for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += linear_stiffness_diagonal(ri(a), sq, v, lam, mu);
       if (rotational) {
         const Mat3 b = rotational_block(ri, ri, v, n);
         for (int a = 0; a < 3; ++a) diag[3 * t[i] + a] += b(a, a);

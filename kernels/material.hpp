@@ -63,6 +63,41 @@ inline double linear_energy_density(const Eigen::Matrix3d& eps, double lambda, d
   return 0.5 * (lambda * tr * tr + 2 * mu * eps.squaredNorm());
 }
 
+/// The P-wave modulus lambda + 2 mu of the linear law (the largest stiffness of an element: the
+/// scale of its forces and energy in round-off and range estimates).
+inline double pwave_modulus(double lambda, double mu) { return lambda + 2 * mu; }
+
+/// The linear law's stiffness between element nodes i and j in the rotated frame:
+/// V [lambda r_i r_j^T + mu r_j r_i^T + mu (r_i . r_j) I], r = R g (the law C contracted with the
+/// two shape gradients).
+inline Eigen::Matrix3d linear_stiffness_block(const Eigen::Vector3d& ri, const Eigen::Vector3d& rj, double volume,
+                                              double lambda, double mu) {
+  Eigen::Matrix3d k = (volume * lambda) * (ri * rj.transpose()) + (volume * mu) * (rj * ri.transpose());
+  k.diagonal().array() += volume * mu * ri.dot(rj);
+  return k;
+}
+
+/// Its diagonal entry (a, a) of the block (i, i), with sq = |r_i|^2 (the Jacobi preconditioner).
+inline double linear_stiffness_diagonal(double ri_a, double sq, double volume, double lambda, double mu) {
+  return volume * ((lambda + mu) * ri_a * ri_a + mu * sq);
+}
+
+/// The linear law's part of the polar element's rotational stiffness (tet_element.hpp,
+/// rotational_stiffness): the numerator (lambda + mu) tr(eps) I - mu eps, its eigenvalue
+/// lambda tr(eps) + mu (eps_j + eps_k) on the eigenvector of eps_i (jk = eps_j + eps_k), and the
+/// lower bound (lambda + mu) tr(eps) - mu |eps|_F of its eigenvalues.
+inline Eigen::Matrix3d linear_rotation_numerator(const Eigen::Matrix3d& eps, double lambda, double mu) {
+  Eigen::Matrix3d a = -mu * eps;
+  a.diagonal().array() += (lambda + mu) * eps.trace();
+  return a;
+}
+inline double linear_rotation_numerator_eigenvalue(double tr, double jk, double lambda, double mu) {
+  return lambda * tr + mu * jk;
+}
+inline double linear_rotation_numerator_bound(double tr, double eps_norm, double lambda, double mu) {
+  return (lambda + mu) * tr - mu * eps_norm;
+}
+
 /// A compiled hyperelastic law: the sum of the parts above (zero coefficients: no such part).
 struct HyperLaw {
   static constexpr int kMaxOgden = 6;
@@ -79,6 +114,8 @@ struct HyperLaw {
     return mu;
   }
   double bulk_modulus() const { return 2 * inv_d[0] + sofa_lambda + 2.0 / 3.0 * sofa_mu; }
+  /// K + 4/3 G at small strain (as pwave_modulus for the linear law)
+  double pwave_modulus() const { return bulk_modulus() + 4.0 / 3.0 * shear_modulus(); }
 
   /// this + other (stacked energies); false when the Ogden terms exceed kMaxOgden.
   bool add(const HyperLaw& o) {

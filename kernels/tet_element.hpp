@@ -82,9 +82,7 @@ inline Eigen::Matrix<double, 3, 4> element_forces(const Mat3& r, const Mat3& sig
 
 /// Tangent block K_ij = V [lambda r_i r_j^T + mu r_j r_i^T + mu (r_i . r_j) I], r = R g.
 inline Mat3 tangent_block(const Vec3& ri, const Vec3& rj, double volume, double lambda, double mu) {
-  Mat3 k = (volume * lambda) * (ri * rj.transpose()) + (volume * mu) * (rj * ri.transpose());
-  k.diagonal().array() += volume * mu * ri.dot(rj);
-  return k;
+  return linear_stiffness_block(ri, rj, volume, lambda, mu);
 }
 
 /// Skew matrix [v]x with [v]x w = v x w.
@@ -108,15 +106,14 @@ inline Mat3 cross_matrix(const Vec3& v) {
 /// r: the polar rotation of F = I + h; eps: the corotated strain sym(R^T F) - I.
 inline Mat3 rotational_stiffness(const Mat3& r, const Mat3& eps, double lambda, double mu, bool project) {
   const double tr = eps.trace();
-  Mat3 a = -mu * eps;
-  a.diagonal().array() += (lambda + mu) * tr;
+  const Mat3 a = linear_rotation_numerator(eps, lambda, mu);
   Mat3 mm = -eps;
   mm.diagonal().array() += 2 + tr;
   Mat3 n0;
   // sufficient test for a positive semi-definite numerator (no eigen-decomposition): every
   // eigenvalue of a is at least (lambda + mu) tr - mu |eps|_F; and M is then definite too
   const double en = eps.norm();
-  if (!project || ((lambda + mu) * tr - mu * en >= 0 && en < 1)) {
+  if (!project || (linear_rotation_numerator_bound(tr, en, lambda, mu) >= 0 && en < 1)) {
     n0 = mm.inverse() * a;
     n0 = 0.5 * (n0 + n0.transpose());
   } else {
@@ -126,7 +123,7 @@ inline Mat3 rotational_stiffness(const Mat3& r, const Mat3& eps, double lambda, 
     Vec3 d;
     for (int i = 0; i < 3; ++i) {
       const double jk = tr - e(i);
-      const double m = 2 + jk, num = lambda * tr + mu * jk;
+      const double m = 2 + jk, num = linear_rotation_numerator_eigenvalue(tr, jk, lambda, mu);
       d(i) = m > 0 && num > 0 ? num / m : 0.0;
     }
     n0 = es.eigenvectors() * d.asDiagonal() * es.eigenvectors().transpose();

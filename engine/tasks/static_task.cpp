@@ -87,9 +87,8 @@ double potential_energy(const Model& m, const State& st) {
 double energy_round_off(const Model& m) {
   double s = 0;
   for (int32_t e = 0; e < m.n_tets; ++e) {
-    double k = m.lambda[e] + 2 * m.mu[e];
-    if (!m.hyper_law.empty() && m.hyper_law[e] >= 0)
-      k += m.hyper_laws[m.hyper_law[e]].bulk_modulus() + 4.0 / 3.0 * m.hyper_laws[m.hyper_law[e]].shear_modulus();
+    double k = kernels::pwave_modulus(m.lambda[e], m.mu[e]);
+    if (!m.hyper_law.empty() && m.hyper_law[e] >= 0) k += m.hyper_laws[m.hyper_law[e]].pwave_modulus();
     s += m.volume[e] * k;
   }
   return 64 * std::numeric_limits<double>::epsilon() * s;
