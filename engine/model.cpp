@@ -621,10 +621,8 @@ void State::reset() {
   rot_factored.clear();
   refactor_due = true;
   factor_fresh = false;
-  hold_factor = false;
   factor_contraction = INFINITY;
   last_pcg_iterations = 0;
-  pcg_absolute_target = 0;
   inertia.on = false;
   inertia.mass_coef = inertia.inertia_coef = 0;
   inertia.stiffness_scale = 1;

@@ -37,7 +37,6 @@ struct State {
   bool factor_fresh = false;         ///< the last factorize stage refactored
   int64_t refactorizations = 0;      ///< factorizations done by the factorize stage
   int64_t tangent_fallbacks = 0;     ///< factorize_tangent: reassemblies after an indefinite tangent
-  bool hold_factor = false;          ///< modified Newton: factorize keeps the valid factor it has
   double factor_contraction = INFINITY;  ///< modified Newton: residual ratio of the last iteration
                                          ///< on the current factor (a new goal keeps it when small)
 
@@ -53,7 +52,6 @@ struct State {
   int last_pcg_iterations = 0;    ///< drives the refactorization of a stale preconditioner
   int64_t pcg_refinement_failures = 0;  ///< real-time mode: PCG refinements that did not converge
                                         ///< (each refactored and solved directly instead)
-  double pcg_absolute_target = 0; ///< inexact Newton: PCG may stop once ||r|| is below this
 
   step::StageTimes times;         ///< accumulated per-stage timings
 

@@ -102,7 +102,7 @@ TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<doub
   return out;
 }
 
-void factorize_tangent(const Model& m, State& st) {
+void factorize_tangent(const Model& m, State& st, FactorReuse reuse) {
   kernels::TangentSpec projected = m.tangent;
   projected.project = true;
   // the ladder: the tangent as assembled, then projected elements, then without the pressure term;
@@ -117,11 +117,11 @@ void factorize_tangent(const Model& m, State& st) {
     }
     constraint_curvature(m, st, rung < 2);
     if (rung == last) {
-      factorize(m, st);
+      factorize(m, st, reuse);
       return;
     }
     try {
-      factorize(m, st);
+      factorize(m, st, reuse);
       return;
     } catch (const SolveError&) {
     }

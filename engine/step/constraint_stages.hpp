@@ -13,6 +13,7 @@
 #include <string>
 
 #include "engine/options.hpp"
+#include "engine/step/stages.hpp"
 #include "solvers/inertia.hpp"
 #include "solvers/qp.hpp"
 
@@ -72,7 +73,7 @@ void constraint_curvature(const Model& m, State& st, bool pressure = true);
 /// is counted in State::tangent_fallbacks. Away from a limit point the exact tangent is definite
 /// near the solution, so Newton converges quadratically there. Throws SolveError when the last
 /// tangent does not factor either (an unfixed body, inverted elements).
-void factorize_tangent(const Model& m, State& st);
+void factorize_tangent(const Model& m, State& st, FactorReuse reuse = FactorReuse::Refactor);
 
 /// Where stage constraints takes the rows the QP works with.
 enum class RowsAt {

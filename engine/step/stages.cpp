@@ -187,10 +187,10 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
   return r;
 }
 
-void factorize(const Model& m, State& st) {
+void factorize(const Model& m, State& st, FactorReuse reuse) {
   st.factor_fresh = false;
   if (realtime(m) && !st.refactor_due && st.factor_valid) return;  // the stale factor serves
-  if (direct(m) && st.hold_factor && st.factor_valid) return;      // modified Newton keeps it
+  if (direct(m) && reuse == FactorReuse::KeepValid && st.factor_valid) return;  // modified Newton keeps it
   ScopedTimer t{st.times.factorize, st.times.n_factorize};
   TENDRIL_CHECK(st.factor, "factorize called on a model without a Cholesky factor");
   ++st.refactorizations;
@@ -219,7 +219,7 @@ void factorize(const Model& m, State& st) {
   }
 }
 
-int free_motion(const Model& m, State& st) {
+int free_motion(const Model& m, State& st, double pcg_absolute_target) {
   if (direct(m) && realtime(m) && !st.factor_fresh && m.options.solver.refactor_pcg_tolerance > 0) {
     // stale factor: PCG on the current matrix-free tangent, preconditioned by it
     ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
@@ -257,8 +257,8 @@ int free_motion(const Model& m, State& st) {
   solvers::PcgOptions opt;
   opt.rel_tolerance = m.options.solver.pcg_tolerance;
   const double b_norm = norm(st.residual.data(), st.residual.size());
-  if (st.pcg_absolute_target > 0 && b_norm > 0)
-    opt.rel_tolerance = std::max(opt.rel_tolerance, std::min(0.5, st.pcg_absolute_target / b_norm));
+  if (pcg_absolute_target > 0 && b_norm > 0)
+    opt.rel_tolerance = std::max(opt.rel_tolerance, std::min(0.5, pcg_absolute_target / b_norm));
   opt.max_iterations = m.options.solver.pcg_max_iterations;
   std::fill(st.dx.begin(), st.dx.end(), 0.0);
   solvers::PcgResult res;

@@ -77,14 +77,19 @@ void tangent(const Model& m, State& st, const kernels::TangentSpec& spec);
 /// (no assembly): for a new goal at an unchanged x.
 ResidualNorms residual_from_forces(const Model& m, State& st);
 
+/// Whether the factorize stage may keep a valid factor: modified Newton keeps it across the
+/// iterations that contract enough (KeepValid); every other caller refactors.
+enum class FactorReuse { Refactor, KeepValid };
+
 /// Stage factorize. Throws SolveError naming the likely cause when the tangent is singular
 /// or indefinite (an unfixed or under-constrained body).
-void factorize(const Model& m, State& st);
+void factorize(const Model& m, State& st, FactorReuse reuse = FactorReuse::Refactor);
 
 /// Stage free_motion: st.dx = K^-1 st.residual (CHOLMOD, or PCG with Jacobi or the stale
 /// factor). PCG stops at solver.pcgTolerance relative to the right-hand side, or earlier once
-/// the residual is below st.pcg_absolute_target (inexact Newton: no inner solve is made more
-/// accurate than the outer tolerance needs). Returns the PCG iterations (0 for a direct solve).
-int free_motion(const Model& m, State& st);
+/// the residual is below pcg_absolute_target when that is > 0 (inexact Newton: no inner solve is
+/// made more accurate than the outer tolerance needs). Returns the PCG iterations (0 for a
+/// direct solve).
+int free_motion(const Model& m, State& st, double pcg_absolute_target = 0);
 
 }  // namespace tendril::step

@@ -37,10 +37,12 @@ Iterate evaluate(const Model& m, State& st, const TaskSpec& t, bool keep_unknown
 Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown);
 
 /// One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP,
-/// correction. `step_limits` applies the per-step variation limits; `rows` says where the constraint
+/// correction. `step_limits` applies the per-step variation limits; `reuse` lets modified Newton
+/// keep a valid factor; `rows` says where the constraint
 /// rows are taken (step::RowsAt).
 step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits,
-                                step::RowsAt rows = step::RowsAt::FreeMotion);
+                                step::RowsAt rows = step::RowsAt::FreeMotion,
+                                step::FactorReuse reuse = step::FactorReuse::Refactor);
 
 /// Effector positions at the current x.
 void effector_positions(const Model& m, const State& st, std::vector<std::array<double, 3>>& out);

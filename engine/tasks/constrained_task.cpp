@@ -77,8 +77,9 @@ Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown)
 }
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
-step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits, step::RowsAt rows) {
-  step::factorize_tangent(m, st);
+step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits, step::RowsAt rows,
+                                step::FactorReuse reuse) {
+  step::factorize_tangent(m, st, reuse);
   step::free_motion(m, st);
   step::constraints(m, st, rows);
   step::compliance(m, st);
@@ -433,12 +434,8 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
   // modified Newton: a factor is kept while the iterations on it contract enough (across goals
   // too); the tangent is assembled only for the iterations that refactor
   const bool modified = (sol.newton == NewtonKind::Modified);
-  struct Release {  // whatever runs after this goal factorizes again
-    State& st;
-    ~Release() { st.hold_factor = false; }
-  } release{st};
   // a new goal starts on the factor of the last one when its last iteration contracted enough
-  st.hold_factor = modified && st.factor_valid && st.factor_contraction <= kModifiedNewtonContraction;
+  bool hold = modified && st.factor_valid && st.factor_contraction <= kModifiedNewtonContraction;
   double previous = INFINITY;
   Attempt a;
   // The answer of an inverse (or forward-kinematics) goal depends on W beyond the fixed point
@@ -464,11 +461,11 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
   std::vector<double> x_before;
   try {
     for (int k = 0; k <= sol.max_iterations; ++k) {
-      const bool with_tangent = !modified || (k == 0 && !st.hold_factor);
+      const bool with_tangent = !modified || (k == 0 && !hold);
       a.it = evaluate(m, st, t, true, with_tangent);
       if (modified && k > 0) {
         st.factor_contraction = a.it.relative / std::max(previous, 1e-300);
-        st.hold_factor = st.factor_contraction <= kModifiedNewtonContraction;
+        hold = st.factor_contraction <= kModifiedNewtonContraction;
       }
       previous = a.it.relative;
       r.iteration_history.push_back({g, k, a.it.relative, a.d_lambda, a.d_effector});
@@ -489,14 +486,15 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
           a.ok = true;
           return a;
         }
-        st.hold_factor = false;  // one more iteration, on the tangent at this x
+        hold = false;  // one more iteration, on the tangent at this x
       }
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
-      if (!st.hold_factor && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
+      if (!hold && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       if (anderson.on()) anderson.gather(m, st, x_before);
-      a.q = linearized_step(m, st, t, false);
+      a.q = linearized_step(m, st, t, false, step::RowsAt::FreeMotion,
+                            hold ? step::FactorReuse::KeepValid : step::FactorReuse::Refactor);
       if (anderson.on()) anderson.step(m, st, x_before, a.it.relative);
       last_step_fresh = st.factor_fresh;
       if (test_increment) {
@@ -617,7 +615,6 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
   ConstrainedResult r;
   r.spec = t;
   st.residual_reference = 0;
-  st.pcg_absolute_target = 0;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
   st.qp_warm = false;
   step::apply_prescribed(m, st, 1.0);

@@ -136,7 +136,6 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   const TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};  // a dynamic scene has no mode key
   r.spec = spec;
   st.residual_reference = 0;
-  st.pcg_absolute_target = 0;
   st.qp_warm = false;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
   step::apply_prescribed(m, st, 1.0);

@@ -16,12 +16,9 @@ std::array<double, 9> point_compliance(const Model& m, State& st, const TaskSpec
   if (nodes.empty()) return out;
   step::rotations(m, st);
   step::tangent(m, st);
-  const bool hold = st.hold_factor;
-  st.hold_factor = false;
   // the tangent of the equilibrium, load terms included (consistent tangent), made definite the way
   // the solves make it
   step::factorize_tangent(m, st);
-  st.hold_factor = hold;
   const int nf = m.n_free;
   Eigen::MatrixXd t = Eigen::MatrixXd::Zero(nf, 3);
   for (std::size_t i = 0; i < nodes.size(); ++i)

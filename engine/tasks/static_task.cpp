@@ -146,7 +146,7 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
     if (it == sol.max_iterations) break;
     if (needs_factor(m)) step::factorize_tangent(m, st);
     // the inner solve need not beat a tenth of the Newton tolerance in absolute terms
-    st.pcg_absolute_target = 0.1 * sol.tolerance * std::max({norms.f_ext, norms.f_int, norms.h_lambda, norms.reference});
+    const double pcg_target = 0.1 * sol.tolerance * std::max({norms.f_ext, norms.f_int, norms.h_lambda, norms.reference});
     NewtonRecord rec;
     rec.increment = inc;
     rec.iteration = it;
@@ -169,7 +169,7 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
         ++st.tangent_fallbacks;
         alpha = 1;
       }
-      rec.linear_iterations += step::free_motion(m, st);
+      rec.linear_iterations += step::free_motion(m, st, pcg_target);
       // Backtracking line search: a trial passes when the total potential decreases by the Armijo
       // fraction of its slope -r . dx (the merit of the minimization; a definite tangent always
       // gives a descent direction for it, an exact one or not) or the residual norm does (near the
@@ -322,7 +322,6 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
 StaticResult solve_static(const Model& m, State& st, StaticMode mode, const StepObserver& observer) {
   st.check_compatible(m);
   st.residual_reference = 0;
-  st.pcg_absolute_target = 0;
   StaticResult r;
   r.spec = {TaskKind::Static, mode};
   if (mode == StaticMode::Steps)
