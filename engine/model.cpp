@@ -276,8 +276,20 @@ void build_dofs(Model& m, const SceneDef& s) {
 }
 
 // The load-stiffness blocks of each type (cable.hpp, cavity.hpp): none for the other type.
-int n_segments(const ActuatorModel& a) { return a.type == ActuatorType::Cable ? cable::n_blocks(a) : 0; }
-int n_cavity_edges(const ActuatorModel& a) { return a.type == ActuatorType::Cavity ? cavity::n_blocks(a) : 0; }
+int n_segments(const ActuatorModel& a) {
+  switch (a.type) {
+    case ActuatorType::Cable: return cable::n_blocks(a);
+    case ActuatorType::Cavity: return 0;
+  }
+  return 0;
+}
+int n_cavity_edges(const ActuatorModel& a) {
+  switch (a.type) {
+    case ActuatorType::Cable: return 0;
+    case ActuatorType::Cavity: return cavity::n_blocks(a);
+  }
+  return 0;
+}
 
 // The load-stiffness blocks of the tangent (cable segments, cavity triangles): for each actuator
 // its blocks' node lists, visited in order.

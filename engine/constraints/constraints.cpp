@@ -115,18 +115,24 @@ void add_cable_curvature(const Model& m, const double* u, const double* lambda, 
   const ConstraintSet& c = m.constraints;
   TENDRIL_CHECK(m.cable_stiffness && m.cable_segment_begin.size() == c.actuators.size() + 1,
                 "the cable curvature needs the pattern built with it");
-  for (int i = 0; i < c.n_actuators(); ++i)
-    if (c.actuators[i].type == ActuatorType::Cable)
-      cable::add_curvature(m, c.actuators[i], m.cable_segment_begin[i], u, lambda[i], values);
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    switch (c.actuators[i].type) {
+      case ActuatorType::Cable: cable::add_curvature(m, c.actuators[i], m.cable_segment_begin[i], u, lambda[i], values); break;
+      case ActuatorType::Cavity: break;  // add_pressure_curvature
+    }
+  }
 }
 
 void add_pressure_curvature(const Model& m, const double* u, const double* lambda, double* values) {
   const ConstraintSet& c = m.constraints;
   TENDRIL_CHECK(m.pressure_stiffness && m.cavity_edge_begin.size() == c.actuators.size() + 1,
                 "the pressure stiffness needs the pattern built with it");
-  for (int i = 0; i < c.n_actuators(); ++i)
-    if (c.actuators[i].type == ActuatorType::Cavity)
-      cavity::add_curvature(m, c.actuators[i], m.cavity_edge_begin[i], u, lambda[i], values);
+  for (int i = 0; i < c.n_actuators(); ++i) {
+    switch (c.actuators[i].type) {
+      case ActuatorType::Cable: break;  // add_cable_curvature
+      case ActuatorType::Cavity: cavity::add_curvature(m, c.actuators[i], m.cavity_edge_begin[i], u, lambda[i], values); break;
+    }
+  }
 }
 
 }  // namespace tendril
