@@ -164,7 +164,8 @@ Plan design_plan(const SceneDef& scene) {
     req.stop_chain_on_failure = true;  // a design that fails at a load is not pushed further
     const std::vector<int32_t> tip = geo.tip_nodes;
     const double length = geo.length;
-    req.observe = [tip, length](const Model& m, State& st, BatchResult& b) {
+    const TaskSpec task = req.task;
+    req.observe = [tip, length, task](const Model& m, State& st, BatchResult& b) {
       std::array<double, 3> du{0, 0, 0};
       std::vector<int32_t> probe = tip;
       std::vector<double> weights;
@@ -172,7 +173,7 @@ Plan design_plan(const SceneDef& scene) {
         const MappedPoint& p = m.constraints.effectors[0].point;
         for (int k = 0; k < 4; ++k) probe.push_back(m.tets[4 * p.tet + k]), weights.push_back(p.w[k]);
       }
-      const std::array<double, 9> c = point_compliance(m, st, TaskSpec{TaskKind::Forward}, probe, weights);
+      const std::array<double, 9> c = point_compliance(m, st, task, probe, weights);
       if (!tip.empty()) {
         for (int32_t n : tip)
           for (int a = 0; a < 3; ++a) du[a] += st.u[3 * n + a] / double(tip.size());

@@ -22,9 +22,8 @@ const std::array<double, 3>* pull_point(const ActuatorModel& a) { return a.has_p
 void build(const Model& m, const ActuatorDef& d, const PointMapSettings& map, ActuatorModel& a) {
   if (d.points.size() + 1 > kMaxPoints) throw InputError(d.where + ": too many cable points (256 at most)");
   a.points = map_points(m, d.points, map.tolerance, d.where, map.rule);
-  const std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
   double buf[3 * kMaxPoints], grad[3 * kMaxPoints];
-  const int k = constraint_path::gather(m, pull_point(a), a.points, zero.data(), buf);
+  const int k = constraint_path::gather(m, pull_point(a), a.points, nullptr, buf);
   a.segment_eps = segment_smoothing(buf, k);
   a.rest_measure = kernels::polyline_length(buf, k, grad, a.segment_eps.data());
   if (!(a.rest_measure > 0)) throw InputError(d.where + ": the cable has zero length");

@@ -106,7 +106,6 @@ std::vector<MappedPoint> map_nodes(const Model& m, const std::vector<int32_t>& n
 
 void build(const Model& m, const ActuatorDef& d, const PointMapSettings& map, const MeshSurfaceGroups& surfaces,
            ActuatorModel& a) {
-  const std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
   const bool by_region = !d.surface_region.empty();
   const CavitySurface surf = by_region ? region_surface(d, surfaces) : stl_surface(d);
   const std::string& where = by_region ? d.surface_region_where : d.where;
@@ -118,7 +117,7 @@ void build(const Model& m, const ActuatorDef& d, const PointMapSettings& map, co
   a.triangles = surf.triangles;
   std::vector<double> pos(3 * std::size_t(nv)), grad(3 * std::size_t(nv));
   for (int i = 0; i < nv; ++i) {
-    const auto x = mapped_position(m, a.vertices[i], zero.data());
+    const auto x = constraint_path::position(m, a.vertices[i], nullptr);
     std::copy_n(x.data(), 3, &pos[3 * i]);
   }
   double v = kernels::surface_volume(pos.data(), nv, a.triangles.data(), nt, grad.data());

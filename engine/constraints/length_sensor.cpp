@@ -15,9 +15,8 @@ void build(const Model& m, const SensorDef& d, const PointMapSettings& map, Sens
   s.trajectory = d.trajectory;
   if (d.points.size() > kMaxPoints) throw InputError(d.where + ": too many sensor points (256 at most)");
   s.points = map_points(m, d.points, map.tolerance, d.where, map.rule);
-  const std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
   double buf[3 * kMaxPoints], grad[3 * kMaxPoints];
-  const int k = constraint_path::gather(m, nullptr, s.points, zero.data(), buf);
+  const int k = constraint_path::gather(m, nullptr, s.points, nullptr, buf);
   s.segment_eps = segment_smoothing(buf, k);
   s.rest_length = kernels::polyline_length(buf, k, grad, s.segment_eps.data());
 }

@@ -17,6 +17,16 @@ void scatter_gradient(const Model& m, const MappedPoint& p, const double* g, dou
   }
 }
 
+std::array<double, 3> position(const Model& m, const MappedPoint& p, const double* u) {
+  if (u) return mapped_position(m, p, u);
+  std::array<double, 3> x{0, 0, 0};
+  for (int k = 0; k < 4; ++k) {
+    const int32_t n = m.tets[4 * p.tet + k];
+    for (int a = 0; a < 3; ++a) x[a] += p.w[k] * m.rest[3 * n + a];
+  }
+  return x;
+}
+
 int gather(const Model& m, const std::array<double, 3>* first, const std::vector<MappedPoint>& pts, const double* u,
            double* out) {
   int k = 0;
@@ -25,7 +35,7 @@ int gather(const Model& m, const std::array<double, 3>* first, const std::vector
     k = 1;
   }
   for (const MappedPoint& p : pts) {
-    const std::array<double, 3> x = mapped_position(m, p, u);
+    const std::array<double, 3> x = position(m, p, u);
     std::copy_n(x.data(), 3, out + 3 * k++);
   }
   return k;
@@ -35,14 +45,13 @@ void closed_segments(const Model& m, bool sensor, int index, const std::array<do
                      const std::vector<MappedPoint>& pts, const std::vector<double>& eps, const double* u,
                      std::vector<ClosedSegment>& out) {
   double buf[3 * kMaxPoints], rest[3 * kMaxPoints];
-  const std::vector<double> zero(3 * std::size_t(m.n_nodes), 0.0);
   auto length = [](const double* p, int j) {
     double r2 = 0;
     for (int a = 0; a < 3; ++a) r2 += std::pow(p[3 * j + 3 + a] - p[3 * j + a], 2);
     return std::sqrt(r2);
   };
   const int k = gather(m, first, pts, u, buf);
-  gather(m, first, pts, zero.data(), rest);
+  gather(m, first, pts, nullptr, rest);
   const int offset = first ? 1 : 0;  // path entry 0 is the pull point
   for (int j = 0; j + 1 < k; ++j) {
     const double r = length(buf, j);

@@ -15,8 +15,11 @@ constexpr int kMaxPoints = 256;
 /// Adds g (3) at mapped point p to the column ht_col of H^T (free DOFs only).
 void scatter_gradient(const Model& m, const MappedPoint& p, const double* g, double* ht_col);
 
-/// The positions (k x 3 into out, k returned) of a path's points at displacement u, the fixed
-/// point `first` (a cable's pull point; null for none) before them.
+/// A mapped point's position at displacement u, or at rest when u is null (no zero buffer needed).
+std::array<double, 3> position(const Model& m, const MappedPoint& p, const double* u);
+
+/// The positions (k x 3 into out, k returned) of a path's points at displacement u (null: at
+/// rest), the fixed point `first` (a cable's pull point; null for none) before them.
 int gather(const Model& m, const std::array<double, 3>* first, const std::vector<MappedPoint>& pts, const double* u,
            double* out);
 

@@ -153,7 +153,6 @@ void compliance(const Model& m, State& st) {
 }
 
 QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) {
-  const bool steps = step_limits;
   ScopedStageTimer t{st.times.qp, st.times.n_qp};
   const ConstraintSet& c = m.constraints;
   const int k = c.n_rows();
@@ -189,14 +188,14 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
     const ActuatorModel& d = c.actuators[b.vars[p]];
     const int rp = c.actuator_row(b.vars[p]);
     double lo = d.min_force, hi = d.max_force;
-    if (steps && !st.lambda_prev.empty() && std::isfinite(d.max_force_variation)) {
+    if (step_limits && !st.lambda_prev.empty() && std::isfinite(d.max_force_variation)) {
       lo = std::max(lo, st.lambda_prev[b.vars[p]] - d.max_force_variation);
       hi = std::min(hi, st.lambda_prev[b.vars[p]] + d.max_force_variation);
     }
     b.lb[p] = lo;  // bounds on the multiplier itself (see the change of variables below)
     b.ub[p] = hi;
     double dlo = d.min_delta, dhi = d.max_delta;
-    if (steps && std::isfinite(d.max_delta_variation)) {
+    if (step_limits && std::isfinite(d.max_delta_variation)) {
       dlo = std::max(dlo, st.delta_prev[b.vars[p]] - d.max_delta_variation);
       dhi = std::min(dhi, st.delta_prev[b.vars[p]] + d.max_delta_variation);
     }

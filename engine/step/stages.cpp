@@ -35,7 +35,7 @@ bool stale_factor_pcg(const Model& m) {
   return !direct(m) && m.options.solver.preconditioner == PcgPreconditionerKind::StaleCholesky;
 }
 // The real-time mode: a direct solver that refactors only after rotations drifted
-// (solver.refactorDrift > 0, which the scene allows in steps mode only).
+// (solver.refactorDrift > 0; the loader and the tasks allow it in steps mode only).
 bool realtime(const Model& m) { return direct(m) && m.options.solver.refactor_drift > 0; }
 
 // The tangent restricted to the free DOFs, applied matrix-free from the element blocks.

@@ -55,7 +55,7 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
 void judge_goal(const Model& m, const TaskSpec& t, ConstraintSample& s);
 
 /// The result-level flags from one goal's (or step's) final sample.
-void account_goal(const Model& m, const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r);
+void account_goal(const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r);
 
 /// The status line after "converged" / "steps completed" / "diverged": goals, limits, QP.
 std::string describe_outcome(const Model& m, const ConstrainedResult& r);  // reads r.spec

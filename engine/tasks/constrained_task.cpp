@@ -158,7 +158,7 @@ int qp_severity(const step::QpOutcome& q) {
 }
 
 // The result-level flags from one goal's final sample.
-void account_goal(const Model&, const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r) {
+void account_goal(const TaskSpec& t, const ConstraintSample& s, ConstrainedResult& r) {
   r.qp_feasible &= s.qp_feasible;
   if (qp_severity(s.qp) > qp_severity(r.worst_qp)) r.worst_qp = s.qp;
   if (!t.inverse()) return;
@@ -343,24 +343,32 @@ class Anderson {
       active_ = st.active_limit;
       clear();
     }
-    std::vector<double> xn;
-    gather(m, st, xn);
-    std::vector<double> f(n_);
-    for (std::size_t i = 0; i < n_; ++i) f[i] = xn[i] - x[i];
+    // the buffers below are members, sized on first use: no allocation in later iterations
+    gather(m, st, xn_);
+    f_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) f_[i] = xn_[i] - x[i];
     if (has_prev_) {
-      std::vector<double> dx(n_), df(n_);
-      for (std::size_t i = 0; i < n_; ++i) dx[i] = x[i] - x_prev_[i], df[i] = f[i] - f_prev_[i];
-      dx_.push_back(std::move(dx));
-      df_.push_back(std::move(df));
-      if (int(dx_.size()) > depth_) dx_.erase(dx_.begin()), df_.erase(df_.begin());
+      // the newest difference goes last; a full history drops its oldest (kept in order)
+      if (k_ < depth_) {
+        if (int(dx_.size()) <= k_) dx_.emplace_back(n_), df_.emplace_back(n_);
+        ++k_;
+      } else {
+        std::rotate(dx_.begin(), dx_.begin() + 1, dx_.begin() + k_);
+        std::rotate(df_.begin(), df_.begin() + 1, df_.begin() + k_);
+      }
+      std::vector<double>&dx = dx_[k_ - 1], &df = df_[k_ - 1];
+      for (std::size_t i = 0; i < n_; ++i) dx[i] = x[i] - x_prev_[i], df[i] = f_[i] - f_prev_[i];
     }
     x_prev_ = x;
-    f_prev_ = f;
+    f_prev_ = f_;
     has_prev_ = true;
-    const int k = int(df_.size());
+    const int k = k_;
     if (k == 0) return;
     // gamma = argmin |f - dF gamma|: the normal equations (k <= 20), Cholesky with a relative ridge
-    std::vector<double> a(std::size_t(k) * k), b(k), gamma(k);
+    std::vector<double>&a = a_, &b = b_, &gamma = gamma_;
+    a.assign(std::size_t(k) * k, 0.0);
+    b.assign(k, 0.0);
+    gamma.assign(k, 0.0);
     double trace = 0;
     for (int p = 0; p < k; ++p) {
       for (int q = 0; q <= p; ++q) {
@@ -369,7 +377,7 @@ class Anderson {
         a[p * k + q] = a[q * k + p] = d;
       }
       double d = 0;
-      for (std::size_t i = 0; i < n_; ++i) d += df_[p][i] * f[i];
+      for (std::size_t i = 0; i < n_; ++i) d += df_[p][i] * f_[i];
       b[p] = d;
       trace += a[p * k + p];
     }
@@ -397,31 +405,31 @@ class Anderson {
     // xa = xn - (dX + dF) gamma; a rate near 1 puts the fixed point about |f| / (1 - rate) away:
     // the Trunk's accelerated point lies 47 |f| beyond the plain step's, so the bound is loose; no
     // node may jump more than a tenth of the body
-    std::vector<double> xa(xn);
+    xa_ = xn_;
     double shift2 = 0, f2 = 0, jump = 0;
     for (std::size_t i = 0; i < n_; ++i) {
       double d = 0;
       for (int p = 0; p < k; ++p) d += (dx_[p][i] + df_[p][i]) * gamma[p];
-      xa[i] -= d;
+      xa_[i] -= d;
       shift2 += d * d;
-      f2 += f[i] * f[i];
+      f2 += f_[i] * f_[i];
       if (i < std::size_t(m.n_free)) jump = std::max(jump, std::abs(d));
     }
     if (!std::isfinite(shift2) || shift2 > 1e6 * f2 || jump > 0.1 * m.length_scale) return clear();
-    for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = xa[i];
-    for (std::size_t a2 = 0; a2 < st.lambda.size(); ++a2) st.lambda[a2] = xa[std::size_t(m.n_free) + a2];
+    for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = xa_[i];
+    for (std::size_t a2 = 0; a2 < st.lambda.size(); ++a2) st.lambda[a2] = xa_[std::size_t(m.n_free) + a2];
   }
 
  private:
   void clear() {
-    dx_.clear();
-    df_.clear();
+    k_ = 0;  // the difference buffers keep their storage
     has_prev_ = false;
   }
   int depth_;
   std::size_t n_;
-  std::vector<std::vector<double>> dx_, df_;
-  std::vector<double> x_prev_, f_prev_;
+  std::vector<std::vector<double>> dx_, df_;  ///< the first k_ are the history, oldest first
+  int k_ = 0;
+  std::vector<double> x_prev_, f_prev_, xn_, f_, xa_, a_, b_, gamma_;
   std::vector<int8_t> active_;  ///< the QP's active limits at the last step
   bool has_prev_ = false;
   double best_ = INFINITY;
@@ -612,6 +620,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
   TENDRIL_CHECK(st.factor, "constrained tasks need the Cholesky factor");
   const ConstraintSet& c = m.constraints;
   const SolverOptions& sol = m.options.solver;
+  if (!t.steps() && m.options.solver.refactor_drift > 0)
+    throw InputError(m.options.source + ": solver.refactorDrift: the real-time mode runs in steps mode only (the "
+                     "Model has it; the task asked for mode converged)");
   ConstrainedResult r;
   r.spec = t;
   st.residual_reference = 0;
@@ -621,7 +632,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
   const int goals = n_goals(c);
   std::vector<std::array<double, 3>> before, after;
 
-  if (t.mode == StaticMode::Steps) {
+  if (t.steps()) {
     const int n_steps = goals * m.options.steps_per_goal;
     // freeMotionActuation: zero (the thesis and SOFA: lambda_a = 0 in the free motion) or
     // previous (the last step's multipliers stay applied and the QP solves for their change)
@@ -643,7 +654,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
         ConstraintSample s = sample(m, st, k, 1, after_step.relative, after_step.relative <= sol.tolerance, q);
         judge_goal(m, t, s);
         // the run's flags from the last step of each goal (every step has its own in trajectory.csv)
-        if ((k + 1) % m.options.steps_per_goal == 0 || k + 1 == n_steps) account_goal(m, t, s, r);
+        if ((k + 1) % m.options.steps_per_goal == 0 || k + 1 == n_steps) account_goal(t, s, r);
         r.samples.push_back(std::move(s));
       } catch (const SolveError& e) {
         // the step diverged: stop at the last step that held (with the forces it applied), flagged
@@ -654,7 +665,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
         if (r.samples.empty()) {
           r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
           judge_goal(m, t, r.samples.back());
-          account_goal(m, t, r.samples.back(), r);
+          account_goal(t, r.samples.back(), r);
         }
         r.diverged = true;
         r.diverged_goal = k;
@@ -750,7 +761,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
         s.converged = a.it.relative <= sol.tolerance;
       }
       judge_goal(m, t, s);
-      account_goal(m, t, s, r);
+      account_goal(t, s, r);
       r.samples.push_back(std::move(s));
       r.norms = a.it.norms;
       r.residual = a.it.relative;
@@ -769,7 +780,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
     r.status = "diverged" + describe_outcome(m, r);
     if (r.limit.checked) r.status += "; " + r.limit.description;
   } else if (r.status.empty()) {
-    r.status = (t.mode == StaticMode::Steps ? "steps completed" : "converged") + describe_outcome(m, r);
+    r.status = (t.steps() ? "steps completed" : "converged") + describe_outcome(m, r);
   }
   if (r.pseudo_transient_goals > 0)
     r.status += "; " + std::to_string(r.pseudo_transient_goals) + " goal" + (r.pseudo_transient_goals > 1 ? "s" : "") +

@@ -127,13 +127,14 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   TENDRIL_CHECK(st.factor, "the dynamic task needs the Cholesky factor");
   const DynamicOptions& d = m.options.dynamic;
   if (!(d.dt > 0) || d.steps < 1 || !(m.total_mass > 0))
-    throw InputError(m.options.source + ": dynamic: the dynamic task needs dt > 0, steps >= 1 and a mass (a scene "
-                     "with task: dynamic, or options.dynamic set and massDensity or totalMass)");
+    throw InputError(m.options.source + ": dynamic: the dynamic task needs dynamic.dt > 0, dynamic.steps >= 1 and a "
+                     "mass (material.massDensity or totalMass)");
   const ConstraintSet& c = m.constraints;
   const SolverOptions& sol = m.options.solver;
   DynamicResult r;
-  // the free actuators are not unknowns (no inverse dynamics); each step is one of steps mode
-  const TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};  // a dynamic scene has no mode key
+  // the free actuators are not unknowns (no inverse dynamics); the mode stays the default, since a
+  // dynamic scene has no mode key (its steps are dynamic.steps, each one linearized step)
+  const TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};
   r.spec = spec;
   st.residual_reference = 0;
   st.qp_warm = false;
@@ -218,7 +219,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
           sample(m, st, k, iterations, at_end.relative, iterate || at_end.relative <= sol.tolerance, q);
       judge_goal(m, spec, s);
       add_energies(m, st, v, (k + 1) * d.dt, s);
-      account_goal(m, spec, s, r);
+      account_goal(spec, s, r);
       r.samples.push_back(std::move(s));
       r.steps_taken = k + 1;
       r.time = (k + 1) * d.dt;

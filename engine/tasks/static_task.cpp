@@ -322,6 +322,9 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
 StaticResult solve_static(const Model& m, State& st, StaticMode mode, const StepObserver& observer) {
   st.check_compatible(m);
   st.residual_reference = 0;
+  if (mode != StaticMode::Steps && m.options.solver.refactor_drift > 0)
+    throw InputError(m.options.source + ": solver.refactorDrift: the real-time mode runs in steps mode only (the "
+                     "Model has it; the task asked for mode converged)");
   StaticResult r;
   r.spec = {TaskKind::Static, mode};
   if (mode == StaticMode::Steps)

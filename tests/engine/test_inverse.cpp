@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
@@ -246,4 +247,23 @@ TEST(Inverse, ResetStateRepeatsAFreshRun) {
   EXPECT_EQ(a.iterations, b.iterations);
   ASSERT_EQ(a.samples.size(), b.samples.size());
   for (std::size_t k = 0; k < a.samples.size(); ++k) EXPECT_EQ(a.samples[k].effector, b.samples[k].effector);
+}
+
+// The real-time mode (refactorDrift) is a steps-mode scheme: a Model built with it runs its steps,
+// and a converged run on it is refused with a message naming the key, not run on stale factors.
+TEST(Inverse, RefactorDriftIsRefusedOutsideStepsMode) {
+  SceneDef s = finger_inverse();
+  s.mode = StaticMode::Steps;
+  s.solver.refactor_drift = 0.05;
+  const auto m = build_model(s);
+  State st = m->make_state();
+  EXPECT_TRUE(solve_constrained(*m, st, {TaskKind::Inverse, StaticMode::Steps}).completed);
+  st.reset();
+  try {
+    solve_constrained(*m, st, {TaskKind::Inverse, StaticMode::Converged});
+    ADD_FAILURE() << "a converged run with refactorDrift was not refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("solver.refactorDrift"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(solve_static(*m, st, StaticMode::Converged), InputError);
 }
