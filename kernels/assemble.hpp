@@ -75,6 +75,27 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
                       int32_t n_nodes, const double* v, double* y, const double* u = nullptr,
                       const TangentSpec& spec = {});
 
+/// y = sum_e (J_e - K_e) v_e over the full DOF vector (n_nodes x 3, overwritten): the exact
+/// Jacobian of SOFA's large forces (large_force_derivative) less the element tangent that `spec`
+/// assembles (the polar Hessian with the rotations rot, as tangent_multiply), for the linear part
+/// of every element. A hyperelastic part has the same exact Hessian in both and cancels. Added to
+/// the assembled tangent's product it gives the exact Jacobian's product of method large, whose
+/// own matrix is not symmetric and is never assembled. Entries of v at fixed DOFs must be zero.
+void large_jacobian_defect_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
+                                    int32_t n_nodes, const double* v, double* y, const double* u,
+                                    const TangentSpec& spec);
+
+/// The same defects as matrices: defects[e * 144 ..] = J_e - K_e (12 x 12, column-major,
+/// node-major xyz), 0 for an element without a linear part. One pass per linearization; the
+/// products with them (element_matrices_multiply) then cost a small fraction of the pass above.
+void large_jacobian_defects(const ElementArrays& el, const double* rot, const double* u, const TangentSpec& spec,
+                            double* defects);
+
+/// y = sum_e M_e v_e over the full DOF vector (n_nodes x 3, overwritten) for per-element 12 x 12
+/// matrices (column-major, node-major xyz).
+void element_matrices_multiply(const ElementArrays& el, const ElementColoring& colors, int32_t n_nodes,
+                               const double* mats, const double* v, double* y);
+
 /// Diagonal of the tangent over the full DOF vector (n_nodes x 3, overwritten).
 void tangent_diagonal(const ElementArrays& el, const ElementColoring& colors, const double* rot,
                       int32_t n_nodes, double* diag, const double* u = nullptr, const TangentSpec& spec = {});

@@ -140,47 +140,75 @@ inline Mat3 rotational_block(const Vec3& ri, const Vec3& rj, double volume, cons
 /// of the corotated stress) with SOFA's `large` rotation R = frame(x) rest_frame_t, whose frame is
 /// built from the edges a = x1 - x0, b = x2 - x0 (ex = a / |a|, ez = a x b / |a x b|, ey = ez x ex).
 /// df = V (dR sigma + R dsigma) g with dsigma = C : sym(dR^T F + R^T dF). Not symmetric: the large
-/// forces are not the gradient of an energy. x: current positions. Not used by the assembly: its
-/// symmetric part as the large tangent was measured slower to converge than the polar Hessian on
-/// the Trunk and the PneuNet at 150 kPa (docs/nonlinear.md); kept, tested, for a nonsymmetric
-/// (LU) Newton on method large.
-inline Eigen::Matrix<double, 12, 12> large_force_jacobian(const Eigen::Matrix<double, 3, 4>& x,
-                                                         const Mat3& rest_frame_t,
-                                                         const Eigen::Matrix<double, 3, 4>& g, double volume,
-                                                         double lambda, double mu) {
-  const Vec3 a = x.col(1) - x.col(0), b = x.col(2) - x.col(0);
-  const double na = a.norm();
-  const Vec3 ex = a / na;
-  const Vec3 c = a.cross(b);
-  const double nc = c.norm();
-  const Vec3 ez = c / nc, ey = ez.cross(ex);
-  Mat3 frame;
-  frame << ex, ey, ez;
-  const Mat3 r = frame * rest_frame_t;
-  const Mat3 f = x * g.transpose();  // F = sum x_i g_i^T
-  const Mat3 rtf = r.transpose() * f;
-  const Mat3 eps = 0.5 * (rtf + rtf.transpose()) - Mat3::Identity();
-  const Mat3 sigma = linear_stress(eps, lambda, mu);
-  const Mat3 px = Mat3::Identity() - ex * ex.transpose(), pz = Mat3::Identity() - ez * ez.transpose();
-  Eigen::Matrix<double, 12, 12> jac;
-  for (int col = 0; col < 12; ++col) {
-    const int node = col / 3, axis = col % 3;
-    Vec3 dxn = Vec3::Zero();
-    dxn(axis) = 1;
-    // edge variations of this unit node motion
-    const Vec3 da = node == 1 ? dxn : node == 0 ? Vec3(-dxn) : Vec3::Zero();
-    const Vec3 db = node == 2 ? dxn : node == 0 ? Vec3(-dxn) : Vec3::Zero();
-    const Vec3 dex = px * da / na;
-    const Vec3 dez = pz * (da.cross(b) + a.cross(db)) / nc;
+/// forces are not the gradient of an energy. x: current positions. Never assembled: the matrix
+/// that is factored for method large is the polar Hessian (its symmetric part was measured slower
+/// to converge on the Trunk and the PneuNet at 150 kPa, docs/nonlinear.md). The exact Jacobian
+/// enters by its products, large_force_derivative: the directional derivative of the element's
+/// large forces along a motion v of its four nodes (3 x 4), which the exact Newton step of method
+/// large applies matrix-free (kernels::large_jacobian_defect_multiply).
+/// The state of SOFA's large frame at positions x that its derivatives need, computed once per
+/// element: derivative(v) is the directional derivative of the element's large forces.
+struct LargeFrame {
+  Vec3 a, b, ex, ez;
+  double na = 0, nc = 0;
+  Mat3 r, f, sigma, rest_frame_t;
+  Eigen::Matrix<double, 3, 4> g;
+  double volume = 0, lambda = 0, mu = 0;
+
+  LargeFrame(const Eigen::Matrix<double, 3, 4>& x, const Mat3& rest_frame_t_, const Eigen::Matrix<double, 3, 4>& g_,
+             double volume_, double lambda_, double mu_)
+      : rest_frame_t(rest_frame_t_), g(g_), volume(volume_), lambda(lambda_), mu(mu_) {
+    a = x.col(1) - x.col(0);
+    b = x.col(2) - x.col(0);
+    na = a.norm();
+    ex = a / na;
+    const Vec3 c = a.cross(b);
+    nc = c.norm();
+    ez = c / nc;
+    Mat3 frame;
+    frame << ex, ez.cross(ex), ez;
+    r = frame * rest_frame_t;
+    f = x * g.transpose();  // F = sum x_i g_i^T
+    const Mat3 rtf = r.transpose() * f;
+    sigma = linear_stress(Mat3(0.5 * (rtf + rtf.transpose()) - Mat3::Identity()), lambda, mu);
+  }
+
+  Eigen::Matrix<double, 3, 4> derivative(const Eigen::Matrix<double, 3, 4>& v) const {
+    // the edge variations of the motion v, and the frame's
+    const Vec3 da = v.col(1) - v.col(0), db = v.col(2) - v.col(0);
+    const Vec3 dex = (da - ex * ex.dot(da)) / na;
+    const Vec3 dc = da.cross(b) + a.cross(db);
+    const Vec3 dez = (dc - ez * ez.dot(dc)) / nc;
     const Vec3 dey = dez.cross(ex) + ez.cross(dex);
     Mat3 dframe;
     dframe << dex, dey, dez;
     const Mat3 dr = dframe * rest_frame_t;
-    const Mat3 df = dxn * g.col(node).transpose();
+    const Mat3 df = v * g.transpose();
     const Mat3 drtf = dr.transpose() * f + r.transpose() * df;
-    const Mat3 deps = 0.5 * (drtf + drtf.transpose());
-    const Mat3 dsigma = linear_stress(deps, lambda, mu);
-    const Eigen::Matrix<double, 3, 4> dfe = (volume * (dr * sigma + r * dsigma)) * g;
+    const Mat3 dsigma = linear_stress(Mat3(0.5 * (drtf + drtf.transpose())), lambda, mu);
+    return (volume * (dr * sigma + r * dsigma)) * g;
+  }
+};
+
+inline Eigen::Matrix<double, 3, 4> large_force_derivative(const Eigen::Matrix<double, 3, 4>& x,
+                                                          const Mat3& rest_frame_t,
+                                                          const Eigen::Matrix<double, 3, 4>& g, double volume,
+                                                          double lambda, double mu,
+                                                          const Eigen::Matrix<double, 3, 4>& v) {
+  return LargeFrame(x, rest_frame_t, g, volume, lambda, mu).derivative(v);
+}
+
+/// The whole 12 x 12 Jacobian, column by column of the frame's derivative (node-major xyz).
+inline Eigen::Matrix<double, 12, 12> large_force_jacobian(const Eigen::Matrix<double, 3, 4>& x,
+                                                         const Mat3& rest_frame_t,
+                                                         const Eigen::Matrix<double, 3, 4>& g, double volume,
+                                                         double lambda, double mu) {
+  const LargeFrame lf(x, rest_frame_t, g, volume, lambda, mu);
+  Eigen::Matrix<double, 12, 12> jac;
+  for (int col = 0; col < 12; ++col) {
+    Eigen::Matrix<double, 3, 4> v = Eigen::Matrix<double, 3, 4>::Zero();
+    v(col % 3, col / 3) = 1;
+    const Eigen::Matrix<double, 3, 4> dfe = lf.derivative(v);
     jac.col(col) = Eigen::Map<const Eigen::Matrix<double, 12, 1>>(dfe.data());
   }
   return jac;

@@ -131,3 +131,66 @@ TEST(ForceLoop, MatchesThePerElementReferenceCorotationalAndLinear) {
     }
   }
 }
+
+// The exact Jacobian product of method large, assembled as tangent_multiply (the polar Hessian
+// that is factored) plus large_jacobian_defect_multiply, against central finite differences of
+// the assembled large forces (rotations recomputed at each side). Reference: the force loop above.
+TEST(ForceLoop, LargeJacobianProductMatchesFiniteDifferences) {
+  for (int32_t n : {1, 13, 501}) {
+    Mesh m = random_mesh(n, 21u + unsigned(n));
+    const RestData d = rest_data(m);
+    const ElementColoring colors = color_elements(60, m.tets.data(), n, 4);
+    std::mt19937 rng(5u + unsigned(n));
+    std::uniform_real_distribution<double> unit(-1, 1);
+    std::vector<double> v(180);
+    for (double& x : v) x = unit(rng);
+    auto forces = [&](const std::vector<double>& u) {
+      std::vector<double> rot(9 * std::size_t(n)), f(180);
+      compute_rotations(m.el, RotationMethod::Large, u.data(), rot.data());
+      assemble_forces_tangent(m.el, colors, ScatterMap{}, u.data(), rot.data(), 60, f.data(), nullptr, 0);
+      return f;
+    };
+    const double h = 1e-6;
+    std::vector<double> up = m.u, um = m.u;
+    for (int i = 0; i < 180; ++i) up[i] += h * v[i], um[i] -= h * v[i];
+    const std::vector<double> fp = forces(up), fm = forces(um);
+    std::vector<double> rot(9 * std::size_t(n));
+    compute_rotations(m.el, RotationMethod::Large, m.u.data(), rot.data());
+    for (bool project : {false, true}) {
+      const TangentSpec spec{true, project, RotationMethod::Large};
+      std::vector<double> kv(180), dv(180);
+      tangent_multiply(m.el, colors, rot.data(), 60, v.data(), kv.data(), m.u.data(), spec);
+      large_jacobian_defect_multiply(m.el, colors, rot.data(), 60, v.data(), dv.data(), m.u.data(), spec);
+      double err = 0, scale = 0, defect = 0;
+      for (int i = 0; i < 180; ++i) {
+        const double fd = (fp[i] - fm[i]) / (2 * h);
+        err = std::max(err, std::abs(kv[i] + dv[i] - fd));
+        scale = std::max(scale, std::abs(fd));
+        defect = std::max(defect, std::abs(dv[i]));
+      }
+      EXPECT_LT(err, 1e-6 * scale) << "n " << n << " project " << project;
+      // the polar Hessian alone is not the large Jacobian away from rest: the defect is not zero
+      EXPECT_GT(defect, 1e-3 * scale) << "n " << n;
+    }
+  }
+}
+
+// The defects as stored matrices give the same products as the matrix-free pass.
+TEST(ForceLoop, LargeJacobianDefectMatricesMatchTheMatrixFreeProduct) {
+  const int32_t n = 501;
+  Mesh m = random_mesh(n, 33u);
+  const RestData d = rest_data(m);
+  const ElementColoring colors = color_elements(60, m.tets.data(), n, 4);
+  std::vector<double> rot(9 * std::size_t(n)), v(180), a(180), b(180), mats(144 * std::size_t(n));
+  compute_rotations(m.el, RotationMethod::Large, m.u.data(), rot.data());
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (double& x : v) x = unit(rng);
+  const TangentSpec spec{true, false, RotationMethod::Large};
+  large_jacobian_defect_multiply(m.el, colors, rot.data(), 60, v.data(), a.data(), m.u.data(), spec);
+  large_jacobian_defects(m.el, rot.data(), m.u.data(), spec, mats.data());
+  element_matrices_multiply(m.el, colors, 60, mats.data(), v.data(), b.data());
+  double scale = 0;
+  for (double x : a) scale = std::max(scale, std::abs(x));
+  for (int i = 0; i < 180; ++i) EXPECT_NEAR(a[i], b[i], 1e-11 * scale);
+}
