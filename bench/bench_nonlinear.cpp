@@ -73,6 +73,7 @@ const std::vector<Case>& cases() {
       {"trunk_gravity_L0_5_polar", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 5, R::Polar); }},
       {"trunk_gravity_L0_20_polar", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 20, R::Polar); }},
       {"trunk_gravity_L0_5_large", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 5, R::Large); }},
+      {"trunk_gravity_L0_20_large", "trunk/trunk.yaml", [](SceneDef& s) { trunk_gravity(s, 20, R::Large); }},
   };
   return c;
 }
@@ -85,7 +86,7 @@ std::map<std::string, double>& elastic_seconds() {
 struct Solve {
   int newton = 0;
   bool converged = false;
-  int64_t fallbacks = 0, factorizations = 0;
+  int64_t fallbacks = 0, factorizations = 0, krylov = 0;
   double seconds = 0;
 };
 
@@ -105,17 +106,24 @@ Solve solve_cold(benchmark::State& state, const Model& m, const TaskSpec& task) 
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     out.fallbacks = st.tangent_fallbacks;
     out.factorizations = st.refactorizations;
+    out.krylov = st.exact.iterations;
     benchmark::DoNotOptimize(st.u.data());
   }
   return out;
 }
 
-void BM_Equilibrium(benchmark::State& state, const Case& c, bool consistent) {
+// elastic: SOFA's tangent (the baseline); consistent: the polar Hessian (for method large a
+// quasi-Newton matrix); exact: consistent plus solver.exactJacobian (method large only)
+enum class Variant { Elastic, Consistent, Exact };
+
+void BM_Equilibrium(benchmark::State& state, const Case& c, Variant variant) {
   tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
   spdlog::set_level(spdlog::level::err);  // the scenes' mapping warnings would interleave with the table
   SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/scenes/" + c.file);
   if (c.edit) c.edit(s);
+  const bool consistent = variant != Variant::Elastic;
   s.solver.consistent_tangent = consistent;
+  s.solver.exact_jacobian = variant == Variant::Exact;
   s.solver.max_iterations = std::max(s.solver.max_iterations, 200);
   const auto m = build_model(s);
   const Solve r = solve_cold(state, *m, s.task_spec());
@@ -124,17 +132,28 @@ void BM_Equilibrium(benchmark::State& state, const Case& c, bool consistent) {
   state.counters["factorizations"] = double(r.factorizations);
   state.counters["indefinite"] = double(r.fallbacks);  // reassemblies after an indefinite tangent
   const double seconds = r.seconds;
+  state.counters["krylov"] = double(r.krylov);
   if (!consistent) elastic_seconds()[c.name] = seconds;
   else if (elastic_seconds().count(c.name)) state.counters["time_vs_elastic"] = seconds / elastic_seconds()[c.name];
 }
 
+bool is_large(const Case& c) {
+  SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/scenes/" + c.file);
+  if (c.edit) c.edit(s);
+  return s.formulation == Formulation::Corotational && s.method == kernels::RotationMethod::Large;
+}
+
 [[maybe_unused]] const bool registered = [] {
+  spdlog::set_level(spdlog::level::err);
   for (const Case& c : cases())
-    for (bool consistent : {false, true})
-      benchmark::RegisterBenchmark(("equilibrium/" + c.name + (consistent ? "/consistent" : "/elastic")).c_str(),
-                                   [&c, consistent](benchmark::State& st) { BM_Equilibrium(st, c, consistent); })
+    for (Variant v : {Variant::Elastic, Variant::Consistent, Variant::Exact}) {
+      if (v == Variant::Exact && !is_large(c)) continue;  // polar: the consistent tangent is exact already
+      const char* name = v == Variant::Elastic ? "/elastic" : v == Variant::Consistent ? "/consistent" : "/exact";
+      benchmark::RegisterBenchmark(("equilibrium/" + c.name + name).c_str(),
+                                   [&c, v](benchmark::State& st) { BM_Equilibrium(st, c, v); })
           ->Iterations(1)
           ->Unit(benchmark::kMillisecond);
+    }
   return true;
 }();
 

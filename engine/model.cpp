@@ -545,6 +545,11 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   m->pressure_stiffness = !matrix_free && consistent &&
                           std::any_of(m->constraints.actuators.begin(), m->constraints.actuators.end(),
                                       [](const ActuatorModel& a) { return a.type == ActuatorType::Cavity; });
+  m->exact_jacobian = scene.solver.linear == LinearSolverKind::Cholmod && m->tangent.consistent &&
+                      scene.method == kernels::RotationMethod::Large && scene.solver.exact_jacobian;
+  if (scene.solver.exact_jacobian && !m->exact_jacobian)
+    spdlog::warn("{}: solver.exactJacobian has no effect here: it needs method: large, solver.tangent: consistent "
+                 "and the direct solver", scene.path);
   if (!matrix_free) build_pattern(*m);
   if (scene.task == TaskKind::Inverse) {
     int used = 0, free_actuators = 0;
@@ -615,6 +620,10 @@ State Model::make_state() const {
   s.y.assign(nf * k, 0.0);
   s.w.assign(k * k, 0.0);
   s.correction.assign(nf, 0.0);
+  if (exact_jacobian) {
+    s.exact.z.assign(nf * std::size_t(na), 0.0);
+    s.exact.rhs.assign(nf, 0.0);
+  }
   s.goals.assign(constraints.effectors.size(), {0, 0, 0});
   s.sensor_targets.assign(constraints.sensors.size(), NAN);
   if (!constraints.empty()) s.qp_solver = std::make_unique<solvers::QpSolver>();

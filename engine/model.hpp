@@ -90,6 +90,11 @@ struct Model {
   std::vector<int32_t> diag_slot;    ///< n_free, slot of each diagonal entry
   std::shared_ptr<const solvers::CholeskySymbolic> symbolic;  ///< null unless needed
   kernels::TangentSpec tangent;      ///< the element tangent (solver.tangent, resolved)
+  /// Method large with the consistent tangent and a direct solver (solver.exactJacobian): the
+  /// converged constrained tasks take the exact Newton step of SOFA's large forces, whose
+  /// Jacobian is not symmetric, by GMRES preconditioned by the factored polar Hessian
+  /// (engine/step/exact_jacobian.hpp) instead of the quasi-Newton step on the polar Hessian.
+  bool exact_jacobian = false;
   // cable tension curvature lambda d2L/dx2 in the tangent (solver.cableStiffness, on with the
   // consistent tangent); the pattern then also couples the nodes of consecutive cable points
   bool cable_stiffness = false;

@@ -75,6 +75,9 @@ struct SolverOptions {
   /// past iterates of (u, lambda) (0: off). Those iterations converge linearly, the Trunk's at a
   /// rate near 0.98; the accelerated ones take a fraction of the steps (constrained_task.cpp).
   int anderson = 5;
+  /// Method large with the consistent tangent: Newton on the exact Jacobian of the large forces
+  /// (GMRES preconditioned by the factored polar Hessian) in the converged constrained tasks.
+  bool exact_jacobian = false;
 };
 
 /// `task: dynamic` (docs/scene-format.md "Dynamics"): implicit Euler in time with a lumped mass,

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -63,11 +64,18 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
     };
   }
   const bool constrained = scene.task != TaskKind::Static || !model->constraints.actuators.empty();
+  // trajectory.csv row by row as goals and steps finish (a long dynamic or steps run that is
+  // interrupted keeps them); rewritten whole, atomically, at the end
+  std::unique_ptr<TrajectoryAppender> rows;
+  if (constrained)
+    rows = std::make_unique<TrajectoryAppender>((dir / "trajectory.csv").string(), *model,
+                                                scene.task == TaskKind::Dynamic);
+  const SampleObserver on_sample = [&](const ConstraintSample& s) { rows->append(s); };
   DynamicResult cr;
   if (scene.task == TaskKind::Dynamic)
-    cr = solve_dynamic(*model, st, observer);
+    cr = solve_dynamic(*model, st, observer, on_sample);
   else if (constrained)
-    static_cast<ConstrainedResult&>(cr) = solve_constrained(*model, st, scene.task_spec(), observer);
+    static_cast<ConstrainedResult&>(cr) = solve_constrained(*model, st, scene.task_spec(), observer, on_sample);
   else
     static_cast<StaticResult&>(cr) = solve_static(*model, st, scene.mode, observer);
   // the round-off floor for result.json (one more pass over the elements: here, not in the solves,
@@ -104,6 +112,7 @@ RunOutcome run_scene(const std::string& scene_path, const std::string& out_dir) 
         j["dynamic"]["load_potential"] = s.load_potential;
       }
     }
+    rows.reset();
     write_trajectory_csv((dir / "trajectory.csv").string(), *model, cr);
     // a flagged answer is not an error (exit 0), but says so on stderr
     if (cr.diverged)

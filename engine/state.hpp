@@ -10,7 +10,9 @@
 #include <cmath>
 
 #include "engine/step/stage_times.hpp"
+#include "kernels/assemble.hpp"
 #include "solvers/cholesky.hpp"
+#include "solvers/gmres.hpp"
 #include "solvers/pcg.hpp"
 #include "solvers/qp.hpp"
 
@@ -37,6 +39,7 @@ struct State {
   bool factor_fresh = false;         ///< the last factorize stage refactored
   int64_t refactorizations = 0;      ///< factorizations done by the factorize stage
   int64_t tangent_fallbacks = 0;     ///< factorize_tangent: reassemblies after an indefinite tangent
+  kernels::TangentSpec assembled;    ///< the element tangent last assembled into `values`
   double factor_contraction = INFINITY;  ///< modified Newton: residual ratio of the last iteration
                                          ///< on the current factor (a new goal keeps it when small)
 
@@ -88,6 +91,17 @@ struct State {
   std::vector<double> y;            ///< n_free x k, L^-1 P H_free^T (compliance forward solves)
   std::vector<double> w;            ///< k x k, W = H K^-1 H^T at x_free (column-major)
   std::vector<double> correction;   ///< n_free, K^-1 H_u^T lambda_u
+  /// The exact Newton step of method large (Model::exact_jacobian, engine/step/exact_jacobian.hpp):
+  /// z = J^-1 H_u^T for the unknown actuators by GMRES on the exact Jacobian J, preconditioned by
+  /// the factor of the polar Hessian; counts of its Krylov iterations and of the solves that did
+  /// not reach their tolerance (their best iterate is used).
+  struct ExactJacobian {
+    std::vector<double> z;          ///< n_free x na, column i for unknown actuator i
+    std::vector<double> rhs;        ///< n_free
+    std::vector<double> defects;    ///< n_tets x 144, J_e - K_e at the current linearization
+    solvers::GmresWorkspace gmres;
+    int64_t solves = 0, iterations = 0, unconverged = 0;
+  } exact;
   std::vector<std::array<double, 3>> goals;  ///< n_effectors, current goals
   std::vector<double> sensor_targets;        ///< n_sensors, measured lengths (NaN: none)
   std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
@@ -96,6 +110,8 @@ struct State {
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
     std::vector<int> vars;          ///< actuator index of each QP variable
+    std::vector<int> free;          ///< exact forward multipliers: the variables off their bounds
+    std::vector<double> lu, rhs;    ///< exact forward multipliers: the elimination
     std::vector<uint8_t> tight;     ///< per variable: a per-step variation limit is the tighter one
                                     ///< (1 force low, 2 force high, 4 delta low, 8 delta high)
   } qp;

@@ -1,9 +1,12 @@
 #include "engine/output/write_constrained.hpp"
 
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/output/write_results.hpp"
 #include "engine/state.hpp"
@@ -119,6 +122,14 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   j["load_increments"] = r.load_increments;
   j["pseudo_transient"] = {{"goals", r.pseudo_transient_goals}, {"steps", r.pseudo_transient_steps}};
   if (m.options.solver.refactor_pcg_tolerance > 0) j["pcg_refinement_failures"] = r.pcg_refinement_failures;
+  if (m.exact_jacobian)
+    j["exact_jacobian"] = {{"solves", r.exact_solves},
+                           {"krylov_iterations", r.exact_krylov_iterations},
+                           {"unconverged", r.exact_unconverged},
+                           {"definition", "Newton on the exact Jacobian of method large (solver.exactJacobian): each "
+                                          "solve is GMRES on it, preconditioned by the factored polar Hessian, for the "
+                                          "free motion or an unknown actuator's compliance column; unconverged solves "
+                                          "ended above a relative residual of 1e-10 and used their best iterate"}};
   if (r.spec.inverse()) {
     json goals = json::array();
     for (const ConstraintSample& g : r.samples) {
@@ -141,9 +152,8 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
   j["epsilon"] = m.options.epsilon;
 }
 
-void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r) {
+std::string trajectory_header(const Model& m, bool dynamic) {
   const ConstraintSet& c = m.constraints;
-  const bool dynamic = r.spec.task == TaskKind::Dynamic;
   std::string out = dynamic ? "index,time" : "index";
   for (const auto& e : c.effectors)
     for (const char* ax : {"x", "y", "z"}) out += "," + e.name + ".goal." + ax;
@@ -155,39 +165,72 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
   for (const auto& s : c.sensors) out += "," + s.name + ".length";
   out += ",iterations,residual,converged,qp_feasible,qp,goal_error,reached,limits";
   out += dynamic ? ",kinetic_energy,elastic_energy,load_potential\n" : "\n";
+  return out;
+}
+
+std::string trajectory_row(const Model& m, const ConstraintSample& s, bool dynamic) {
+  const ConstraintSet& c = m.constraints;
+  std::string out;
   char buf[64];
   auto num = [&](double v) {
     std::snprintf(buf, sizeof buf, ",%.17g", v);
     out += buf;
   };
-  for (const ConstraintSample& s : r.samples) {
-    out += std::to_string(s.index);
-    if (dynamic) num(s.time);
-    for (const auto& g : s.goals)
-      for (double v : g) num(v);
-    for (const auto& p : s.effector)
-      for (double v : p) num(v);
-    for (std::size_t i = 0; i < s.lambda.size(); ++i) num(s.lambda[i]), num(s.delta[i]), num(s.measure[i]);
-    for (double v : s.sensor) num(v);
-    (out += ',') += std::to_string(s.iterations);
-    num(s.residual);
-    out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "," +
-           step::qp_outcome_name(s.qp);
-    num(s.goal_error);
-    out += s.reached ? ",1," : ",0,";
-    // "name:key" per active limit, separated by ';' (one CSV field)
-    bool first = true;
-    for (std::size_t i = 0; i < s.limit.size(); ++i)
-      if (s.limit[i] != step::ActiveLimit::None) {
-        if (!first) out += ';';
-        first = false;
-        (out += c.actuators[i].name) += ':';
-        out += limit_key(m, int(i), s.limit[i]);
-      }
-    if (dynamic) num(s.kinetic_energy), num(s.elastic_energy), num(s.load_potential);
-    out += '\n';
-  }
+  out += std::to_string(s.index);
+  if (dynamic) num(s.time);
+  for (const auto& g : s.goals)
+    for (double v : g) num(v);
+  for (const auto& p : s.effector)
+    for (double v : p) num(v);
+  for (std::size_t i = 0; i < s.lambda.size(); ++i) num(s.lambda[i]), num(s.delta[i]), num(s.measure[i]);
+  for (double v : s.sensor) num(v);
+  (out += ',') += std::to_string(s.iterations);
+  num(s.residual);
+  out += std::string(",") + (s.converged ? "1" : "0") + "," + (s.qp_feasible ? "1" : "0") + "," +
+         step::qp_outcome_name(s.qp);
+  num(s.goal_error);
+  out += s.reached ? ",1," : ",0,";
+  // "name:key" per active limit, separated by ';' (one CSV field)
+  bool first = true;
+  for (std::size_t i = 0; i < s.limit.size(); ++i)
+    if (s.limit[i] != step::ActiveLimit::None) {
+      if (!first) out += ';';
+      first = false;
+      (out += c.actuators[i].name) += ':';
+      out += limit_key(m, int(i), s.limit[i]);
+    }
+  if (dynamic) num(s.kinetic_energy), num(s.elastic_energy), num(s.load_potential);
+  out += '\n';
+  return out;
+}
+
+void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r) {
+  const bool dynamic = r.spec.task == TaskKind::Dynamic;
+  std::string out = trajectory_header(m, dynamic);
+  for (const ConstraintSample& s : r.samples) out += trajectory_row(m, s, dynamic);
   write_file_atomic(path, out);
+}
+
+TrajectoryAppender::TrajectoryAppender(const std::string& path, const Model& m, bool dynamic)
+    : m_(m), dynamic_(dynamic), path_(path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (!file_) throw InputError(path + ": cannot write: " + std::strerror(errno));
+  const std::string h = trajectory_header(m, dynamic);
+  std::fwrite(h.data(), 1, h.size(), file_);
+  std::fflush(file_);
+}
+
+TrajectoryAppender::~TrajectoryAppender() {
+  if (file_) std::fclose(file_);
+}
+
+void TrajectoryAppender::append(const ConstraintSample& s) {
+  if (!file_) return;
+  const std::string row = trajectory_row(m_, s, dynamic_);
+  if (std::fwrite(row.data(), 1, row.size(), file_) != row.size() || std::fflush(file_) != 0) {
+    std::fclose(file_);  // a full disk: the final atomic write reports it
+    file_ = nullptr;
+  }
 }
 
 }  // namespace tendril

@@ -152,7 +152,59 @@ void compliance(const Model& m, State& st) {
   MatMap(st.w.data(), k, k).noalias() = y.transpose() * y;
 }
 
-QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) {
+// The forward problem with an exact, nonsymmetric W_uu: the QP (on its symmetric part) chose
+// which multipliers sit on a bound; the others solve the exact linearization W_ff x_f = -(c_f +
+// W_fb x_b) in the change x from lambda_base (c = delta_free - value), by Gaussian elimination
+// with partial pivoting (plain loops, no allocation once sized). Kept only when the answer stays
+// within the bounds; otherwise the QP's answer stands.
+static void exact_forward_multipliers(const Model& m, State& st, int n, const MatMap& a, const solvers::QpProblem& prob) {
+  const ConstraintSet& c = m.constraints;
+  auto& b = st.qp;
+  const auto& bound = st.qp_solver->bound_state();
+  b.free.clear();
+  for (int p = 0; p < n; ++p)
+    if (bound[p] == solvers::kQpFree) b.free.push_back(p);
+  const int nf = int(b.free.size());
+  if (nf == 0) return;
+  b.lu.assign(std::size_t(nf) * nf, 0.0);
+  b.rhs.assign(nf, 0.0);
+  for (int i = 0; i < nf; ++i) {
+    const int p = b.free[i];
+    double r = -(st.delta_free[c.actuator_row(b.vars[p])] - st.imposed[b.vars[p]]);
+    for (int s = 0; s < n; ++s)
+      if (bound[s] != solvers::kQpFree) r -= a(p, s) * (b.x[s] - st.lambda_base[b.vars[s]]);
+    b.rhs[i] = r;
+    for (int j = 0; j < nf; ++j) b.lu[std::size_t(i) * nf + j] = a(p, b.free[j]);
+  }
+  for (int col = 0; col < nf; ++col) {  // row-major elimination with row swaps
+    int piv = col;
+    for (int i = col + 1; i < nf; ++i)
+      if (std::abs(b.lu[std::size_t(i) * nf + col]) > std::abs(b.lu[std::size_t(piv) * nf + col])) piv = i;
+    if (!(std::abs(b.lu[std::size_t(piv) * nf + col]) > 0)) return;
+    if (piv != col) {
+      for (int j = 0; j < nf; ++j) std::swap(b.lu[std::size_t(piv) * nf + j], b.lu[std::size_t(col) * nf + j]);
+      std::swap(b.rhs[piv], b.rhs[col]);
+    }
+    for (int i = col + 1; i < nf; ++i) {
+      const double f = b.lu[std::size_t(i) * nf + col] / b.lu[std::size_t(col) * nf + col];
+      for (int j = col; j < nf; ++j) b.lu[std::size_t(i) * nf + j] -= f * b.lu[std::size_t(col) * nf + j];
+      b.rhs[i] -= f * b.rhs[col];
+    }
+  }
+  for (int i = nf - 1; i >= 0; --i) {
+    double v = b.rhs[i];
+    for (int j = i + 1; j < nf; ++j) v -= b.lu[std::size_t(i) * nf + j] * b.rhs[j];
+    b.rhs[i] = v / b.lu[std::size_t(i) * nf + i];
+  }
+  for (int i = 0; i < nf; ++i) {
+    const double y = st.lambda_base[b.vars[b.free[i]]] + b.rhs[i];
+    if (!std::isfinite(y) || y < prob.lb[b.free[i]] || y > prob.ub[b.free[i]]) return;
+  }
+  for (int i = 0; i < nf; ++i) b.x[b.free[i]] = st.lambda_base[b.vars[b.free[i]]] + b.rhs[i];
+}
+
+QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, Jacobian jac) {
+  const bool symmetric_w = jac == Jacobian::Tangent;
   ScopedStageTimer t{st.times.qp, st.times.n_qp};
   const ConstraintSet& c = m.constraints;
   const int k = c.n_rows();
@@ -233,13 +285,27 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
                                                          : inf_norm(q) / std::max(inf_norm(waa), 1e-300);
       // a scene with no used effector direction has q = 0: fall back on the plain weight
       const double eps = m.options.epsilon * (scale > 0 ? scale : 1.0);
-      q += eps * waa;
-      // the energy term is on the total multiplier base + change
-      for (int p = 0; p < n; ++p)
-        for (int s = 0; s < n; ++s) cv[p] += eps * waa(p, s) * st.lambda_base[b.vars[s]];
+      if (symmetric_w) {
+        q += eps * waa;
+        // the energy term is on the total multiplier base + change
+        for (int p = 0; p < n; ++p)
+          for (int s = 0; s < n; ++s) cv[p] += eps * waa(p, s) * st.lambda_base[b.vars[s]];
+      } else {
+        // lambda^T W lambda sees only the symmetric part of an exact (nonsymmetric) W
+        for (int p = 0; p < n; ++p)
+          for (int s = 0; s < n; ++s) {
+            const double ws = 0.5 * (waa(p, s) + waa(s, p));
+            q(p, s) += eps * ws;
+            cv[p] += eps * ws * st.lambda_base[b.vars[s]];
+          }
+      }
     }
   } else {
-    q = a;
+    if (symmetric_w)
+      q = a;
+    else
+      for (int p = 0; p < n; ++p)
+        for (int s = 0; s < n; ++s) q(p, s) = 0.5 * (a(p, s) + a(s, p));
     for (int p = 0; p < n; ++p) cv[p] = st.delta_free[c.actuator_row(b.vars[p])] - st.imposed[b.vars[p]];
   }
   // The problem above is in the change x of the unknown multipliers from lambda_base. Solve it
@@ -272,6 +338,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
   if (!st.qp_solver) st.qp_solver = std::make_unique<solvers::QpSolver>();
   const solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), st.qp_warm);
   st.qp_warm = true;
+  if (!symmetric_w && !inverse) exact_forward_multipliers(m, st, n, a, prob);
   for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = b.x[p];
   out.ran = true;
   out.status = res.status;
@@ -303,11 +370,18 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits) 
   return out;
 }
 
-void correction(const Model& m, State& st, const TaskSpec& task) {
+void correction(const Model& m, State& st, const TaskSpec& task, Jacobian jac) {
   ScopedStageTimer t{st.times.correction, st.times.n_correction};
   const ConstraintSet& c = m.constraints;
   Eigen::Map<Eigen::VectorXd> v(st.correction.data(), m.n_free);
   v.setZero();
+  if (jac == Jacobian::Exact) {
+    ConstMatMap z(st.exact.z.data(), m.n_free, c.n_actuators());
+    for (int i = 0; i < c.n_actuators(); ++i)
+      if (actuator_is_unknown(m, i, task) && st.lambda[i] != st.lambda_base[i]) v += (st.lambda[i] - st.lambda_base[i]) * z.col(i);
+    for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i] + st.correction[i];
+    return;
+  }
   ConstMatMap y(st.y.data(), m.n_free, c.n_rows());
   for (int i = 0; i < c.n_actuators(); ++i)
     if (actuator_is_unknown(m, i, task) && st.lambda[i] != st.lambda_base[i])

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "engine/options.hpp"
+#include "engine/step/exact_jacobian.hpp"
 #include "engine/step/stages.hpp"
 #include "solvers/inertia.hpp"
 #include "solvers/qp.hpp"
@@ -105,11 +106,16 @@ void compliance(const Model& m, State& st);
 
 /// Stage qp: unknown multipliers into st.lambda: the inverse QP (3.22-3.27) for the inverse and
 /// forward-kinematics tasks, the displacement-control QP otherwise. `step_limits` applies the
-/// per-step variation limits (steps mode and the semi-implicit dynamic step).
-QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits);
+/// per-step variation limits (steps mode and the semi-implicit dynamic step). With
+/// Jacobian::Exact the unknown columns of W come from exact_compliance and are not symmetric:
+/// the energy term and the forward problem's matrix use their symmetric part (the quadratic forms
+/// see only that), and the forward answer's free multipliers are then solved from W itself
+/// (W_ff lambda_f = value - delta_free), the exact linearization, where that stays within bounds.
+QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, Jacobian jac = Jacobian::Tangent);
 
-/// Stage correction: u += dx + K^-1 H_u^T lambda_u (the free motion and the constraint response).
-void correction(const Model& m, State& st, const TaskSpec& task);
+/// Stage correction: u += dx + K^-1 H_u^T lambda_u (the free motion and the constraint response);
+/// with Jacobian::Exact the response is z lambda_u from exact_compliance.
+void correction(const Model& m, State& st, const TaskSpec& task, Jacobian jac = Jacobian::Tangent);
 
 /// True when actuator i's multiplier is found by the QP (free in an inverse task, or
 /// displacement-controlled).

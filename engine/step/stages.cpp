@@ -137,7 +137,10 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, st.force.data(), assemble ? st.values.data() : nullptr,
                                    int64_t(st.values.size()), m.tangent);
-  if (assemble) add_inertia_tangent(m, st);
+  if (assemble) {
+    st.assembled = m.tangent;
+    add_inertia_tangent(m, st);
+  }
   return residual_from_forces(m, st);
 }
 
@@ -149,6 +152,7 @@ void tangent(const Model& m, State& st, const kernels::TangentSpec& spec) {
   const double* rot = m.options.linear() ? nullptr : st.rot.data();
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()), spec);
+  st.assembled = spec;
   add_inertia_tangent(m, st);
 }
 

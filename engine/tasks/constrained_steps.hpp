@@ -39,10 +39,14 @@ Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown)
 /// One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP,
 /// correction. `step_limits` applies the per-step variation limits; `reuse` lets modified Newton
 /// keep a valid factor; `rows` says where the constraint
-/// rows are taken (step::RowsAt).
+/// rows are taken (step::RowsAt); `jac` which Jacobian the step inverts (step::Jacobian: Exact
+/// refines the free motion and the unknown columns of the compliance by GMRES on the exact
+/// Jacobian of method large).
 step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits,
                                 step::RowsAt rows = step::RowsAt::FreeMotion,
-                                step::FactorReuse reuse = step::FactorReuse::Refactor);
+                                step::FactorReuse reuse = step::FactorReuse::Refactor,
+                                step::Jacobian jac = step::Jacobian::Tangent,
+                                double exact_tolerance = step::kExactTolerance);
 
 /// Effector positions at the current x.
 void effector_positions(const Model& m, const State& st, std::vector<std::array<double, 3>>& out);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 
@@ -78,13 +79,18 @@ Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown)
 
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
 step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits, step::RowsAt rows,
-                                step::FactorReuse reuse) {
+                                step::FactorReuse reuse, step::Jacobian jac, double exact_tolerance) {
   step::factorize_tangent(m, st, reuse);
   step::free_motion(m, st);
+  if (jac == step::Jacobian::Exact) {
+    step::exact_jacobian(m, st);
+    step::exact_free_motion(m, st, exact_tolerance);
+  }
   step::constraints(m, st, rows);
   step::compliance(m, st);
-  const step::QpOutcome q = step::qp(m, st, t, step_limits);
-  step::correction(m, st, t);
+  if (jac == step::Jacobian::Exact) step::exact_compliance(m, st, t, exact_tolerance);
+  const step::QpOutcome q = step::qp(m, st, t, step_limits, jac);
+  step::correction(m, st, t, jac);
   return q;
 }
 
@@ -461,7 +467,11 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
   std::vector<double> history;
   // Anderson acceleration where the tangent is inexact and every iteration refactors (full Newton)
   // (hyperelastic elements have their exact tangent whatever `method` says: no mixing there)
-  const bool inexact = !m.has_hyperelastic() &&
+  // full Newton on method large with solver.exactJacobian inverts the exact Jacobian once the
+  // relative residual is below step::kExactStart; above it, the quasi-Newton steps on the polar
+  // Hessian (measured: exact steps from rest send the Trunk under gravity wandering near 1)
+  const bool exact = m.exact_jacobian && !modified && t.task != TaskKind::Dynamic;
+  const bool inexact = !m.has_hyperelastic() && !exact &&
                        ((m.options.formulation == Formulation::Corotational && m.options.method == kernels::RotationMethod::Large) ||
                         !m.tangent.consistent);
   Anderson anderson(inexact && !modified && t.task != TaskKind::Dynamic ? sol.anderson : 0, m.n_free,
@@ -502,7 +512,9 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
       if (!hold && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
       if (anderson.on()) anderson.gather(m, st, x_before);
       a.q = linearized_step(m, st, t, false, step::RowsAt::FreeMotion,
-                            hold ? step::FactorReuse::KeepValid : step::FactorReuse::Refactor);
+                            hold ? step::FactorReuse::KeepValid : step::FactorReuse::Refactor,
+                            exact && a.it.relative < step::kExactStart ? step::Jacobian::Exact : step::Jacobian::Tangent,
+                            step::exact_forcing(a.it.relative));
       if (anderson.on()) anderson.step(m, st, x_before, a.it.relative);
       last_step_fresh = st.factor_fresh;
       if (test_increment) {
@@ -615,7 +627,8 @@ bool pseudo_transient(const Model& m, State& st, const TaskSpec& t, int g, Const
 
 using namespace constrained_steps;
 
-ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t, const StepObserver& observer) {
+ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t, const StepObserver& observer,
+                                    const SampleObserver& on_sample) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "constrained tasks need the Cholesky factor");
   const ConstraintSet& c = m.constraints;
@@ -627,6 +640,8 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
   r.spec = t;
   st.residual_reference = 0;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
+  const int64_t exact_solves_before = st.exact.solves, exact_iterations_before = st.exact.iterations,
+                exact_unconverged_before = st.exact.unconverged;
   st.qp_warm = false;
   step::apply_prescribed(m, st, 1.0);
   const int goals = n_goals(c);
@@ -656,6 +671,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
         // the run's flags from the last step of each goal (every step has its own in trajectory.csv)
         if ((k + 1) % m.options.steps_per_goal == 0 || k + 1 == n_steps) account_goal(t, s, r);
         r.samples.push_back(std::move(s));
+        if (on_sample) on_sample(r.samples.back());
       } catch (const SolveError& e) {
         // the step diverged: stop at the last step that held (with the forces it applied), flagged
         good.restore(st);
@@ -666,6 +682,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
           r.samples.push_back(sample(m, st, k, 0, held.relative, false, {}));
           judge_goal(m, t, r.samples.back());
           account_goal(t, r.samples.back(), r);
+          if (on_sample) on_sample(r.samples.back());
         }
         r.diverged = true;
         r.diverged_goal = k;
@@ -763,6 +780,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
       judge_goal(m, t, s);
       account_goal(t, s, r);
       r.samples.push_back(std::move(s));
+      if (on_sample) on_sample(r.samples.back());
       r.norms = a.it.norms;
       r.residual = a.it.relative;
       if (r.diverged) {
@@ -772,6 +790,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
     }
   }
   r.pcg_refinement_failures = st.pcg_refinement_failures - pcg_failures_before;
+  r.exact_solves = st.exact.solves - exact_solves_before;
+  r.exact_krylov_iterations = st.exact.iterations - exact_iterations_before;
+  r.exact_unconverged = st.exact.unconverged - exact_unconverged_before;
   r.w = st.w;
   r.energy = kernels::elastic_energy(m.elements(), st.u.data(),
                                      m.options.linear() ? nullptr : st.rot.data());

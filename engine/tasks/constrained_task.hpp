@@ -91,12 +91,20 @@ struct ConstrainedResult : StaticResult {
   int pseudo_transient_steps = 0;
   int64_t pcg_refinement_failures = 0;  ///< real-time mode: stale-factor PCG refinements that failed
                                         ///< (each step refactored and solved directly instead)
+  /// solver.exactJacobian: GMRES solves on the exact Jacobian of method large, their Krylov
+  /// iterations, and the solves that ended above their tolerance (their best iterate was used)
+  int64_t exact_solves = 0, exact_krylov_iterations = 0, exact_unconverged = 0;
 };
 
 /// Runs `task` (forward, inverse or forward kinematics, in task.mode) from the State's current
 /// displacement; a Model serves any of them (SceneDef::task_spec gives the scene's). A solve that
 /// fails on the way is not an exception: see ConstrainedResult::diverged.
-ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& task, const StepObserver& observer = {});
+/// `on_sample` sees each goal's (converged) or step's (steps mode) sample once it is final, in
+/// order, as ConstrainedResult::samples will hold it: the CLI appends it to trajectory.csv at once,
+/// so an interrupted run keeps every finished row.
+using SampleObserver = std::function<void(const ConstraintSample&)>;
+ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& task, const StepObserver& observer = {},
+                                    const SampleObserver& on_sample = {});
 
 /// Kinematic Jacobian W_ea W_aa^-1 (3.21) from the last compliance: n_effector_rows x n_actuators,
 /// column-major (least squares when W_aa is singular).

@@ -122,7 +122,7 @@ struct InertiaOff {
 
 }  // namespace
 
-DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer) {
+DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer, const SampleObserver& on_sample) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "the dynamic task needs the Cholesky factor");
   const DynamicOptions& d = m.options.dynamic;
@@ -221,6 +221,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
       add_energies(m, st, v, (k + 1) * d.dt, s);
       account_goal(spec, s, r);
       r.samples.push_back(std::move(s));
+      if (on_sample) on_sample(r.samples.back());
       r.steps_taken = k + 1;
       r.time = (k + 1) * d.dt;
     } catch (const SolveError& e) {

@@ -54,6 +54,7 @@ SettleOutcome settle(const Model& m, State& st, const TaskSpec& task, const Dyna
                      double motion_tolerance);
 
 /// Runs the dynamic task (Model::options.dynamic; InputError without dt, steps or mass) from the State's displacement, at rest (zero velocity).
-DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer = {});
+DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer = {},
+                            const SampleObserver& on_sample = {});
 
 }  // namespace tendril

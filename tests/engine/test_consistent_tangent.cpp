@@ -302,3 +302,139 @@ TEST(ConsistentTangent, CbhaAllSixChambersAtOneBar) {
   EXPECT_EQ(r.load_increments, 0);
   for (double p : r.samples.back().lambda) EXPECT_EQ(p, 100.0);
 }
+
+// solver.exactJacobian (method large, consistent tangent): below a relative residual of 0.1 the
+// constrained iterations invert the exact, nonsymmetric Jacobian of SOFA's large forces (GMRES
+// preconditioned by the factored polar Hessian) instead of the polar Hessian. References: the
+// quasi-Newton iteration's own fixed point (the same equations, solved by another iteration), and
+// the iteration counts from 1e-2 down to the tolerance, exact against quasi-Newton (Anderson off).
+namespace {
+
+// Iterations from the first relative residual below 1e-2 to the end of the first goal's attempt.
+int tail_iterations(const ConstrainedResult& r) {
+  int first = -1, last = -1;
+  for (std::size_t k = 0; k < r.iteration_history.size(); ++k) {
+    const auto& h = r.iteration_history[k];
+    if (k > 0 && h.iteration == 0) break;
+    if (first < 0 && h.residual < 1e-2) first = h.iteration;
+    last = h.iteration;
+  }
+  return first < 0 ? -1 : last - first;
+}
+
+ConstrainedResult solve_fresh(const SceneDef& s, std::vector<double>* u = nullptr) {
+  const auto m = build_model(s);
+  State st = m->make_state();
+  ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+  if (u) *u = st.u;
+  return r;
+}
+
+}  // namespace
+
+// PneuNet forward at 100 kPa (pressure control: no unknown multiplier, the free motion is the
+// Newton step): measured 11 iterations against 24 with the polar Hessian, the same volume.
+TEST(ExactJacobian, PneuNetAt100kPaConvergesQuadraticallyToTheSameAnswer) {
+  SceneDef s = load_scene(test::source_path("scenes/pneunet/pneunet.yaml"));
+  s.task = TaskKind::Forward;
+  s.effectors.clear();
+  s.actuators[0].value_type = ValueType::Force;
+  s.actuators[0].value = 100;
+  s.solver.consistent_tangent = true;
+  s.solver.anderson = 0;
+  std::vector<double> uq, ue;
+  const ConstrainedResult quasi = solve_fresh(s, &uq);
+  s.solver.exact_jacobian = true;
+  const ConstrainedResult exact = solve_fresh(s, &ue);
+  ASSERT_TRUE(quasi.converged) << quasi.status;
+  ASSERT_TRUE(exact.converged) << exact.status;
+  EXPECT_EQ(exact.load_increments, 0);
+  EXPECT_LE(exact.iterations, 15);  // measured: 11
+  EXPECT_GT(exact.exact_solves, 0);
+  EXPECT_EQ(exact.exact_unconverged, 0);
+  // below 1e-2 the exact iteration reaches the tolerance in a few steps, the quasi-Newton one does not
+  EXPECT_LE(tail_iterations(exact), 5);   // measured: 4 (2.2e-3, 4e-6, 2.8e-9, 1e-14)
+  EXPECT_GE(tail_iterations(quasi), 12);  // measured: 17
+  EXPECT_NEAR(exact.samples.back().delta[0], quasi.samples.back().delta[0], 1e-7 * quasi.samples.back().delta[0]);
+  EXPECT_NEAR(exact.samples.back().delta[0], 7737.8, 0.01 * 7737.8);  // SOFA v25.06
+  double dmax = 0;
+  for (std::size_t i = 0; i < ue.size(); ++i) dmax = std::max(dmax, std::abs(ue[i] - uq[i]));
+  EXPECT_LT(dmax, 1e-6);  // mm, for a largest displacement of 47 mm
+}
+
+// The Trunk forward under gravity with L0 pulled 20 mm, method large, the headline case:
+// one attempt, measured 52 iterations (Anderson mixing on the polar Hessian: 133), the same
+// tension as the quasi-Newton fixed point.
+TEST(ExactJacobian, LargeTrunkUnderGravityWithL0At20mm) {
+  SceneDef s = trunk_l0_20mm();
+  s.method = kernels::RotationMethod::Large;
+  std::vector<double> ua, ue;
+  const ConstrainedResult anderson = solve_fresh(s, &ua);
+  s.solver.exact_jacobian = true;
+  const ConstrainedResult exact = solve_fresh(s, &ue);
+  ASSERT_TRUE(anderson.converged) << anderson.status;
+  ASSERT_TRUE(exact.converged) << exact.status;
+  EXPECT_EQ(exact.load_increments, 0);
+  EXPECT_EQ(exact.pseudo_transient_goals, 0);
+  EXPECT_LE(exact.iterations, 70);  // measured: 52
+  EXPECT_LE(tail_iterations(exact), 6);
+  const double la = anderson.samples.back().lambda[0], le = exact.samples.back().lambda[0];
+  EXPECT_NEAR(le, la, 1e-7 * la);
+  double dmax = 0;
+  for (std::size_t i = 0; i < ue.size(); ++i) dmax = std::max(dmax, std::abs(ue[i] - ua[i]));
+  EXPECT_LT(dmax, 1e-5);  // mm
+}
+
+// Four cables in displacement control (forward, Diamond): the QP sees the symmetric part of the
+// exact W_uu and the free multipliers are then solved from W_uu itself. Same tensions as the
+// polar Hessian's fixed point; measured 7 iterations against 16.
+TEST(ExactJacobian, DiamondForwardWithFourDisplacementControlledCables) {
+  SceneDef s = load_scene(test::source_path("scenes/diamond/diamond.yaml"));
+  s.task = TaskKind::Forward;
+  const double stroke[4] = {8, 3, 0, 5};
+  for (int i = 0; i < 4; ++i) s.actuators[i].value_type = ValueType::Displacement, s.actuators[i].value = stroke[i];
+  s.solver.consistent_tangent = true;
+  s.solver.anderson = 0;
+  const ConstrainedResult quasi = solve_fresh(s);
+  s.solver.exact_jacobian = true;
+  const ConstrainedResult exact = solve_fresh(s);
+  ASSERT_TRUE(quasi.converged) << quasi.status;
+  ASSERT_TRUE(exact.converged) << exact.status;
+  EXPECT_LE(exact.iterations, 10);  // measured: 7
+  EXPECT_LE(tail_iterations(exact), 4);
+  EXPECT_GE(tail_iterations(quasi), 8);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(exact.samples.back().lambda[i], quasi.samples.back().lambda[i], 1e-6 * quasi.samples.back().lambda[i]);
+    EXPECT_NEAR(exact.samples.back().delta[i], stroke[i], 1e-8);
+  }
+}
+
+// The bundled Diamond inverse job with the exact Jacobian: each goal within 8 Newton iterations
+// (measured 8 and 6). The effector lands where the polar Hessian's iteration puts it; the tensions
+// differ by about 1%: with epsilon > 0 the four redundant cables are chosen by the energy term
+// lambda^T W_aa lambda, and the exact W_aa (the compliance of the large forces) is not the polar
+// Hessian's (measured: up to 3.3 mN, on tensions up to 260 mN).
+TEST(ExactJacobian, DiamondInverseGoalsWithinEightIterations) {
+  SceneDef s = load_scene(test::source_path("scenes/diamond/diamond.yaml"));
+  s.solver.consistent_tangent = true;
+  const ConstrainedResult quasi = solve_fresh(s);
+  s.solver.exact_jacobian = true;
+  const ConstrainedResult exact = solve_fresh(s);
+  ASSERT_TRUE(quasi.converged) << quasi.status;
+  ASSERT_TRUE(exact.converged) << exact.status;
+  std::vector<int> per_goal;
+  for (const auto& h : exact.iteration_history) {
+    if (h.iteration == 0) per_goal.push_back(0);
+    else per_goal.back() = h.iteration;
+  }
+  ASSERT_EQ(per_goal.size(), 2u);
+  for (int n : per_goal) EXPECT_LE(n, 8);
+  ASSERT_EQ(exact.samples.size(), quasi.samples.size());
+  for (std::size_t g = 0; g < exact.samples.size(); ++g) {
+    EXPECT_TRUE(exact.samples[g].reached);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(exact.samples[g].effector[0][a], quasi.samples[g].effector[0][a], 1e-3);
+    const auto& lq = quasi.samples[g].lambda;
+    const double largest = *std::max_element(lq.begin(), lq.end());
+    for (std::size_t i = 0; i < lq.size(); ++i) EXPECT_NEAR(exact.samples[g].lambda[i], lq[i], 0.02 * largest);
+  }
+}
