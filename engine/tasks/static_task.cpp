@@ -10,6 +10,7 @@
 #include "engine/model.hpp"
 #include "engine/state.hpp"
 #include "engine/step/constraint_stages.hpp"
+#include "engine/step/exact_jacobian.hpp"
 #include "kernels/assemble.hpp"
 
 namespace tendril {
@@ -170,6 +171,12 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
         alpha = 1;
       }
       rec.linear_iterations += step::free_motion(m, st, pcg_target);
+      // method large with solver.exactJacobian: the Newton step of the exact Jacobian near the
+      // solution (as in the constrained tasks, engine/step/exact_jacobian.hpp)
+      if (m.exact_jacobian && attempt == 0 && rel < step::kExactStart && !st.inertia.on) {
+        step::exact_jacobian(m, st);
+        step::exact_free_motion(m, st, step::exact_forcing(rel));
+      }
       // Backtracking line search: a trial passes when the total potential decreases by the Armijo
       // fraction of its slope -r . dx (the merit of the minimization; a definite tangent always
       // gives a descent direction for it, an exact one or not) or the residual norm does (near the

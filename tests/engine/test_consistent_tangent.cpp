@@ -438,3 +438,30 @@ TEST(ExactJacobian, DiamondInverseGoalsWithinEightIterations) {
     for (std::size_t i = 0; i < lq.size(); ++i) EXPECT_NEAR(exact.samples[g].lambda[i], lq[i], 0.02 * largest);
   }
 }
+
+// The static task (the Tripod: SOFA's large frame, prescribed rotations of its three arms, in
+// load increments) with the exact Jacobian: measured 24 iterations against 63 on the polar
+// Hessian, the same equilibrium.
+TEST(ExactJacobian, TripodStaticConvergesInFewerIterations) {
+  SceneDef s = load_scene(test::source_path("scenes/tripod/tripod.yaml"));
+  s.solver.consistent_tangent = true;
+  s.solver.max_iterations = std::max(s.solver.max_iterations, 200);
+  auto solve = [](const SceneDef& sc, std::vector<double>& u) {
+    const auto m = build_model(sc);
+    State st = m->make_state();
+    const StaticResult r = solve_static(*m, st, sc.mode);
+    u = st.u;
+    return r;
+  };
+  std::vector<double> uq, ue;
+  const StaticResult quasi = solve(s, uq);
+  s.solver.exact_jacobian = true;
+  const StaticResult exact = solve(s, ue);
+  ASSERT_TRUE(quasi.converged);
+  ASSERT_TRUE(exact.converged);
+  EXPECT_LE(exact.iterations, 30);  // measured: 24
+  EXPECT_GE(quasi.iterations, 50);  // measured: 63
+  double dmax = 0, umax = 0;
+  for (std::size_t i = 0; i < ue.size(); ++i) dmax = std::max(dmax, std::abs(ue[i] - uq[i])), umax = std::max(umax, std::abs(uq[i]));
+  EXPECT_LT(dmax, 1e-6 * umax);
+}
