@@ -622,7 +622,6 @@ State Model::make_state() const {
   s.correction.assign(nf, 0.0);
   if (exact_jacobian) {
     s.exact.z.assign(nf * std::size_t(na), 0.0);
-    s.exact.rhs.assign(nf, 0.0);
   }
   s.goals.assign(constraints.effectors.size(), {0, 0, 0});
   s.sensor_targets.assign(constraints.sensors.size(), NAN);

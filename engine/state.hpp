@@ -97,7 +97,6 @@ struct State {
   /// not reach their tolerance (their best iterate is used).
   struct ExactJacobian {
     std::vector<double> z;          ///< n_free x na, column i for unknown actuator i
-    std::vector<double> rhs;        ///< n_free
     std::vector<double> defects;    ///< n_tets x 144, J_e - K_e at the current linearization
     solvers::GmresWorkspace gmres;
     int64_t solves = 0, iterations = 0, unconverged = 0;

@@ -60,8 +60,8 @@ GmresResult gmres_solve(const LinearOperator& a, const Preconditioner& m, const 
       for (std::size_t l = 0; l < n; ++l) work.w[l] -= hij * vi[l];
     }
     const double hn = std::sqrt(dot(work.w.data(), work.w.data(), n));
+    if (!std::isfinite(hn)) break;  // the update below uses the j good columns only
     h(j + 1, j) = hn;
-    if (!std::isfinite(hn)) return res;
     if (hn > 0) {
       double* vn = work.v.data() + std::size_t(j + 1) * n;
       for (std::size_t l = 0; l < n; ++l) vn[l] = work.w[l] / hn;
@@ -81,9 +81,13 @@ GmresResult gmres_solve(const LinearOperator& a, const Preconditioner& m, const 
     work.g[j] = work.cs[j] * work.g[j];
     res.iterations = j + 1;
     res.rel_residual = std::abs(work.g[j + 1]) / bnorm;
+    if (d == 0) {  // a singular preconditioned operator: the Krylov space gives nothing more
+      res.rel_residual = std::abs(work.g[j]) / bnorm;
+      break;
+    }
     if (res.rel_residual <= options.rel_tolerance || hn == 0) {
       ++j;
-      res.converged = true;
+      res.converged = true;  // to the tolerance, or exactly (hn == 0: the Krylov space is invariant)
       break;
     }
   }

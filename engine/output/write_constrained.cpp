@@ -1,12 +1,9 @@
 #include "engine/output/write_constrained.hpp"
 
 #include <cmath>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/output/write_results.hpp"
 #include "engine/state.hpp"
@@ -129,7 +126,9 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                            {"definition", "Newton on the exact Jacobian of method large (solver.exactJacobian): each "
                                           "solve is GMRES on it, preconditioned by the factored polar Hessian, for the "
                                           "free motion or an unknown actuator's compliance column; unconverged solves "
-                                          "ended above a relative residual of 1e-10 and used their best iterate"}};
+                                          "ended above their forcing term (clamp(relative residual, 1e-10, 1e-2)) and "
+                                          "used their best iterate. In W, the unknown actuators' columns are the exact "
+                                          "Jacobian's, the others the polar Hessian's"}};
   if (r.spec.inverse()) {
     json goals = json::array();
     for (const ConstraintSample& g : r.samples) {
@@ -212,24 +211,31 @@ void write_trajectory_csv(const std::string& path, const Model& m, const Constra
 }
 
 TrajectoryAppender::TrajectoryAppender(const std::string& path, const Model& m, bool dynamic)
-    : m_(m), dynamic_(dynamic), path_(path) {
-  file_ = std::fopen(path.c_str(), "w");
-  if (!file_) throw InputError(path + ": cannot write: " + std::strerror(errno));
-  const std::string h = trajectory_header(m, dynamic);
-  std::fwrite(h.data(), 1, h.size(), file_);
-  std::fflush(file_);
-}
+    : m_(m), dynamic_(dynamic), path_(path) {}
 
 TrajectoryAppender::~TrajectoryAppender() {
   if (file_) std::fclose(file_);
 }
 
 void TrajectoryAppender::append(const ConstraintSample& s) {
-  if (!file_) return;
+  if (failed_) return;
+  if (!file_) {
+    // opened with the first finished row, so a run that fails before it leaves an earlier
+    // trajectory.csv as it was
+    file_ = std::fopen(path_.c_str(), "w");
+    const std::string h = trajectory_header(m_, dynamic_);
+    if (!file_ || std::fwrite(h.data(), 1, h.size(), file_) != h.size()) {
+      if (file_) std::fclose(file_);
+      file_ = nullptr;
+      failed_ = true;  // the final atomic write reports the folder's problem
+      return;
+    }
+  }
   const std::string row = trajectory_row(m_, s, dynamic_);
   if (std::fwrite(row.data(), 1, row.size(), file_) != row.size() || std::fflush(file_) != 0) {
     std::fclose(file_);  // a full disk: the final atomic write reports it
     file_ = nullptr;
+    failed_ = true;
   }
 }
 

@@ -20,13 +20,13 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
 /// trajectory.csv: one row per goal (converged mode) or step (steps mode, task dynamic).
 void write_trajectory_csv(const std::string& path, const Model& m, const ConstrainedResult& r);
 
-/// trajectory.csv as the run goes: the header at once, then each finished goal's or step's row
-/// appended and flushed (solve_constrained's or solve_dynamic's SampleObserver), so an interrupted
+/// trajectory.csv as the run goes: the header and the first finished goal's or step's row once it
+/// is there, then each next row appended and flushed (solve_constrained's or solve_dynamic's SampleObserver), so an interrupted
 /// run keeps every finished row; the run then replaces the file atomically with
 /// write_trajectory_csv (the same rows).
 class TrajectoryAppender {
  public:
-  TrajectoryAppender(const std::string& path, const Model& m, bool dynamic);  // throws InputError
+  TrajectoryAppender(const std::string& path, const Model& m, bool dynamic);
   ~TrajectoryAppender();
   TrajectoryAppender(const TrajectoryAppender&) = delete;
   TrajectoryAppender& operator=(const TrajectoryAppender&) = delete;
@@ -37,6 +37,7 @@ class TrajectoryAppender {
   bool dynamic_;
   std::string path_;
   std::FILE* file_ = nullptr;
+  bool failed_ = false;  ///< could not write: the rows are left to the final write
 };
 
 }  // namespace tendril

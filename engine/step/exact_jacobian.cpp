@@ -76,7 +76,7 @@ void exact_compliance(const Model& m, State& st, const TaskSpec& task, double to
     const int col = c.actuator_row(i);
     const double* h = st.ht_free.data() + nf * col;
     double* z = st.exact.z.data() + nf * i;
-    st.factor->solve(h, z, 1);
+    st.factor->solve_backward(st.y.data() + nf * col, z, 1);  // K^-1 h from compliance's L^-1 P h
     exact_solve(m, st, h, z, tolerance);
     for (int r = 0; r < k; ++r) {
       const double* hr = st.ht_free.data() + nf * r;

@@ -8,6 +8,9 @@
 // and GMRES preconditioned by K's factor solves J x = b starting from K^-1 b. The stages below
 // replace the solves of the quasi-Newton step where it needs J^-1: the free motion and the
 // unknown actuators' columns of the compliance, which the QP and the correction then read.
+// Where factorize_tangent fell back on a projected tangent or dropped the pressure stiffness, J
+// is the exact Jacobian less what that rung left out (the defects cover the linear part of the
+// elements, not projected hyperelastic modes): that step is then quasi-Newton again.
 #include "engine/options.hpp"
 
 namespace tendril {

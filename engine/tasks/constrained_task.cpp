@@ -857,7 +857,10 @@ std::vector<double> kinematic_jacobian(const Model& m, const State& st) {
   const int k = c.n_rows(), ne = c.n_effector_rows(), na = c.n_actuators();
   Eigen::Map<const Eigen::MatrixXd> w(st.w.data(), k, k);
   const Eigen::MatrixXd wea = w.block(0, ne, ne, na), waa = w.block(ne, ne, na, na);
-  const Eigen::MatrixXd j = waa.completeOrthogonalDecomposition().solve(wea.transpose()).transpose();
+  // J = W_ea W_aa^-1, as (W_aa^-T W_ea^T)^T; W_aa^T = W_aa unless solver.exactJacobian put
+  // the exact (nonsymmetric) compliance in the unknown actuators' columns
+  const Eigen::MatrixXd waat = m.exact_jacobian ? Eigen::MatrixXd(waa.transpose()) : waa;
+  const Eigen::MatrixXd j = waat.completeOrthogonalDecomposition().solve(wea.transpose()).transpose();
   return std::vector<double>(j.data(), j.data() + j.size());
 }
 

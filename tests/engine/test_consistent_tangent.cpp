@@ -465,3 +465,48 @@ TEST(ExactJacobian, TripodStaticConvergesInFewerIterations) {
   for (std::size_t i = 0; i < ue.size(); ++i) dmax = std::max(dmax, std::abs(ue[i] - uq[i])), umax = std::max(umax, std::abs(uq[i]));
   EXPECT_LT(dmax, 1e-6 * umax);
 }
+
+// The kinematic Jacobian W_ea W_aa^-1 at the answer of the Diamond inverse job with the exact
+// Jacobian, where W_aa is not symmetric, against the reference: central differences of the
+// forward model, each cable's displacement moved by +-1e-3 mm from the inverse answer's (the four
+// cables in displacement control, the same solver). The polar Hessian's kinematic Jacobian is
+// the sensitivity of a quasi-Newton model and misses it by more.
+TEST(ExactJacobian, KinematicJacobianMatchesFiniteDifferencesOfTheForwardModel) {
+  SceneDef s = load_scene(test::source_path("scenes/diamond/diamond.yaml"));
+  s.solver.consistent_tangent = true;
+  s.solver.exact_jacobian = true;
+  s.effectors[0].trajectory.resize(std::min<std::size_t>(s.effectors[0].trajectory.size(), 1));
+  const auto m = build_model(s);
+  State st = m->make_state();
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+  ASSERT_TRUE(r.converged) << r.status;
+  const std::vector<double> jac = kinematic_jacobian(*m, st);  // 3 x 4, column-major
+  const std::vector<double> delta = r.samples.back().delta;
+  for (double l : r.samples.back().lambda) ASSERT_GT(l, 1.0);  // every cable pulls: one smooth branch
+  SceneDef f = s;
+  f.task = TaskKind::Forward;
+  f.effectors[0].trajectory.clear();
+  const double h = 1e-3;
+  double err = 0, scale = 0;
+  for (int a = 0; a < 4; ++a) {
+    std::array<double, 3> plus{}, minus{};
+    for (int side : {1, -1}) {
+      SceneDef g = f;
+      for (int i = 0; i < 4; ++i) {
+        g.actuators[i].value_type = ValueType::Displacement;
+        g.actuators[i].value = delta[i] + (i == a ? side * h : 0.0);
+      }
+      const auto gm = build_model(g);
+      State gs = gm->make_state();
+      const ConstrainedResult gr = solve_constrained(*gm, gs, g.task_spec());
+      ASSERT_TRUE(gr.converged) << gr.status;
+      (side > 0 ? plus : minus) = gr.samples.back().effector[0];
+    }
+    for (int e = 0; e < 3; ++e) {
+      const double fd = (plus[e] - minus[e]) / (2 * h);
+      err = std::max(err, std::abs(jac[std::size_t(a) * 3 + e] - fd));
+      scale = std::max(scale, std::abs(fd));
+    }
+  }
+  EXPECT_LT(err, 1e-4 * scale) << "largest |J - FD| " << err << " of " << scale;
+}

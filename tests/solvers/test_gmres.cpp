@@ -115,3 +115,23 @@ TEST(Gmres, AnUnconvergedSolveIsNoWorseThanItsStart) {
   EXPECT_TRUE(gmres_solve(DenseOperator(a), Identity(n), zero.data(), z.data(), opt, work).converged);
   EXPECT_EQ(z.norm(), 0.0);
 }
+
+// Breakdown: with A = M = I the first Krylov vector spans an invariant space (h_10 = 0), the
+// "lucky" breakdown: x = b after one iteration, converged. A singular operator (A = 0) gives
+// nothing: not converged, x unchanged, the residual that of the start.
+TEST(Gmres, BreakdownCases) {
+  const int n = 5;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, 1, 5);
+  GmresWorkspace work;
+  GmresOptions opt;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  const GmresResult r = gmres_solve(DenseOperator(Eigen::MatrixXd::Identity(n, n)), Identity(n), b.data(), x.data(), opt, work);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_LT((x - b).norm(), 1e-15 * b.norm());
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(n);
+  const GmresResult z = gmres_solve(DenseOperator(Eigen::MatrixXd::Zero(n, n)), Identity(n), b.data(), y.data(), opt, work);
+  EXPECT_FALSE(z.converged);
+  EXPECT_EQ(y.norm(), 0.0);
+  EXPECT_NEAR(z.rel_residual, 1.0, 1e-15);
+}
