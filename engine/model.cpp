@@ -502,6 +502,18 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene) {
   return build_model(scene, read_tet_mesh(scene.mesh_path));
 }
 
+// solver.exactJacobian takes effect where the large frame's Jacobian differs from the factored
+// tangent: method large, the consistent tangent, a direct solver, and some element with a linear
+// part (a hyperelastic-only body's consistent tangent is already its exact Jacobian).
+static bool exact_jacobian_applies(const Model& m, const SceneDef& scene) {
+  if (!scene.solver.exact_jacobian || scene.solver.linear != LinearSolverKind::Cholmod || !m.tangent.consistent ||
+      scene.method != kernels::RotationMethod::Large)
+    return false;
+  for (int32_t e = 0; e < m.n_tets; ++e)
+    if (m.lambda[e] != 0 || m.mu[e] != 0) return true;
+  return false;
+}
+
 std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   auto m = std::make_shared<Model>();
   m->options = compile_options(scene);
@@ -545,11 +557,10 @@ std::shared_ptr<const Model> build_model(const SceneDef& scene, TetMesh mesh) {
   m->pressure_stiffness = !matrix_free && consistent &&
                           std::any_of(m->constraints.actuators.begin(), m->constraints.actuators.end(),
                                       [](const ActuatorModel& a) { return a.type == ActuatorType::Cavity; });
-  m->exact_jacobian = scene.solver.linear == LinearSolverKind::Cholmod && m->tangent.consistent &&
-                      scene.method == kernels::RotationMethod::Large && scene.solver.exact_jacobian;
+  m->exact_jacobian = exact_jacobian_applies(*m, scene);
   if (scene.solver.exact_jacobian && !m->exact_jacobian)
-    spdlog::warn("{}: solver.exactJacobian has no effect here: it needs method: large, solver.tangent: consistent "
-                 "and the direct solver", scene.path);
+    spdlog::warn("{}: solver.exactJacobian has no effect here: it needs method: large, solver.tangent: consistent, "
+                 "the direct solver and some element with a linear (corotational) part", scene.path);
   if (!matrix_free) build_pattern(*m);
   if (scene.task == TaskKind::Inverse) {
     int used = 0, free_actuators = 0;
@@ -578,6 +589,7 @@ std::shared_ptr<const Model> with_material(const Model& base, const SceneDef& sc
   s.material = material;
   assign_materials(*m, s);
   build_loads(*m, s);
+  m->exact_jacobian = exact_jacobian_applies(*m, s);
   return m;
 }
 

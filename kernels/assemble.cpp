@@ -395,40 +395,6 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
   });
 }
 
-void large_jacobian_defect_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                                    int32_t n_nodes, const double* v, double* y, const double* u,
-                                    const TangentSpec& spec) {
-  parallel_zero(y, int64_t(n_nodes) * 3);
-  for_each_colored(colors, el.n_tets, [&](int32_t e) {
-    if (el.lambda[e] == 0 && el.mu[e] == 0) return;  // hyperelastic only: nothing of the large frame
-    const int32_t* t = el.tets + 4 * e;
-    const Mat34 g = tet_gradients(el.inv_dm + 9 * e);
-    const Mat34 ve = gather(t, v);
-    // the exact product, then the assembled linear block's (tangent_multiply without the hyper part)
-    Mat34 ye = large_force_derivative(gather(t, el.rest) + gather(t, u),
-                                      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(el.rest_frame_t + 9 * e),
-                                      g, el.volume[e], el.lambda[e], el.mu[e], ve);
-    Mat3 r, n;
-    const bool rotational = element_tangent_frame(el, spec, u, rot, e, g, r, n);
-    const Mat34 rg = r * g;
-    const Mat3 grad = ve * rg.transpose();
-    const Mat3 s = linear_stress(Mat3(0.5 * (grad + grad.transpose())), el.lambda[e], el.mu[e]);
-    ye -= (el.volume[e] * s) * rg;
-    if (rotational) {
-      Vec3 w = Vec3::Zero();
-      for (int j = 0; j < 4; ++j) w += rg.col(j).cross(ve.col(j));
-      const Vec3 nw = el.volume[e] * (n * w);
-      for (int i = 0; i < 4; ++i) ye.col(i) -= nw.cross(rg.col(i));
-    }
-    for (int i = 0; i < 4; ++i) {
-      double* yi = y + 3 * t[i];
-      yi[0] += ye(0, i);
-      yi[1] += ye(1, i);
-      yi[2] += ye(2, i);
-    }
-  });
-}
-
 void large_jacobian_defects(const ElementArrays& el, const double* rot, const double* u, const TangentSpec& spec,
                             double* defects) {
   for_each_element(el.n_tets, [&](int32_t e) {

@@ -75,19 +75,13 @@ void tangent_multiply(const ElementArrays& el, const ElementColoring& colors, co
                       int32_t n_nodes, const double* v, double* y, const double* u = nullptr,
                       const TangentSpec& spec = {});
 
-/// y = sum_e (J_e - K_e) v_e over the full DOF vector (n_nodes x 3, overwritten): the exact
-/// Jacobian of SOFA's large forces (large_force_derivative) less the element tangent that `spec`
-/// assembles (the polar Hessian with the rotations rot, as tangent_multiply), for the linear part
-/// of every element. A hyperelastic part has the same exact Hessian in both and cancels. Added to
-/// the assembled tangent's product it gives the exact Jacobian's product of method large, whose
-/// own matrix is not symmetric and is never assembled. Entries of v at fixed DOFs must be zero.
-void large_jacobian_defect_multiply(const ElementArrays& el, const ElementColoring& colors, const double* rot,
-                                    int32_t n_nodes, const double* v, double* y, const double* u,
-                                    const TangentSpec& spec);
-
-/// The same defects as matrices: defects[e * 144 ..] = J_e - K_e (12 x 12, column-major,
-/// node-major xyz), 0 for an element without a linear part. One pass per linearization; the
-/// products with them (element_matrices_multiply) then cost a small fraction of the pass above.
+/// The element defects of method large: defects[e * 144 ..] = J_e - K_e (12 x 12, column-major,
+/// node-major xyz), the exact Jacobian of SOFA's large forces (large_force_jacobian) less the
+/// linear block that `spec` assembles (the polar Hessian with the rotations rot), 0 for an element
+/// without a linear part (a hyperelastic part has the same exact Hessian in both and cancels).
+/// Added to the assembled tangent's product, their product (element_matrices_multiply) gives the
+/// exact Jacobian's of method large, whose own matrix is not symmetric and is never assembled.
+/// One pass per linearization, a dozen frame derivatives per element.
 void large_jacobian_defects(const ElementArrays& el, const double* rot, const double* u, const TangentSpec& spec,
                             double* defects);
 

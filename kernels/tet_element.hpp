@@ -143,9 +143,9 @@ inline Mat3 rotational_block(const Vec3& ri, const Vec3& rj, double volume, cons
 /// forces are not the gradient of an energy. x: current positions. Never assembled: the matrix
 /// that is factored for method large is the polar Hessian (its symmetric part was measured slower
 /// to converge on the Trunk and the PneuNet at 150 kPa, docs/nonlinear.md). The exact Jacobian
-/// enters by its products, large_force_derivative: the directional derivative of the element's
-/// large forces along a motion v of its four nodes (3 x 4), which the exact Newton step of method
-/// large applies matrix-free (kernels::large_jacobian_defect_multiply).
+/// enters the exact Newton step of method large through its element defects against that Hessian
+/// (kernels::large_jacobian_defects). LargeFrame::derivative is its product with a motion v of
+/// the four nodes (3 x 4): the directional derivative of the element's large forces.
 /// The state of SOFA's large frame at positions x that its derivatives need, computed once per
 /// element: derivative(v) is the directional derivative of the element's large forces.
 struct LargeFrame {
@@ -189,14 +189,6 @@ struct LargeFrame {
     return (volume * (dr * sigma + r * dsigma)) * g;
   }
 };
-
-inline Eigen::Matrix<double, 3, 4> large_force_derivative(const Eigen::Matrix<double, 3, 4>& x,
-                                                          const Mat3& rest_frame_t,
-                                                          const Eigen::Matrix<double, 3, 4>& g, double volume,
-                                                          double lambda, double mu,
-                                                          const Eigen::Matrix<double, 3, 4>& v) {
-  return LargeFrame(x, rest_frame_t, g, volume, lambda, mu).derivative(v);
-}
 
 /// The whole 12 x 12 Jacobian, column by column of the frame's derivative (node-major xyz).
 inline Eigen::Matrix<double, 12, 12> large_force_jacobian(const Eigen::Matrix<double, 3, 4>& x,

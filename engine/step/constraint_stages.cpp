@@ -338,7 +338,8 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   if (!st.qp_solver) st.qp_solver = std::make_unique<solvers::QpSolver>();
   const solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), st.qp_warm);
   st.qp_warm = true;
-  if (!symmetric_w && !inverse) exact_forward_multipliers(m, st, n, a, prob);
+  // the exact forward multipliers need the QP's active set: only from an optimal answer
+  if (!symmetric_w && !inverse && res.status == solvers::QpStatus::Optimal) exact_forward_multipliers(m, st, n, a, prob);
   for (int p = 0; p < n; ++p) st.lambda[b.vars[p]] = b.x[p];
   out.ran = true;
   out.status = res.status;

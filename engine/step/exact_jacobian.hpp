@@ -3,8 +3,9 @@
 // The large forces are not the gradient of an energy, so their Jacobian J is not symmetric; the
 // tangent that is assembled and factored is the polar Hessian K beside it (symmetric, close to
 // J), and Newton on K converges only linearly (the Trunk under gravity at about 0.98 a step). J
-// is applied matrix-free, J v = K v + sum_e (J_e - K_e) v_e (kernels::large_jacobian_defect_multiply,
-// K v from the assembled values, so the cable curvature and the pressure stiffness in them count),
+// is applied as J v = K v + sum_e (J_e - K_e) v_e (the element defects of
+// kernels::large_jacobian_defects, formed once per linearization by stage exact_jacobian; K v from
+// the assembled values, so the cable curvature and the pressure stiffness in them count),
 // and GMRES preconditioned by K's factor solves J x = b starting from K^-1 b. The stages below
 // replace the solves of the quasi-Newton step where it needs J^-1: the free motion and the
 // unknown actuators' columns of the compliance, which the QP and the correction then read.

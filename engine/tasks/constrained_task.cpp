@@ -6,7 +6,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 

@@ -510,3 +510,45 @@ TEST(ExactJacobian, KinematicJacobianMatchesFiniteDifferencesOfTheForwardModel) 
   }
   EXPECT_LT(err, 1e-4 * scale) << "largest |J - FD| " << err << " of " << scale;
 }
+
+// A body that mixes the large frame with a hyperelastic part: the PneuNet at 100 kPa with its
+// base material linear (method large) and its stiffer layer a Neo-Hooke law stacked on it (`add`).
+// The defects cover the linear part, the hyperelastic part is exact in the factored tangent.
+// Without Anderson mixing (off where a hyperelastic element is) the polar Hessian takes 53
+// iterations (measured), the exact Jacobian 11, to the same volume.
+TEST(ExactJacobian, MixedLinearAndHyperelasticPneuNet) {
+  SceneDef s = load_scene(test::source_path("scripts/regress/scenes/pneunet-100kPa-neohooke.yaml"));
+  s.material.hyper.reset();  // the base material linear, corotational with method large
+  s.material.model = "linear";
+  ASSERT_EQ(s.materials.size(), 1u);
+  ASSERT_TRUE(s.materials[0].hyper.has_value() && s.materials[0].add);
+  ASSERT_EQ(s.method, kernels::RotationMethod::Large);
+  s.solver.consistent_tangent = true;
+  const ConstrainedResult quasi = solve_fresh(s);
+  s.solver.exact_jacobian = true;
+  const ConstrainedResult exact = solve_fresh(s);
+  ASSERT_TRUE(quasi.converged) << quasi.status;
+  ASSERT_TRUE(exact.converged) << exact.status;
+  EXPECT_GT(exact.exact_krylov_iterations, 0);  // the defects are not zero: the large frame is there
+  EXPECT_LE(exact.iterations, 15);              // measured: 11
+  EXPECT_GE(quasi.iterations, 40);              // measured: 53
+  EXPECT_NEAR(exact.samples.back().delta[0], quasi.samples.back().delta[0], 1e-8 * quasi.samples.back().delta[0]);
+}
+
+// A hyperelastic-only body has no large frame: its consistent tangent is its exact Jacobian, so
+// solver.exactJacobian does not take effect (no defects, no GMRES) and the answer is bitwise the
+// plain consistent tangent's.
+TEST(ExactJacobian, HasNoEffectOnAHyperelasticOnlyBody) {
+  SceneDef s = load_scene(test::source_path("scripts/regress/scenes/pneunet-100kPa-neohooke.yaml"));
+  ASSERT_TRUE(s.material.hyper.has_value());
+  s.solver.consistent_tangent = true;
+  std::vector<double> u0, u1;
+  const ConstrainedResult plain = solve_fresh(s, &u0);
+  s.solver.exact_jacobian = true;
+  EXPECT_FALSE(build_model(s)->exact_jacobian);
+  const ConstrainedResult exact = solve_fresh(s, &u1);
+  ASSERT_TRUE(exact.converged) << exact.status;
+  EXPECT_EQ(exact.exact_solves, 0);
+  EXPECT_EQ(u0, u1);
+  EXPECT_EQ(plain.iterations, exact.iterations);
+}

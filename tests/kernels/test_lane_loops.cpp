@@ -132,9 +132,10 @@ TEST(ForceLoop, MatchesThePerElementReferenceCorotationalAndLinear) {
   }
 }
 
-// The exact Jacobian product of method large, assembled as tangent_multiply (the polar Hessian
-// that is factored) plus large_jacobian_defect_multiply, against central finite differences of
-// the assembled large forces (rotations recomputed at each side). Reference: the force loop above.
+// The exact Jacobian product of method large as the engine forms it, tangent_multiply (the polar
+// Hessian that is factored) plus the stored element defects (large_jacobian_defects, multiplied by
+// element_matrices_multiply), against central finite differences of the assembled large forces
+// (rotations recomputed at each side). Reference: the force loop above.
 TEST(ForceLoop, LargeJacobianProductMatchesFiniteDifferences) {
   for (int32_t n : {1, 13, 501}) {
     Mesh m = random_mesh(n, 21u + unsigned(n));
@@ -158,9 +159,10 @@ TEST(ForceLoop, LargeJacobianProductMatchesFiniteDifferences) {
     compute_rotations(m.el, RotationMethod::Large, m.u.data(), rot.data());
     for (bool project : {false, true}) {
       const TangentSpec spec{true, project, RotationMethod::Large};
-      std::vector<double> kv(180), dv(180);
+      std::vector<double> kv(180), dv(180), mats(144 * std::size_t(n));
       tangent_multiply(m.el, colors, rot.data(), 60, v.data(), kv.data(), m.u.data(), spec);
-      large_jacobian_defect_multiply(m.el, colors, rot.data(), 60, v.data(), dv.data(), m.u.data(), spec);
+      large_jacobian_defects(m.el, rot.data(), m.u.data(), spec, mats.data());
+      element_matrices_multiply(m.el, colors, 60, mats.data(), v.data(), dv.data());
       double err = 0, scale = 0, defect = 0;
       for (int i = 0; i < 180; ++i) {
         const double fd = (fp[i] - fm[i]) / (2 * h);
@@ -175,22 +177,28 @@ TEST(ForceLoop, LargeJacobianProductMatchesFiniteDifferences) {
   }
 }
 
-// The defects as stored matrices give the same products as the matrix-free pass.
-TEST(ForceLoop, LargeJacobianDefectMatricesMatchTheMatrixFreeProduct) {
+// Invariants of the defects: at rest the large Jacobian is the rest stiffness K0, as the polar
+// Hessian is (the rotation's derivative meets zero stress), so every defect vanishes; an element
+// without a linear part (lambda = mu = 0, hyperelastic only) has none.
+TEST(ForceLoop, LargeJacobianDefectsVanishAtRestAndWithoutALinearPart) {
   const int32_t n = 501;
   Mesh m = random_mesh(n, 33u);
-  const RestData d = rest_data(m);
-  const ElementColoring colors = color_elements(60, m.tets.data(), n, 4);
-  std::vector<double> rot(9 * std::size_t(n)), v(180), a(180), b(180), mats(144 * std::size_t(n));
-  compute_rotations(m.el, RotationMethod::Large, m.u.data(), rot.data());
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<double> unit(-1, 1);
-  for (double& x : v) x = unit(rng);
+  RestData d = rest_data(m);
+  std::vector<double> rot(9 * std::size_t(n)), zero(180, 0.0), mats(144 * std::size_t(n));
+  compute_rotations(m.el, RotationMethod::Large, zero.data(), rot.data());
   const TangentSpec spec{true, false, RotationMethod::Large};
-  large_jacobian_defect_multiply(m.el, colors, rot.data(), 60, v.data(), a.data(), m.u.data(), spec);
+  large_jacobian_defects(m.el, rot.data(), zero.data(), spec, mats.data());
+  double dmax = 0, kmax = 0;
+  for (double x : mats) dmax = std::max(dmax, std::abs(x));
+  for (int32_t e = 0; e < n; ++e) kmax = std::max(kmax, d.volume[e] * (d.lambda[e] + 2 * d.mu[e]));
+  EXPECT_LT(dmax, 1e-9 * kmax);  // K0's entries are of order V (lambda + 2 mu) |g|^2
+  // displaced, the defects are there; with no linear part they are zero
+  compute_rotations(m.el, RotationMethod::Large, m.u.data(), rot.data());
   large_jacobian_defects(m.el, rot.data(), m.u.data(), spec, mats.data());
-  element_matrices_multiply(m.el, colors, 60, mats.data(), v.data(), b.data());
-  double scale = 0;
-  for (double x : a) scale = std::max(scale, std::abs(x));
-  for (int i = 0; i < 180; ++i) EXPECT_NEAR(a[i], b[i], 1e-11 * scale);
+  double displaced = 0;
+  for (double x : mats) displaced = std::max(displaced, std::abs(x));
+  EXPECT_GT(displaced, 1e-3 * kmax);
+  d.lambda[7] = d.mu[7] = 0;
+  large_jacobian_defects(m.el, rot.data(), m.u.data(), spec, mats.data());
+  for (int k = 0; k < 144; ++k) EXPECT_EQ(mats[144 * 7 + k], 0.0);
 }
