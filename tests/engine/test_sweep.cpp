@@ -1,6 +1,8 @@
 // Batches and sweeps: a batch equals single runs, results do not depend on the thread count,
 // a killed sweep resumes to the same file, bad sweep definitions are clear errors.
 #include <gtest/gtest.h>
+
+#include <chrono>
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -229,16 +231,21 @@ const char* kLongerSweep =
 
 }  // namespace
 
-// A sweep killed with SIGKILL at 24 random moments (seeded; between 10 and 400 ms after its start:
-// while loading, computing, appending rows or writing the final files) and restarted each time
-// loses nothing and duplicates nothing: the finished results.csv equals, byte for byte, that of an
-// uninterrupted run (the reference), every sample id once.
+// A sweep killed with SIGKILL at 24 random moments (seeded; while loading, computing, appending rows
+// or writing the final files) and restarted each time loses nothing and duplicates nothing: the
+// finished results.csv equals, byte for byte, that of an uninterrupted run (the reference), every
+// sample id once. The kill moments are drawn from 5 ms to a sixteenth of the uninterrupted run's
+// time, so on a fast machine as on a slow one the 24 resumed runs together do less than the whole
+// work and almost every one is killed (a fixed range let a fast machine finish half of them first).
 TEST(Sweep, SurvivesRepeatedKillNine) {
   const std::string scene = small_sweep_scene("sweep-kill9", kLongerSweep);
   const fs::path whole = test::temp_dir("sweep-kill9-whole"), killed = test::temp_dir("sweep-kill9-killed");
+  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run_cli("sweep " + scene + " --out " + whole.string() + " -q"), 0);
+  const int whole_ms = int(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  std::printf("uninterrupted sweep: %d ms\n", whole_ms);
   std::mt19937 rng(2026);
-  std::uniform_int_distribution<int> delay_ms(10, 400);
+  std::uniform_int_distribution<int> delay_ms(5, std::max(20, whole_ms / 16));
   int kills = 0, finished_early = 0;
   for (int k = 0; k < 24; ++k) {
     const pid_t pid = spawn_sweep(scene, killed, killed.parent_path() / "kill9.log");
