@@ -637,6 +637,7 @@ State Model::make_state() const {
   }
   s.goals.assign(constraints.effectors.size(), {0, 0, 0});
   s.sensor_targets.assign(constraints.sensors.size(), NAN);
+  s.sensor_override.assign(constraints.sensors.size(), NAN);
   if (!constraints.empty()) s.qp_solver = std::make_unique<solvers::QpSolver>();
   return s;
 }
@@ -664,6 +665,7 @@ void State::reset() {
     std::fill(v->begin(), v->end(), 0.0);
   std::fill(imposed_override.begin(), imposed_override.end(), NAN);
   std::fill(sensor_targets.begin(), sensor_targets.end(), NAN);
+  std::fill(sensor_override.begin(), sensor_override.end(), NAN);
   goal_override.clear();
   std::fill(goals.begin(), goals.end(), std::array<double, 3>{0, 0, 0});
   std::fill(active_limit.begin(), active_limit.end(), int8_t(0));

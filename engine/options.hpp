@@ -109,6 +109,10 @@ inline constexpr double kModifiedNewtonContraction = 0.35;
 struct TaskSpec {
   TaskKind task = TaskKind::Static;
   StaticMode mode = StaticMode::Converged;
+  /// Forward, inverse, forward kinematics: one goal only, the first entry of every trajectory (an
+  /// embedder's per-call goal: the State's overrides replace the scene's values) instead of one
+  /// goal per trajectory entry.
+  bool single_goal = false;
   bool steps() const { return mode == StaticMode::Steps; }
   bool inverse() const { return task == TaskKind::Inverse; }
   /// inverse or forward kinematics: free actuators are unknowns of the QP (3.22-3.28)

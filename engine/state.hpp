@@ -106,6 +106,7 @@ struct State {
   std::vector<double> imposed;      ///< na, current imposed values (force or displacement)
   std::vector<double> imposed_override;  ///< na, a batch's imposed values (NaN: the scene's)
   std::vector<std::array<double, 3>> goal_override;  ///< n_effectors or empty: a batch's goals (NaN: the scene's)
+  std::vector<double> sensor_override;   ///< n_sensors, measured lengths given by an embedder (NaN: the scene's)
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
     std::vector<int> vars;          ///< actuator index of each QP variable

@@ -522,7 +522,7 @@ void parse_actuators(const Field& list, SceneDef& s, bool has_sweep) {
                "surface group of the mesh: its tag or name)");
       if (f.has("surface")) {
         const fs::path surf = f["surface"].text();
-        a.surface_path = (surf.is_absolute() ? surf : fs::path(s.path).parent_path() / surf).lexically_normal().string();
+        a.surface_path = (surf.is_absolute() ? surf : fs::path(s.base_dir) / surf).lexically_normal().string();
         if (!fs::exists(a.surface_path)) fail(f["surface"], "surface file not found: " + a.surface_path);
         if (!fs::is_regular_file(a.surface_path)) fail(f["surface"], "not a regular file: " + a.surface_path);
       } else {
@@ -827,8 +827,6 @@ void check_duplicate_keys(const std::string& file, const YAML::Node& node, const
 }  // namespace
 
 SceneDef load_scene(const std::string& path) {
-  SceneDef s;
-  s.path = path;
   check_regular_file(path, "scene file");
   std::string text;
   {
@@ -838,6 +836,13 @@ SceneDef load_scene(const std::string& path) {
     if (!in.good() && !in.eof()) throw InputError(path + ": the scene file cannot be read");
     text = ss.str();
   }
+  return parse_scene(text, path, fs::path(path).parent_path().string(), false);
+}
+
+SceneDef parse_scene(const std::string& text, const std::string& path, const std::string& base_dir, bool mesh_given) {
+  SceneDef s;
+  s.path = path;
+  s.base_dir = base_dir;
   // A second document: a '---' (or '...' then more) at column 0 after content. Found in the
   // text: yaml-cpp's LoadAll loops forever on some malformed input (found by fuzz_scene).
   {
@@ -912,12 +917,15 @@ SceneDef load_scene(const std::string& path) {
     s.units_name = top["units"].text();
     s.units = s.units_name == "SI" ? Units::SI : s.units_name == "mm-kg-s" ? Units::MmKgS : Units::Other;
   }
-  if (!top.has("mesh")) top.fail("the key 'mesh' (the volume mesh file) is required");
-  if (top["mesh"].node.IsMap()) {
+  if (mesh_given) {
+    if (top.has("mesh")) top["mesh"].fail("the mesh is given in memory: the scene must not name one too");
+  } else if (!top.has("mesh")) {
+    top.fail("the key 'mesh' (the volume mesh file) is required");
+  } else if (top["mesh"].node.IsMap()) {
     s.generator = parse_mesh_generator(top["mesh"].node, s.path, "mesh");
   } else {
     const fs::path mesh = top["mesh"].text();
-    s.mesh_path = (mesh.is_absolute() ? mesh : fs::path(path).parent_path() / mesh).lexically_normal().string();
+    s.mesh_path = (mesh.is_absolute() ? mesh : fs::path(s.base_dir) / mesh).lexically_normal().string();
     if (!fs::exists(s.mesh_path)) top["mesh"].fail("mesh file not found: " + s.mesh_path);
     if (!fs::is_regular_file(s.mesh_path)) top["mesh"].fail("not a regular file: " + s.mesh_path);
   }

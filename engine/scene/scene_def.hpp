@@ -179,7 +179,8 @@ struct SweepDef {
 
 
 struct SceneDef {
-  std::string path;        ///< the scene file
+  std::string path;        ///< the scene file (or the name a scene parsed from text was given)
+  std::string base_dir;    ///< the directory relative paths in the scene resolve against
   Units units = Units::SI;
   std::string units_name = "SI";  ///< the `units` key as written (echoed in result.json)
   std::string mesh_path;   ///< resolved relative to the scene file (empty with a generator)
@@ -223,5 +224,10 @@ struct SceneDef {
 
 /// Parses and validates a scene file; InputError naming "file:line: field" on any problem.
 SceneDef load_scene(const std::string& path);
+
+/// Parses and validates scene text (YAML; JSON is YAML too) as load_scene does a file: `path`
+/// names it in messages, relative paths resolve against `base_dir`. With `mesh_given` the mesh
+/// comes in memory (build_model(scene, mesh)) and the text must not have a `mesh` key.
+SceneDef parse_scene(const std::string& text, const std::string& path, const std::string& base_dir, bool mesh_given);
 
 }  // namespace tendril

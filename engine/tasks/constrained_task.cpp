@@ -46,6 +46,7 @@ void set_goal(const Model& m, State& st, int g) {
     st.sensor_targets[i] = !d.trajectory.empty() ? d.trajectory[std::min<std::size_t>(g, d.trajectory.size() - 1)]
                            : d.target            ? *d.target
                                                  : NAN;
+    if (i < st.sensor_override.size() && !std::isnan(st.sensor_override[i])) st.sensor_targets[i] = st.sensor_override[i];
   }
 }
 
@@ -643,7 +644,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
                 exact_unconverged_before = st.exact.unconverged;
   st.qp_warm = false;
   step::apply_prescribed(m, st, 1.0);
-  const int goals = n_goals(c);
+  const int goals = t.single_goal ? 1 : n_goals(c);
   std::vector<std::array<double, 3>> before, after;
 
   if (t.steps()) {
