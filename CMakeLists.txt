@@ -15,6 +15,13 @@ option(TENDRIL_WERROR "Treat warnings as errors" OFF)
 set(TENDRIL_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
 option(TENDRIL_BUILD_TESTS "Build the tests" ${TENDRIL_TOP_LEVEL})
 option(TENDRIL_BUILD_BENCHMARKS "Build the benchmarks" ${TENDRIL_TOP_LEVEL})
+# The Python module (python/): off in the sanitized build, whose runtime a python3 process lacks.
+if(TENDRIL_SANITIZE)
+  set(_tendril_python_default OFF)
+else()
+  set(_tendril_python_default ${TENDRIL_TOP_LEVEL})
+endif()
+option(TENDRIL_BUILD_PYTHON "Build the Python module (pybind11, numpy)" ${_tendril_python_default})
 
 include(TendrilDependencies)   # every find_package in one place
 include(GNUInstallDirs)        # before the targets: their install include paths use it
@@ -59,6 +66,9 @@ add_subdirectory(kernels)
 add_subdirectory(solvers)
 add_subdirectory(engine)
 
+if(TENDRIL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(TENDRIL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -79,16 +89,15 @@ include(CMakePackageConfigHelpers)
 foreach(part kernels solvers mesh_io engine warnings)
   set_target_properties(tendril_${part} PROPERTIES EXPORT_NAME ${part})
 endforeach()
-install(TARGETS tendril_kernels tendril_solvers tendril_mesh_io tendril_engine tendril_warnings
+set_target_properties(tendril_api PROPERTIES EXPORT_NAME tendril)
+# Tendril::tendril is the public library; the others are exported only as its link dependencies
+# (static libraries), their headers stay private: only include/tendril/ is installed.
+install(TARGETS tendril_api tendril_kernels tendril_solvers tendril_mesh_io tendril_engine tendril_warnings
         EXPORT TendrilTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendril)
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS tendril_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(dir kernels solvers engine)
-  install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendril/${dir}
-          FILES_MATCHING PATTERN "*.hpp")
-endforeach()
+install(DIRECTORY include/tendril/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tendril FILES_MATCHING PATTERN "*.hpp")
 install(EXPORT TendrilTargets NAMESPACE Tendril:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Tendril)
 configure_package_config_file(cmake/TendrilConfig.cmake.in
         ${CMAKE_CURRENT_BINARY_DIR}/TendrilConfig.cmake

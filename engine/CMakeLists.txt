@@ -2,23 +2,32 @@
 file(GLOB TENDRIL_MESH_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mesh_io/*.cpp)
 add_library(tendril_mesh_io STATIC ${TENDRIL_MESH_IO_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/error.cpp)
 add_library(Tendril::mesh_io ALIAS tendril_mesh_io)
-target_include_directories(tendril_mesh_io PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendril>)
+target_include_directories(tendril_mesh_io PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(tendril_mesh_io PRIVATE tendril_warnings ZLIB::ZLIB Gmsh::Gmsh)
 target_compile_options(tendril_mesh_io PRIVATE $<$<CONFIG:Release>:-O2>)
 
 # The model, the state, constraints, the step pipeline, tasks, scene loading and output.
 file(GLOB_RECURSE TENDRIL_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER TENDRIL_ENGINE_SOURCES EXCLUDE REGEX "/(cli|mesh_io)/")
+list(FILTER TENDRIL_ENGINE_SOURCES EXCLUDE REGEX "/(cli|mesh_io|api)/")
 list(REMOVE_ITEM TENDRIL_ENGINE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/error.cpp)
 add_library(tendril_engine STATIC ${TENDRIL_ENGINE_SOURCES})
 add_library(Tendril::engine ALIAS tendril_engine)
-target_include_directories(tendril_engine PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendril>)
+target_include_directories(tendril_engine PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(tendril_engine PUBLIC tendril_mesh_io tendril_solvers tendril_kernels
                       PRIVATE tendril_warnings yaml-cpp nlohmann_json::nlohmann_json fmt::fmt
                               spdlog::spdlog Gmsh::Gmsh)
 target_compile_options(tendril_engine PRIVATE $<$<CONFIG:Release>:-O3>)
+
+# The public C++ API (include/tendril/, namespace tendril::api): the one library an embedder
+# links (Tendril::tendril); its headers include only Eigen and the standard library.
+file(GLOB TENDRIL_API_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/api/*.cpp)
+add_library(tendril_api STATIC ${TENDRIL_API_SOURCES})
+add_library(Tendril::tendril ALIAS tendril_api)
+target_include_directories(tendril_api PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tendril_api PUBLIC Eigen3::Eigen
+                      PRIVATE tendril_engine tendril_warnings nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb)
+target_compile_options(tendril_api PRIVATE $<$<CONFIG:Release>:-O2>)
 
 # The command-line tool.
 file(GLOB TENDRIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

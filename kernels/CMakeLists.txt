@@ -3,6 +3,6 @@ file(GLOB TENDRIL_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_library(tendril_kernels STATIC ${TENDRIL_KERNEL_SOURCES})
 add_library(Tendril::kernels ALIAS tendril_kernels)
 target_include_directories(tendril_kernels PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/tendril>)
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(tendril_kernels PUBLIC Eigen3::Eigen TBB::tbb PRIVATE tendril_warnings)
 target_compile_options(tendril_kernels PRIVATE $<$<CONFIG:Release>:-O3>)

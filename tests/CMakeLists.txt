@@ -28,12 +28,26 @@ if(NOT TENDRIL_SANITIZE)
   # them too (its own allocator), so the sanitized build leaves this folder to the Release tests.
   tendril_add_test_folder(alloc tendril_engine)
 endif()
+tendril_add_test_folder(api tendril_api tendril_engine)
 if(TARGET test_engine)
   add_dependencies(test_engine tendril_cli)
   target_compile_definitions(test_engine PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
 endif()
 
+# The Python module against the command line (tests/python, pytest from the interpreter the
+# module was built for).
+if(TARGET tendril_python)
+  add_test(NAME PythonModule
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(PythonModule PROPERTIES TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;TENDRIL_CLI=$<TARGET_FILE:tendril_cli>;TENDRIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  add_test(NAME PythonExamples
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/run_examples.sh ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(PythonExamples PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endif()
+
 # The installed package works for another project (find_package(Tendril)).
-add_test(NAME InstallAndFindPackage
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(InstallAndFindPackage PROPERTIES TIMEOUT 300)
+add_test(NAME EmbedExampleAgainstInstalledPackage
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 "$<$<TARGET_EXISTS:tendril_python>:${Python_EXECUTABLE}>")
+set_tests_properties(EmbedExampleAgainstInstalledPackage PROPERTIES TIMEOUT 300)

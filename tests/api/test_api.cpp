@@ -1,0 +1,312 @@
+// The public C++ API (include/tendril/): scenes built in code or from arrays give the file's
+// answer bitwise; per-call inputs give the answer of the scene that states them; results are
+// views of the engine's storage; batches equal sequential solves; errors are one type naming
+// the input at fault.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "engine/mesh_io/read_mesh.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/dynamic_task.hpp"
+#include "support/test_support.hpp"
+#include "tendril/tendril.hpp"
+
+namespace td = tendril::api;
+using tendril::test::source_path;
+
+namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// scenes/finger/finger.yaml (forward, cable shortened 10 mm), built in code.
+td::SceneBuilder finger_forward_builder() {
+  td::Cable cable;
+  cable.name = "cable";
+  cable.pull_point = td::Point{0, 12.5, 2.5};
+  cable.points = {{-17.5, 12.5, 2.5}, {-32.5, 12.5, 2.5}, {-47.5, 12.5, 2.5}, {-62.5, 12.5, 2.5}, {-77.5, 12.5, 2.5},
+                  {-85.5, 12.5, 6.5}, {-85.5, 12.5, 8.5}, {-83.5, 12.5, 4.5}, {-83.5, 12.5, 10.5},
+                  {-77.5, 12.5, 12.5}, {-62.5, 12.5, 12.5}, {-47.5, 12.5, 12.5}, {-32.5, 12.5, 12.5}, {-17.5, 12.5, 12.5}};
+  cable.min_force = 0;
+  cable.value_type = td::Cable::Value::Displacement;
+  cable.value = 10;
+  td::Effector tip;
+  tip.name = "tip";
+  tip.point = {-103, 7.5, 7.5};
+  td::SceneBuilder b;
+  b.units("mm-kg-s").mesh_file(source_path("scenes/finger/finger.vtk")).material(600, 0.45).gravity({0, -9810, 0});
+  b.set("material.totalMass", 0.075).set("formulation", "corotational").set("method", "large");
+  b.set("solver.linear", "cholmod").set("solver.tolerance", 1e-10).set("solver.maxIterations", int64_t(100));
+  b.fix_box({-15, 0, 0, 5, 10, 15}).add(cable).add(tip).task(td::Task::Forward);
+  return b;
+}
+
+// The Finger of the inverse test scene (E 18 MPa), the tip's height controlled, a sensor under it.
+std::string finger_inverse_text(const std::string& extra_effector, const std::string& extra_sensor) {
+  return "units: mm-kg-s\n"
+         "mesh: " + source_path("scenes/finger/finger.vtk") + "\n"
+         "material: {youngModulus: 18000, poissonRatio: 0.3, totalMass: 0.5}\n"
+         "gravity: [0, -9.81, 0]\n"
+         "fixed: [{box: [-15, 0, 0, 5, 10, 15]}]\n"
+         "method: large\n"
+         "actuators:\n"
+         "  - {name: cable, type: cable, pullPoint: [0, 12.5, 2.5], minForce: 0, maxPositiveDisp: 15,\n"
+         "     points: [[-17.5, 12.5, 2.5], [-32.5, 12.5, 2.5], [-47.5, 12.5, 2.5], [-62.5, 12.5, 2.5], [-77.5, 12.5, 2.5],\n"
+         "              [-83.5, 12.5, 4.5], [-85.5, 12.5, 6.5], [-85.5, 12.5, 8.5], [-83.5, 12.5, 10.5],\n"
+         "              [-77.5, 12.5, 12.5], [-62.5, 12.5, 12.5], [-47.5, 12.5, 12.5], [-32.5, 12.5, 12.5], [-17.5, 12.5, 12.5]]}\n"
+         "effectors:\n"
+         "  - {name: tip, point: [-103, 7.5, 7.5], useDirections: [0, 1, 0]" + extra_effector + "}\n"
+         "sensors:\n"
+         "  - {name: underside, type: length, points: [[-20, 1, 7.5], [-50, 1, 7.5], [-80, 1, 7.5], [-95, 2, 7.5]]" +
+         extra_sensor + "}\n"
+         "epsilon: 0\n"
+         "task: inverse\n";
+}
+
+void expect_bitwise(const td::State& a, const td::State& b) {
+  ASSERT_EQ(a.displacement().rows(), b.displacement().rows());
+  for (Eigen::Index i = 0; i < a.displacement().size(); ++i)
+    ASSERT_EQ(a.displacement().data()[i], b.displacement().data()[i]) << "entry " << i;
+  ASSERT_EQ(a.lambda().size(), b.lambda().size());
+  for (Eigen::Index i = 0; i < a.lambda().size(); ++i) ASSERT_EQ(a.lambda()[i], b.lambda()[i]);
+}
+
+
+}  // namespace
+
+namespace {
+td::Error::Kind kind_thrown(const std::function<void()>& f, std::string& message) {
+  try {
+    f();
+  } catch (const td::Error& e) {
+    message = e.what();
+    return e.kind();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a tendril::api::Error: " << e.what();
+  }
+  ADD_FAILURE() << "nothing thrown";
+  return td::Error::Kind::Internal;
+}
+}  // namespace
+
+// The scene built in code is the file's scene: the same answer to the last bit.
+TEST(PublicApi, SceneBuiltInCodeSolvesLikeTheFile) {
+  const td::Model file(td::Scene::load(source_path("scenes/finger/finger.yaml")));
+  const td::Model code(finger_forward_builder().build());
+  td::State a = file.make_state(), b = code.make_state();
+  const td::Result ra = td::solve(a), rb = td::solve(b);
+  ASSERT_TRUE(ra.converged()) << ra.status();
+  EXPECT_EQ(ra.status(), rb.status());
+  EXPECT_EQ(ra.iterations(), rb.iterations());
+  expect_bitwise(a, b);
+  EXPECT_GT(a.displacement().cwiseAbs().maxCoeff(), 5.0);  // the tip moved millimetres: not a trivial answer
+}
+
+// A mesh handed over as arrays (here the Finger's, read by the engine's reader) builds the same Model.
+TEST(PublicApi, MeshFromArraysSolvesLikeTheMeshFile) {
+  const tendril::TetMesh mesh = tendril::read_tet_mesh(source_path("scenes/finger/finger.vtk"));
+  const td::RowsX3 nodes = Eigen::Map<const td::RowsX3>(mesh.nodes.data(), Eigen::Index(mesh.n_nodes()), 3);
+  const td::TetsX4 tets = Eigen::Map<const td::TetsX4>(mesh.tets.data(), Eigen::Index(mesh.n_tets()), 4);
+  td::SceneBuilder b = finger_forward_builder();
+  b.mesh(nodes, tets);
+  EXPECT_EQ(b.text().find("\"mesh\""), std::string::npos);
+  const td::Model arrays(b.build());
+  const td::Model file(finger_forward_builder().build());
+  EXPECT_EQ(arrays.n_tets(), file.n_tets());
+  td::State a = arrays.make_state(), f = file.make_state();
+  ASSERT_TRUE(td::solve(a).converged());
+  td::solve(f);
+  expect_bitwise(a, f);
+}
+
+// Goals, imposed values and sensor lengths given per call equal the scene that states them.
+TEST(PublicApi, PerCallInputsEqualTheSceneThatStatesThem) {
+  // inverse toward a goal given in code vs the scene's effectorGoal
+  const td::Model open(td::Scene::parse(finger_inverse_text("", "")));
+  const td::Model stated(td::Scene::parse(finger_inverse_text(", effectorGoal: [-110, 12, 7.5]", "")));
+  td::State a = open.make_state(), s = stated.make_state();
+  td::RowsX3 goal(1, 3);
+  goal << -110, 12, 7.5;
+  const td::Result ra = td::solve_inverse(a, goal);
+  const td::Result rs = td::solve(s);
+  ASSERT_TRUE(ra.converged() && ra.goals_reached()) << ra.status();
+  expect_bitwise(a, s);
+  EXPECT_NEAR(ra.last().effector()(0, 1), 12.0, 1e-6);
+  const double length = ra.last().sensor()[0];
+
+  // forward kinematics from that sensor length, given in code vs the scene's targetLength
+  std::ostringstream target;
+  target.precision(17);
+  target << ", targetLength: " << length;
+  const td::Model fk_stated(td::Scene::parse(finger_inverse_text("", target.str())));
+  td::State f = open.make_state(), g = fk_stated.make_state();
+  Eigen::VectorXd lengths(1);
+  lengths << length;
+  const td::Result rf = td::solve_forward_kinematics(f, lengths);
+  const td::Result rg = td::solve(g, td::Task::ForwardKinematics);
+  ASSERT_TRUE(rf.converged()) << rf.status();
+  expect_bitwise(f, g);
+  // and it lands where the inverse answer was (thesis 3.28; 1e-6 of the body size)
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(rf.last().effector()(0, k), ra.last().effector()(0, k), 1e-6 * open.length_scale());
+
+  // forward with the inverse answer's shortening imposed in code: the same tip
+  const td::Model fwd(finger_forward_builder().build());
+  td::State h = fwd.make_state();
+  Eigen::VectorXd values(1);
+  values << 4.0;
+  const td::Result rh = td::solve_forward(h, values);
+  ASSERT_TRUE(rh.converged());
+  EXPECT_NEAR(rh.last().delta()[0], 4.0, 1e-8);
+}
+
+// Results are views of the engine's storage, not copies; W's blocks are W's.
+TEST(PublicApi, ArraysAreViewsOfTheEnginesStorage) {
+  const td::Model model(td::Scene::parse(finger_inverse_text(", effectorGoal: [-110, 10, 7.5]", "")));
+  td::State st = model.make_state();
+  EXPECT_EQ(st.displacement().data(), st.engine().u.data());
+  EXPECT_EQ(st.lambda().data(), st.engine().lambda.data());
+  const td::Result r = td::solve(st);
+  ASSERT_TRUE(r.converged());
+  EXPECT_EQ(r.compliance().data(), r.engine().w.data());
+  EXPECT_EQ(r.last().effector().data(), r.engine().samples.back().effector.front().data());
+  EXPECT_EQ(r.compliance().rows(), 3 + 1 + 1);
+  EXPECT_EQ(r.w_aa()(0, 0), r.compliance()(3, 3));
+  EXPECT_EQ(r.w_ea()(1, 0), r.compliance()(1, 3));
+  EXPECT_EQ(r.w_sa()(0, 0), r.compliance()(4, 3));
+  EXPECT_GT(r.w_aa()(0, 0), 0.0);  // a compliance: positive on the diagonal
+  // the kinematic Jacobian's height row is W_ea W_aa^-1's
+  const Eigen::MatrixXd j = td::kinematic_jacobian(st);
+  EXPECT_NEAR(j(1, 0), r.w_ea()(1, 0) / r.w_aa()(0, 0), 1e-12 * std::abs(j(1, 0)));
+}
+
+// A batch equals the same solves made one by one on fresh States, on any thread count.
+TEST(PublicApi, BatchEqualsSequentialSolves) {
+  const td::Model model(finger_forward_builder().build());
+  td::BatchSpec spec;
+  spec.task = td::Task::Forward;
+  spec.actuators = {0};
+  spec.values.resize(6, 1);
+  spec.values << 1, 3, 5, 7, 9, 11;
+  spec.chain_length = 3;
+  spec.threads = 1;
+  const td::BatchResults one = td::run_batch(model, spec);
+  spec.threads = 2;
+  const td::BatchResults two = td::run_batch(model, spec);
+  ASSERT_EQ(one.n_converged(), 6);
+  EXPECT_EQ(one.effector, two.effector);
+  EXPECT_EQ(one.lambda, two.lambda);
+  // chains of one sample: each is a cold solve, equal to a fresh State's
+  spec.chain_length = 1;
+  const td::BatchResults cold = td::run_batch(model, spec);
+  for (int s = 0; s < 6; ++s) {
+    td::State st = model.make_state();
+    Eigen::VectorXd v(1);
+    v << spec.values(s, 0);
+    const td::Result r = td::solve_forward(st, v);
+    ASSERT_TRUE(r.converged());
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(cold.effector(s, k), r.last().effector()(0, k)) << "sample " << s;
+    EXPECT_EQ(cold.lambda(s, 0), r.last().lambda()[0]);
+    // warm-started chains converge to the same equilibria within the tolerances
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(one.effector(s, k), cold.effector(s, k), 1e-6);
+  }
+}
+
+// A State keeps its Model alive; reset() gives a fresh State's run back.
+TEST(PublicApi, StateOutlivesItsModelHandleAndResets) {
+  std::unique_ptr<td::State> st;
+  {
+    const td::Model model(finger_forward_builder().build());
+    st = std::make_unique<td::State>(model);
+  }
+  const td::Result r1 = td::solve(*st);
+  ASSERT_TRUE(r1.converged());
+  const td::RowsX3 u1 = st->displacement();
+  st->reset();
+  EXPECT_EQ(st->displacement().cwiseAbs().maxCoeff(), 0.0);
+  td::solve(*st);
+  EXPECT_EQ(td::RowsX3(st->displacement()), u1);
+}
+
+// Errors: one type, a kind, and a message naming the input at fault.
+TEST(PublicApi, ErrorsNameTheInputAtFault) {
+  std::string msg;
+  // a scene field, through the file's validation
+  td::SceneBuilder b = finger_forward_builder();
+  b.material(600, 0.7);
+  EXPECT_EQ(kind_thrown([&] { b.build(); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("poissonRatio"), std::string::npos) << msg;
+  // an unknown key
+  td::SceneBuilder c = finger_forward_builder();
+  c.set("solver.tolerence", 1e-9);
+  EXPECT_EQ(kind_thrown([&] { c.build(); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("tolerence"), std::string::npos) << msg;
+  // mesh arrays: an index out of range, named by its position
+  td::RowsX3 nodes(4, 3);
+  nodes << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  td::TetsX4 tets(1, 4);
+  tets << 0, 1, 2, 7;
+  EXPECT_EQ(kind_thrown([&] { td::Scene::parse("material: {youngModulus: 1, poissonRatio: 0.3}\nfixed: [{nodes: [0, 1, 2]}]\n",
+                                               nodes, tets); }, msg),
+            td::Error::Kind::Input);
+  EXPECT_NE(msg.find("tets[0][3]"), std::string::npos) << msg;
+  // a mesh given twice
+  tets(0, 3) = 3;
+  EXPECT_EQ(kind_thrown([&] { td::Scene::parse("mesh: a.vtk\nmaterial: {youngModulus: 1, poissonRatio: 0.3}\n", nodes, tets); }, msg),
+            td::Error::Kind::Input);
+  EXPECT_NE(msg.find("mesh"), std::string::npos) << msg;
+  // names, shapes and values of per-call inputs
+  const td::Model model(finger_forward_builder().build());
+  td::State st = model.make_state();
+  EXPECT_EQ(kind_thrown([&] { model.actuator("cabel"); }, msg), td::Error::Kind::Usage);
+  EXPECT_NE(msg.find("cabel"), std::string::npos);
+  EXPECT_NE(msg.find("cable"), std::string::npos) << msg;  // and lists the names there are
+  EXPECT_EQ(kind_thrown([&] { td::solve_forward(st, Eigen::VectorXd::Zero(2)); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("2 values for 1 actuators"), std::string::npos) << msg;
+  EXPECT_EQ(kind_thrown([&] { st.set_goal(0, {NAN, 0, 0}); }, msg), td::Error::Kind::Input);
+  td::RowsX3 u = td::RowsX3::Zero(model.n_nodes(), 3);
+  u(0, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(kind_thrown([&] { st.set_displacement(u); }, msg), td::Error::Kind::Input);
+  // a fixed node's displacement is imposed, not set
+  const td::Model cube(td::Scene::parse("material: {youngModulus: 1, poissonRatio: 0.3}\nfixed: [{nodes: [0, 1, 2]}]\n", nodes, tets));
+  td::State cs = cube.make_state();
+  td::RowsX3 v = td::RowsX3::Zero(4, 3);
+  v(0, 2) = 0.1;
+  EXPECT_EQ(kind_thrown([&] { cs.set_displacement(v); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("node 0 is fixed along z"), std::string::npos) << msg;
+  EXPECT_EQ(kind_thrown([&] { td::solve(cs, td::Task::Inverse); }, msg), td::Error::Kind::Usage);
+}
+
+// A per-call goal is one goal, even on a scene with a trajectory: the answer of the scene whose
+// trajectory is that one goal; solve() without inputs still follows the trajectory.
+TEST(PublicApi, PerCallGoalIsOneGoalOnAScenesTrajectory) {
+  const std::string path = source_path("scenes/finger/inverse-test.yaml");
+  std::string text = read_text(path);
+  const std::string trajectory = "trajectory: [[-110, 7.5, 7.5], [-110, 10, 7.5], [-110, 15, 7.5]]";
+  const std::size_t at = text.find(trajectory);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, trajectory.size(), "effectorGoal: [-110, 10, 7.5]");
+  const td::Model with_trajectory(td::Scene::load(path));
+  const td::Model one_goal(td::Scene::parse(text, source_path("scenes/finger")));
+  td::State a = with_trajectory.make_state(), b = one_goal.make_state(), c = with_trajectory.make_state();
+  td::RowsX3 goal(1, 3);
+  goal << -110, 10, 7.5;
+  const td::Result ra = td::solve_inverse(a, goal);
+  const td::Result rb = td::solve(b);
+  EXPECT_EQ(ra.n_samples(), 1);
+  ASSERT_TRUE(ra.converged() && ra.goals_reached()) << ra.status();
+  expect_bitwise(a, b);
+  EXPECT_EQ(td::solve(c).n_samples(), 3);
+  // steps mode: stepsPerGoal (10) real-time steps toward the goal, ending near it
+  td::State d = with_trajectory.make_state();
+  const td::Result rd = td::solve_inverse(d, goal, td::Mode::Steps);
+  EXPECT_EQ(rd.n_samples(), 10);
+  EXPECT_NEAR(rd.last().effector()(0, 1), 10.0, 0.05);
+}
