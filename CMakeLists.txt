@@ -40,6 +40,13 @@ if(TENDRIL_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   endif()
 endif()
 
+# Eigen's alignment is part of the ABI of every Eigen object that crosses a library boundary (a
+# BatchResults, a kinematic Jacobian): fixed at 32 bytes here and, through Tendril::tendril, in
+# whatever links it. An embedder compiled without AVX would otherwise allocate and free Eigen
+# matrices at 16 bytes, the library at 32 (a crash: "double free or corruption"). With
+# x86-64-v3 32 is Eigen's own choice, so nothing changes inside Tendril.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=32)
+
 # Sanitizer build (CI's clang build in build-asan, see .ci/run and docs/hardening.md): every
 # target built here is compiled and linked with ASan + UBSan; UBSan findings abort.
 option(TENDRIL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

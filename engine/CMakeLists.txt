@@ -25,6 +25,7 @@ add_library(tendril_api STATIC ${TENDRIL_API_SOURCES})
 add_library(Tendril::tendril ALIAS tendril_api)
 target_include_directories(tendril_api PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_definitions(tendril_api INTERFACE EIGEN_MAX_ALIGN_BYTES=32)  # the ABI: top-level CMakeLists.txt
 target_link_libraries(tendril_api PUBLIC Eigen3::Eigen
                       PRIVATE tendril_engine tendril_warnings nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb)
 target_compile_options(tendril_api PRIVATE $<$<CONFIG:Release>:-O2>)

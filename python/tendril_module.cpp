@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <functional>
 
 #include <tendril/tendril.hpp>
 
@@ -41,6 +42,20 @@ py::array view_colmajor(const double* data, py::ssize_t rows, py::ssize_t cols, 
   static const double empty = 0;
   py::array a(py::dtype::of<double>(), {rows, cols}, {py::ssize_t(sizeof(double)), py::ssize_t(rows * sizeof(double))},
               data ? data : &empty, owner);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+// A block of a Result's W (column-major k x k) as a strided read-only view: 0 W_ea, 1 W_aa, 2 W_sa.
+py::array block(py::object self, int which) {
+  const td::Result& r = self.cast<const td::Result&>();
+  const auto w = r.compliance();
+  const py::ssize_t k = w.rows(), na = r.w_aa().rows(), ne3 = r.w_ea().rows(), ns = r.w_sa().rows();
+  const py::ssize_t row0 = which == 0 ? 0 : which == 1 ? ne3 : ne3 + na, rows = which == 0 ? ne3 : which == 1 ? na : ns;
+  static const double empty = 0;
+  const double* at = k > 0 ? w.data() + row0 + ne3 * k : &empty;
+  py::array a(py::dtype::of<double>(), {rows, na}, {py::ssize_t(sizeof(double)), py::ssize_t(std::max<py::ssize_t>(k, 1) * sizeof(double))},
+              at, self);
   py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   return a;
 }
@@ -87,6 +102,19 @@ Eigen::VectorXd vector_of(const py::handle& obj, py::ssize_t n, const char* what
   return Eigen::Map<const Eigen::VectorXd>(d.data(), n);
 }
 
+// An actuator, effector or sensor given by name or index.
+int index_of(const py::handle& h, int n, const std::function<int(const std::string&)>& by_name, const char* what) {
+  if (py::isinstance<py::str>(h)) return by_name(h.cast<std::string>());
+  if (py::isinstance<py::int_>(h) && !py::isinstance<py::bool_>(h)) {
+    const long long i = h.cast<long long>();
+    if (i < 0 || i >= n)
+      throw td::Error(td::Error::Kind::Usage, std::string(what) + " index " + std::to_string(i) + " out of range (the model has " +
+                                                  std::to_string(n) + ")");
+    return int(i);
+  }
+  input_error(std::string(what) + ": give its name (str) or index (int), not " + std::string(py::str(h.get_type().attr("__name__"))));
+}
+
 td::Task task_of(const std::string& t) {
   if (t == "static") return td::Task::Static;
   if (t == "forward") return td::Task::Forward;
@@ -107,11 +135,28 @@ td::Mode mode_of(const std::string& m) {
 
 td::Scene scene_from_dict(const py::dict& d, const py::object& nodes, const py::object& tets, const py::object& regions,
                           const std::string& base_dir, const std::string& name) {
-  const std::string text = py::str(py::module_::import("json").attr("dumps")(d, "allow_nan"_a = false));
+  // numpy arrays and scalars become lists and numbers; NaN and infinity are refused (JSON has none)
+  const py::cpp_function plain([](py::handle o) -> py::object {
+    if (py::hasattr(o, "tolist")) return o.attr("tolist")();
+    throw py::type_error(std::string(py::str(o.get_type().attr("__name__"))) + " is not a scene value");
+  });
+  std::string text;
+  try {
+    text = py::str(py::module_::import("json").attr("dumps")(d, "allow_nan"_a = false, "default"_a = plain));
+  } catch (py::error_already_set& e) {
+    input_error(std::string("Scene.from_dict: the dict is not a scene document: ") + std::string(py::str(e.value())) +
+                " (NaN and infinity have no JSON form: leave the key out instead)");
+  }
   if (nodes.is_none() != tets.is_none()) input_error("Scene.from_dict: give both nodes and tets, or neither");
   if (nodes.is_none()) return td::Scene::parse(text, base_dir, name);
   std::vector<int32_t> reg;
-  if (!regions.is_none()) reg = regions.cast<std::vector<int32_t>>();
+  if (!regions.is_none()) {
+    try {
+      reg = py::array_t<int32_t, py::array::forcecast>::ensure(regions).cast<std::vector<int32_t>>();
+    } catch (const py::cast_error&) {
+      input_error("regions: expected one integer tag per tetrahedron");
+    }
+  }
   return td::Scene::parse(text, rows3(nodes, "nodes"), tets4(tets), reg, base_dir, name);
 }
 
@@ -196,15 +241,19 @@ PYBIND11_MODULE(tendril, m) {
             return view(s.lambda().data(), s.lambda().size(), self);
           }, "actuator multipliers (tension, pressure) of the last solve: a read-only view")
       .def("set_actuation", [](td::State& s, py::object a, double v) {
-             s.set_actuation(py::isinstance<py::str>(a) ? s.model().actuator(a.cast<std::string>()) : a.cast<int>(), v);
+             const td::Model& mo = s.model();
+             s.set_actuation(index_of(a, mo.n_actuators(), [&](const std::string& n) { return mo.actuator(n); }, "actuator"), v);
            }, "actuator"_a, "value"_a, "Imposes an actuator's value (its valueType) for the next solves; NaN: the scene's.")
       .def("set_goal", [](td::State& s, py::object e, const py::object& g) {
              const td::RowsX3 p = rows3(g, "goal");
              if (p.rows() != 1) input_error("goal: expected 3 numbers");
-             s.set_goal(py::isinstance<py::str>(e) ? s.model().effector(e.cast<std::string>()) : e.cast<int>(), {p(0, 0), p(0, 1), p(0, 2)});
+             const td::Model& mo = s.model();
+             s.set_goal(index_of(e, mo.n_effectors(), [&](const std::string& n) { return mo.effector(n); }, "effector"),
+                        {p(0, 0), p(0, 1), p(0, 2)});
            }, "effector"_a, "goal"_a)
       .def("set_sensor_length", [](td::State& s, py::object i, double l) {
-             s.set_sensor_length(py::isinstance<py::str>(i) ? s.model().sensor(i.cast<std::string>()) : i.cast<int>(), l);
+             const td::Model& mo = s.model();
+             s.set_sensor_length(index_of(i, mo.n_sensors(), [&](const std::string& n) { return mo.sensor(n); }, "sensor"), l);
            }, "sensor"_a, "length"_a)
       .def("clear_inputs", &td::State::clear_inputs)
       .def("reset", &td::State::reset, "Back to a fresh State at rest, without reallocating.");
@@ -232,6 +281,7 @@ PYBIND11_MODULE(tendril, m) {
 
   py::class_<td::Result>(m, "Result", "What a solve ended with. Not converging is a status here, not an exception.")
       .def_property_readonly("task", [](const td::Result& r) { return task_name(r.task()); })
+      .def_property_readonly("mode", [](const td::Result& r) { return r.mode() == td::Mode::Steps ? "steps" : "converged"; })
       .def_property_readonly("converged", &td::Result::converged)
       .def_property_readonly("completed", &td::Result::completed)
       .def_property_readonly("diverged", &td::Result::diverged)
@@ -253,9 +303,9 @@ PYBIND11_MODULE(tendril, m) {
         const auto w = self.cast<const td::Result&>().compliance();
         return view_colmajor(w.data(), w.rows(), w.cols(), self);
       }, "W = H K^-1 H^T of the last step (rows: 3 per effector, then actuators, then sensors): a read-only view")
-      .def_property_readonly("w_ea", &td::Result::w_ea)
-      .def_property_readonly("w_aa", &td::Result::w_aa)
-      .def_property_readonly("w_sa", &td::Result::w_sa)
+      .def_property_readonly("w_ea", [](py::object self) { return block(self, 0); }, "W_ea (3 n_effectors x n_actuators): a view of W")
+      .def_property_readonly("w_aa", [](py::object self) { return block(self, 1); }, "W_aa (n_actuators x n_actuators): a view of W")
+      .def_property_readonly("w_sa", [](py::object self) { return block(self, 2); }, "W_sa (n_sensors x n_actuators): a view of W")
       .def("__repr__", [](const td::Result& r) { return "<tendril.Result " + std::string(task_name(r.task())) + ": " + r.status() + ">"; });
 
   m.def("solve", [](td::State& s, std::optional<std::string> task, std::optional<std::string> mode) {
@@ -283,7 +333,8 @@ PYBIND11_MODULE(tendril, m) {
           py::gil_scoped_release release;
           return td::solve_forward_kinematics(s, v, mo);
         }, "state"_a, "lengths"_a, "mode"_a = "converged", "Forward kinematics from measured sensor lengths.");
-  m.def("kinematic_jacobian", &td::kinematic_jacobian, "state"_a, "W_ea W_aa^-1 of the last constrained solve.");
+  m.def("kinematic_jacobian", &td::kinematic_jacobian, "state"_a, "W_ea W_aa^-1 of the last constrained solve.",
+        py::call_guard<py::gil_scoped_release>());
   m.def("run_scene", &td::run_scene, "scene_path"_a, "out_dir"_a, py::call_guard<py::gil_scoped_release>(),
         "What `tendril run` does: writes result.json and the other outputs; returns the status line.");
 
@@ -346,6 +397,18 @@ PYBIND11_MODULE(tendril, m) {
           }
           return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         }, "state"_a, "goals"_a, "mode"_a = "steps");
+
+  py::module_ st = m.def_submodule("stages", "The step pipeline stage by stage (include/tendril/stages.hpp): begin once, then per step\n"
+                                             "evaluate, factorize, free_motion, constraint_rows, compliance, qp, correction.");
+  st.def("begin", [](td::State& s, const std::string& task) { td::stages::begin(s, task_of(task)); }, "state"_a, "task"_a);
+  st.def("evaluate", &td::stages::evaluate, "state"_a, py::call_guard<py::gil_scoped_release>(),
+         "Forces, tangent and constraint rows at x; returns the relative residual.");
+  st.def("factorize", &td::stages::factorize, "state"_a, py::call_guard<py::gil_scoped_release>());
+  st.def("free_motion", &td::stages::free_motion, "state"_a, py::call_guard<py::gil_scoped_release>());
+  st.def("constraint_rows", &td::stages::constraint_rows, "state"_a, py::call_guard<py::gil_scoped_release>());
+  st.def("compliance", &td::stages::compliance, "state"_a, py::call_guard<py::gil_scoped_release>());
+  st.def("qp", &td::stages::qp, "state"_a, py::call_guard<py::gil_scoped_release>(), "Returns the QP's outcome name.");
+  st.def("correction", &td::stages::correction, "state"_a, py::call_guard<py::gil_scoped_release>());
 
   py::class_<td::SweepSummary>(m, "SweepSummary")
       .def_readonly("samples", &td::SweepSummary::samples)

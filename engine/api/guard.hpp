@@ -13,13 +13,13 @@ namespace tendril::api::detail {
 /// Once per process, before the first call: warnings and notes go to stderr as "tendril warning:
 /// ..." (unless the embedder configured spdlog's default logger already), and the BLAS (CHOLMOD's
 /// supernodal kernels) runs on one thread as in `tendril run`, so answers are the command line's
-/// to the last digit.
+/// to the last digit (unless TENDRIL_KEEP_BLAS_THREADS is set in the environment).
 void init_once();
 
 template <class F>
 auto guarded(F&& f) -> decltype(f()) {
-  init_once();
   try {
+    init_once();
     return f();
   } catch (const Error&) {
     throw;

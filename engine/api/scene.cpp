@@ -1,6 +1,7 @@
 // Public scenes (include/tendril/scene.hpp): files, text and SceneBuilder all go through
 // parse_scene, the loader `tendril run` uses.
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 
 #include <nlohmann/json.hpp>
@@ -18,10 +19,11 @@ namespace detail {
 void init_once() {
   static std::once_flag once;
   std::call_once(once, [] {
-    solvers::set_blas_threads(1);
+    if (!std::getenv("TENDRIL_KEEP_BLAS_THREADS")) solvers::set_blas_threads(1);
     const auto current = spdlog::default_logger();
     if (current && current->name().empty()) {  // spdlog's own default (stdout): not set by the embedder
-      auto logger = spdlog::stderr_color_mt("tendril");
+      // named "tendril.api", so that a logger "tendril" of the embedder's keeps its registry entry
+      auto logger = std::make_shared<spdlog::logger>("tendril.api", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
       logger->set_pattern("tendril %^%l%$: %v");
       logger->set_level(spdlog::level::warn);
       spdlog::set_default_logger(logger);
@@ -151,14 +153,34 @@ SceneBuilder& SceneBuilder::operator=(const SceneBuilder& o) {
 SceneBuilder::~SceneBuilder() = default;
 
 namespace {
-nlohmann::json to_json(const SceneBuilder::Value& v) {
+// JSON has no NaN or infinity (nlohmann would write null, which the loader reads as an absent key):
+// a non-finite number is refused by name instead of falling back to a default unseen.
+double finite(double v, const std::string& what) {
+  if (!std::isfinite(v))
+    detail::bad_argument("SceneBuilder: " + what + " is not finite (" + std::to_string(v) +
+                         "); leave an optional limit empty for none");
+  return v;
+}
+nlohmann::json to_json(const SceneBuilder::Value& v, const std::string& key) {
+  if (const double* d = std::get_if<double>(&v)) finite(*d, key);
+  if (const auto* l = std::get_if<std::vector<double>>(&v))
+    for (double x : *l) finite(x, key);
   return std::visit([](const auto& x) { return nlohmann::json(x); }, v);
 }
-nlohmann::json point_json(const Point& p) { return nlohmann::json::array({p[0], p[1], p[2]}); }
-nlohmann::json points_json(const std::vector<Point>& ps) {
+nlohmann::json point_json(const Point& p, const std::string& what) {
+  return nlohmann::json::array({finite(p[0], what), finite(p[1], what), finite(p[2], what)});
+}
+nlohmann::json points_json(const std::vector<Point>& ps, const std::string& what) {
   nlohmann::json a = nlohmann::json::array();
-  for (const Point& p : ps) a.push_back(point_json(p));
+  for (std::size_t i = 0; i < ps.size(); ++i) a.push_back(point_json(ps[i], what + "[" + std::to_string(i) + "]"));
   return a;
+}
+// The list `key` of the document, made one if absent; Error if the key holds something else.
+nlohmann::json& list(nlohmann::json& doc, const std::string& key) {
+  nlohmann::json& l = doc[key];
+  if (l.is_null()) l = nlohmann::json::array();
+  if (!l.is_array()) detail::bad_argument("SceneBuilder: '" + key + "' was set to a value that is not a list");
+  return l;
 }
 nlohmann::json axes_json(const std::array<bool, 3>& axes) {
   nlohmann::json a = nlohmann::json::array();
@@ -179,7 +201,7 @@ SceneBuilder& SceneBuilder::set(const std::string& key, const Value& value) {
     if (part.empty()) detail::bad_argument("SceneBuilder::set: '" + key + "' has an empty part");
     if (!at->is_object()) detail::bad_argument("SceneBuilder::set: '" + key + "': '" + part + "' is inside a value that is not a mapping");
     if (dot == std::string::npos) {
-      (*at)[part] = to_json(value);
+      (*at)[part] = to_json(value, key);
       return *this;
     }
     at = &(*at)[part];
@@ -196,10 +218,10 @@ SceneBuilder& SceneBuilder::append(const std::string& list, const std::string& j
     detail::bad_argument("SceneBuilder::append('" + list + "'): not JSON: " + e.what());
   }
   if (!entry.is_object()) detail::bad_argument("SceneBuilder::append('" + list + "'): an entry is a JSON mapping {...}");
-  nlohmann::json& l = impl_->doc[list];
-  if (l.is_null()) l = nlohmann::json::array();
-  if (!l.is_array()) detail::bad_argument("SceneBuilder::append: '" + list + "' is not a list");
-  l.push_back(std::move(entry));
+  detail::guarded([&] {
+    tendril::api::list(impl_->doc, list).push_back(std::move(entry));
+    return 0;
+  });
   return *this;
 }
 
@@ -225,82 +247,88 @@ SceneBuilder& SceneBuilder::units(const std::string& units) {
 }
 
 SceneBuilder& SceneBuilder::material(double young_modulus, double poisson_ratio, double mass_density) {
-  nlohmann::json m = {{"youngModulus", young_modulus}, {"poissonRatio", poisson_ratio}};
-  if (mass_density > 0) m["massDensity"] = mass_density;
+  nlohmann::json m = {{"youngModulus", finite(young_modulus, "material youngModulus")},
+                      {"poissonRatio", finite(poisson_ratio, "material poissonRatio")}};
+  if (finite(mass_density, "material massDensity") > 0) m["massDensity"] = mass_density;
   impl_->doc["material"] = m;
   return *this;
 }
 
 SceneBuilder& SceneBuilder::gravity(const Point& g) {
-  impl_->doc["gravity"] = point_json(g);
+  impl_->doc["gravity"] = point_json(g, "gravity");
   return *this;
 }
 
 SceneBuilder& SceneBuilder::fix_box(const std::array<double, 6>& box, const std::array<bool, 3>& axes) {
+  for (double v : box) finite(v, "fix_box box");
   nlohmann::json f = {{"box", box}};
   if (!(axes[0] && axes[1] && axes[2])) f["axes"] = axes_json(axes);
-  impl_->doc["fixed"].push_back(f);
+  list(impl_->doc, "fixed").push_back(f);
   return *this;
 }
 
 SceneBuilder& SceneBuilder::fix_nodes(const std::vector<int>& nodes, const std::array<bool, 3>& axes) {
   nlohmann::json f = {{"nodes", nodes}};
   if (!(axes[0] && axes[1] && axes[2])) f["axes"] = axes_json(axes);
-  impl_->doc["fixed"].push_back(f);
+  list(impl_->doc, "fixed").push_back(f);
   return *this;
 }
 
 SceneBuilder& SceneBuilder::add(const Cable& c) {
-  nlohmann::json a = {{"type", "cable"}, {"points", points_json(c.points)}};
+  const std::string what = "cable '" + c.name + "' ";
+  nlohmann::json a = {{"type", "cable"}, {"points", points_json(c.points, what + "points")}};
   if (!c.name.empty()) a["name"] = c.name;
   if (c.pull_point)
-    a["pullPoint"] = point_json(*c.pull_point);
+    a["pullPoint"] = point_json(*c.pull_point, what + "pull_point");
   else
     a["hasPullPoint"] = false;
   if (c.value_type != Cable::Value::Free) {
     a["valueType"] = c.value_type == Cable::Value::Force ? "force" : "displacement";
-    a["value"] = c.value;
+    a["value"] = finite(c.value, what + "value");
   }
-  if (c.min_force) a["minForce"] = *c.min_force;
-  if (c.max_force) a["maxForce"] = *c.max_force;
-  if (c.max_positive_disp) a["maxPositiveDisp"] = *c.max_positive_disp;
-  if (c.max_negative_disp) a["maxNegativeDisp"] = *c.max_negative_disp;
-  impl_->doc["actuators"].push_back(a);
+  if (c.min_force) a["minForce"] = finite(*c.min_force, what + "min_force");
+  if (c.max_force) a["maxForce"] = finite(*c.max_force, what + "max_force");
+  if (c.max_positive_disp) a["maxPositiveDisp"] = finite(*c.max_positive_disp, what + "max_positive_disp");
+  if (c.max_negative_disp) a["maxNegativeDisp"] = finite(*c.max_negative_disp, what + "max_negative_disp");
+  list(impl_->doc, "actuators").push_back(a);
   return *this;
 }
 
 SceneBuilder& SceneBuilder::add(const Cavity& c) {
+  const std::string what = "cavity '" + c.name + "' ";
   nlohmann::json a = {{"type", "cavity"}};
   if (!c.name.empty()) a["name"] = c.name;
   if (!c.surface.empty()) a["surface"] = c.surface;
   if (!c.surface_region.empty()) a["surfaceRegion"] = c.surface_region;
   if (c.value_type != Cavity::Value::Free) {
     a["valueType"] = c.value_type == Cavity::Value::Pressure ? "pressure" : "volumeGrowth";
-    a["value"] = c.value;
+    a["value"] = finite(c.value, what + "value");
   }
-  if (c.min_pressure) a["minPressure"] = *c.min_pressure;
-  if (c.max_pressure) a["maxPressure"] = *c.max_pressure;
-  if (c.min_volume_growth) a["minVolumeGrowth"] = *c.min_volume_growth;
-  if (c.max_volume_growth) a["maxVolumeGrowth"] = *c.max_volume_growth;
-  impl_->doc["actuators"].push_back(a);
+  if (c.min_pressure) a["minPressure"] = finite(*c.min_pressure, what + "min_pressure");
+  if (c.max_pressure) a["maxPressure"] = finite(*c.max_pressure, what + "max_pressure");
+  if (c.min_volume_growth) a["minVolumeGrowth"] = finite(*c.min_volume_growth, what + "min_volume_growth");
+  if (c.max_volume_growth) a["maxVolumeGrowth"] = finite(*c.max_volume_growth, what + "max_volume_growth");
+  list(impl_->doc, "actuators").push_back(a);
   return *this;
 }
 
 SceneBuilder& SceneBuilder::add(const Effector& e) {
-  nlohmann::json a = {{"point", point_json(e.point)}};
+  const std::string what = "effector '" + e.name + "' ";
+  nlohmann::json a = {{"point", point_json(e.point, what + "point")}};
   if (!e.name.empty()) a["name"] = e.name;
-  if (e.goal) a["effectorGoal"] = point_json(*e.goal);
+  if (e.goal) a["effectorGoal"] = point_json(*e.goal, what + "goal");
   if (!(e.use_directions[0] && e.use_directions[1] && e.use_directions[2]))
     a["useDirections"] = {int(e.use_directions[0]), int(e.use_directions[1]), int(e.use_directions[2])};
-  impl_->doc["effectors"].push_back(a);
+  list(impl_->doc, "effectors").push_back(a);
   return *this;
 }
 
 SceneBuilder& SceneBuilder::add(const Sensor& s) {
-  nlohmann::json a = {{"type", "length"}, {"points", points_json(s.points)}};
+  const std::string what = "sensor '" + s.name + "' ";
+  nlohmann::json a = {{"type", "length"}, {"points", points_json(s.points, what + "points")}};
   if (!s.name.empty()) a["name"] = s.name;
-  if (s.target_length) a["targetLength"] = *s.target_length;
-  impl_->doc["sensors"].push_back(a);
+  if (s.target_length) a["targetLength"] = finite(*s.target_length, what + "target_length");
+  list(impl_->doc, "sensors").push_back(a);
   return *this;
 }
 
@@ -311,7 +339,15 @@ SceneBuilder& SceneBuilder::task(Task task, Mode mode) {
   return *this;
 }
 
-std::string SceneBuilder::text() const { return impl_->doc.dump(2); }
+std::string SceneBuilder::text() const {
+  return detail::guarded([&] {
+    try {
+      return impl_->doc.dump(2, ' ', false, nlohmann::json::error_handler_t::strict);
+    } catch (const nlohmann::json::exception& e) {
+      detail::bad_argument(std::string("SceneBuilder: a name or text in the scene is not UTF-8 (") + e.what() + ")");
+    }
+  });
+}
 
 Scene SceneBuilder::build(const std::string& base_dir, const std::string& name) const {
   if (impl_->has_arrays) return Scene::parse(text(), impl_->nodes, impl_->tets, impl_->regions, base_dir, name);

@@ -7,6 +7,7 @@
 
 #include "engine/api/guard.hpp"
 #include "engine/api/scene_impl.hpp"
+#include "engine/api/tracking.hpp"
 #include "engine/batch/batch.hpp"
 #include "engine/batch/sweep.hpp"
 #include "engine/model.hpp"
@@ -95,8 +96,9 @@ Eigen::MatrixXd Result::w_sa() const {
 Result solve(State& state) { return solve(state, state.model().task(), state.model().mode()); }
 
 namespace {
-Result solve_task(State& state, Task task, Mode mode, bool single_goal) {
-  return detail::guarded([&] {
+// With the State already marked in use by the caller.
+Result solve_held(State& state, Task task, Mode mode, bool single_goal) {
+  {
     const tendril::Model& m = *state.model().engine();
     tendril::State& st = state.engine();
     TaskSpec spec{detail::engine_task(task), mode == Mode::Steps ? StaticMode::Steps : StaticMode::Converged};
@@ -115,7 +117,16 @@ Result solve_task(State& state, Task task, Mode mode, bool single_goal) {
     } else {
       static_cast<StaticResult&>(r) = solve_static(m, st, spec.mode);
     }
+    state.tracking().compliance_valid = task != Task::Static || !m.constraints.actuators.empty();
+    state.tracking().stage = State::Tracking::Stage::NotBegun;  // a solve ends any stage-by-stage step
     return make_result(m, std::move(r));
+  }
+}
+
+Result solve_task(State& state, Task task, Mode mode, bool single_goal) {
+  return detail::guarded([&] {
+    const detail::InUse in_use(state);
+    return solve_held(state, task, mode, single_goal);
   });
 }
 }  // namespace
@@ -123,35 +134,54 @@ Result solve_task(State& state, Task task, Mode mode, bool single_goal) {
 Result solve(State& state, Task task, Mode mode) { return solve_task(state, task, mode, false); }
 
 Result solve_forward(State& state, const Eigen::Ref<const Eigen::VectorXd>& values, Mode mode) {
-  if (values.size() != state.model().n_actuators())
-    detail::bad_argument("solve_forward: " + std::to_string(values.size()) + " values for " +
-                         std::to_string(state.model().n_actuators()) + " actuators");
-  for (int i = 0; i < values.size(); ++i) state.set_actuation(i, values[i]);
-  return solve_task(state, Task::Forward, mode, true);
+  return detail::guarded([&] {
+    const detail::InUse in_use(state);
+    const Model& model = state.model();
+    if (values.size() != model.n_actuators())
+      detail::bad_argument("solve_forward: " + std::to_string(values.size()) + " values for " +
+                           std::to_string(model.n_actuators()) + " actuators");
+    for (int i = 0; i < values.size(); ++i) detail::check_actuation(model, i, values[i]);
+    for (int i = 0; i < values.size(); ++i) detail::put_actuation(state, i, values[i]);
+    return solve_held(state, Task::Forward, mode, true);
+  });
 }
 
 Result solve_inverse(State& state, const Eigen::Ref<const RowsX3>& goals, Mode mode) {
-  if (goals.rows() != state.model().n_effectors())
-    detail::bad_argument("solve_inverse: " + std::to_string(goals.rows()) + " goals for " +
-                         std::to_string(state.model().n_effectors()) + " effectors");
-  for (int e = 0; e < goals.rows(); ++e) state.set_goal(e, {goals(e, 0), goals(e, 1), goals(e, 2)});
-  return solve_task(state, Task::Inverse, mode, true);
+  return detail::guarded([&] {
+    const detail::InUse in_use(state);
+    const Model& model = state.model();
+    if (goals.rows() != model.n_effectors())
+      detail::bad_argument("solve_inverse: " + std::to_string(goals.rows()) + " goals for " +
+                           std::to_string(model.n_effectors()) + " effectors");
+    for (int e = 0; e < goals.rows(); ++e) detail::check_goal(model, e, {goals(e, 0), goals(e, 1), goals(e, 2)});
+    for (int e = 0; e < goals.rows(); ++e) detail::put_goal(state, e, {goals(e, 0), goals(e, 1), goals(e, 2)});
+    return solve_held(state, Task::Inverse, mode, true);
+  });
 }
 
 Result solve_forward_kinematics(State& state, const Eigen::Ref<const Eigen::VectorXd>& lengths, Mode mode) {
-  if (lengths.size() != state.model().n_sensors())
-    detail::bad_argument("solve_forward_kinematics: " + std::to_string(lengths.size()) + " lengths for " +
-                         std::to_string(state.model().n_sensors()) + " sensors");
-  for (int i = 0; i < lengths.size(); ++i) state.set_sensor_length(i, lengths[i]);
-  return solve_task(state, Task::ForwardKinematics, mode, true);
+  return detail::guarded([&] {
+    const detail::InUse in_use(state);
+    const Model& model = state.model();
+    if (lengths.size() != model.n_sensors())
+      detail::bad_argument("solve_forward_kinematics: " + std::to_string(lengths.size()) + " lengths for " +
+                           std::to_string(model.n_sensors()) + " sensors");
+    for (int i = 0; i < lengths.size(); ++i) detail::check_sensor_length(model, i, lengths[i]);
+    for (int i = 0; i < lengths.size(); ++i) detail::put_sensor_length(state, i, lengths[i]);
+    return solve_held(state, Task::ForwardKinematics, mode, true);
+  });
 }
 
-Eigen::MatrixXd kinematic_jacobian(const State& state) {
+Eigen::MatrixXd kinematic_jacobian(State& state) {
   return detail::guarded([&] {
+    const detail::InUse in_use(state);
     const tendril::Model& m = *state.model().engine();
+    if (!state.tracking().compliance_valid)
+      detail::usage("kinematic_jacobian: no constrained solve has run on this State since it was made, reset or moved "
+                    "(the Jacobian comes from the last solve's compliance W)");
     const std::vector<double> j = tendril::kinematic_jacobian(m, state.engine());
     const Eigen::Index rows = m.constraints.n_effector_rows(), cols = m.constraints.n_actuators();
-    if (Eigen::Index(j.size()) != rows * cols) detail::usage("kinematic_jacobian: no constrained solve has run on this State");
+    if (Eigen::Index(j.size()) != rows * cols) detail::usage("kinematic_jacobian: the model has no effector or no actuator");
     return Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(j.data(), rows, cols));
   });
 }
@@ -174,8 +204,13 @@ BatchResults run_batch(const Model& model, const BatchSpec& spec) {
     BatchRequest req;
     req.task = {detail::engine_task(spec.task), StaticMode::Converged};
     req.actuators = spec.actuators;
-    for (int a : spec.actuators)
-      if (a < 0 || a >= na) detail::usage("run_batch: actuator index " + std::to_string(a) + " out of range");
+    for (int a : spec.actuators) {
+      detail::check_index(a, na, "run_batch: actuator");
+      if (cs.actuators[a].value_type == ValueType::Free)
+        detail::bad_argument("run_batch: actuator '" + cs.actuators[a].name + "' has no valueType in the scene, so it takes "
+                             "no imposed value (the inverse task finds it)");
+    }
+    if (n == 0) detail::bad_argument("run_batch: no samples (values or goals has no rows)");
     if (spec.values.cols() != Eigen::Index(spec.actuators.size()) || (spec.values.rows() != n && !spec.actuators.empty()))
       detail::bad_argument("run_batch: values is " + std::to_string(spec.values.rows()) + " x " + std::to_string(spec.values.cols()) +
                            ", expected " + std::to_string(n) + " x " + std::to_string(spec.actuators.size()) + " (samples x actuators)");

@@ -64,6 +64,8 @@ class Model {
   friend class State;
 };
 
+/// One robot instance. A State serves one thread at a time: a call on a State while another call
+/// is using it is refused (Error, Usage).
 class State {
  public:
   explicit State(const Model& model);
@@ -82,10 +84,11 @@ class State {
   /// Actuator multipliers (tension, pressure) of the last solve: a view, no copy.
   ConstVectorMap lambda() const;
 
-  /// Per-call inputs of the next solves, kept until changed or cleared. An imposed actuator value
-  /// (force, displacement, pressure or volume growth: the actuator's valueType; NaN gives back the
-  /// scene's), an effector goal, a sensor's measured length. They replace the scene's values for
-  /// every goal of a scene trajectory, so a scene driven from code has none.
+  /// Per-call inputs of the next solves, kept until changed or cleared: an imposed actuator value
+  /// (force, displacement, pressure or volume growth: the actuator's valueType in the scene; an
+  /// actuator without one is found by the inverse task and takes no value; NaN gives back the
+  /// scene's), an effector goal, a sensor's measured length. They replace the scene's values, for
+  /// every entry of a scene trajectory in solve(state, task, mode).
   void set_actuation(int actuator, double value);
   void set_goal(int effector, const Point& goal);
   void set_sensor_length(int sensor, double length);
@@ -96,10 +99,13 @@ class State {
 
   tendril::State& engine() { return *state_; }
   const tendril::State& engine() const { return *state_; }
+  struct Tracking;  ///< what the API tracks about this State (engine/api/tracking.hpp)
+  Tracking& tracking() { return *tracking_; }
 
  private:
   Model model_;
   std::unique_ptr<tendril::State> state_;
+  std::unique_ptr<Tracking> tracking_;
 };
 
 }  // namespace tendril::api

@@ -98,8 +98,9 @@ Result solve_forward_kinematics(State& state, const Eigen::Ref<const Eigen::Vect
                                 Mode mode = Mode::Converged);
 
 /// The kinematic Jacobian W_ea W_aa^-1 (thesis 3.21) of the last constrained solve:
-/// (3 n_effectors) x n_actuators.
-Eigen::MatrixXd kinematic_jacobian(const State& state);
+/// (3 n_effectors) x n_actuators. Usage error when no constrained solve has run on the State since
+/// it was made, reset or given a displacement.
+Eigen::MatrixXd kinematic_jacobian(State& state);
 
 /// Writes what `tendril run` writes (result.json, displacements.csv, deformed.vtu,
 /// trajectory.csv) for a scene file into out_dir and returns its status line.

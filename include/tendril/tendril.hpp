@@ -5,4 +5,5 @@
 #include "tendril/error.hpp"
 #include "tendril/model.hpp"
 #include "tendril/scene.hpp"
+#include "tendril/stages.hpp"
 #include "tendril/tasks.hpp"

@@ -28,7 +28,7 @@ std::string read_text(const std::string& path) {
 }
 
 // scenes/finger/finger.yaml (forward, cable shortened 10 mm), built in code.
-td::SceneBuilder finger_forward_builder() {
+td::SceneBuilder finger_forward_builder(double shortening = 10) {
   td::Cable cable;
   cable.name = "cable";
   cable.pull_point = td::Point{0, 12.5, 2.5};
@@ -37,7 +37,7 @@ td::SceneBuilder finger_forward_builder() {
                   {-77.5, 12.5, 12.5}, {-62.5, 12.5, 12.5}, {-47.5, 12.5, 12.5}, {-32.5, 12.5, 12.5}, {-17.5, 12.5, 12.5}};
   cable.min_force = 0;
   cable.value_type = td::Cable::Value::Displacement;
-  cable.value = 10;
+  cable.value = shortening;
   td::Effector tip;
   tip.name = "tip";
   tip.point = {-103, 7.5, 7.5};
@@ -157,14 +157,17 @@ TEST(PublicApi, PerCallInputsEqualTheSceneThatStatesThem) {
   // and it lands where the inverse answer was (thesis 3.28; 1e-6 of the body size)
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(rf.last().effector()(0, k), ra.last().effector()(0, k), 1e-6 * open.length_scale());
 
-  // forward with the inverse answer's shortening imposed in code: the same tip
+  // forward with a shortening imposed in code against the scene that states it
   const td::Model fwd(finger_forward_builder().build());
   td::State h = fwd.make_state();
   Eigen::VectorXd values(1);
   values << 4.0;
   const td::Result rh = td::solve_forward(h, values);
   ASSERT_TRUE(rh.converged());
-  EXPECT_NEAR(rh.last().delta()[0], 4.0, 1e-8);
+  const td::Model stated4(finger_forward_builder(4.0).build());
+  td::State k = stated4.make_state();
+  td::solve(k);
+  expect_bitwise(h, k);
 }
 
 // Results are views of the engine's storage, not copies; W's blocks are W's.
@@ -309,4 +312,83 @@ TEST(PublicApi, PerCallGoalIsOneGoalOnAScenesTrajectory) {
   const td::Result rd = td::solve_inverse(d, goal, td::Mode::Steps);
   EXPECT_EQ(rd.n_samples(), 10);
   EXPECT_NEAR(rd.last().effector()(0, 1), 10.0, 0.05);
+}
+
+// The public stages, called in order, take the steps mode's steps to the last bit; out of order
+// they refuse.
+TEST(PublicApi, StagesInOrderAreTheStepsModesSteps) {
+  const std::string path = source_path("scenes/finger/inverse-test.yaml");
+  std::string text = read_text(path);
+  const std::size_t at = text.find("stepsPerGoal: 10");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 16, "stepsPerGoal: 3");
+  const td::Model model(td::Scene::parse(text, source_path("scenes/finger")));
+  td::RowsX3 goal(1, 3);
+  goal << -110, 14, 7.5;
+  td::State a = model.make_state(), b = model.make_state();
+  const td::Result r = td::solve_inverse(a, goal, td::Mode::Steps);
+  ASSERT_EQ(r.n_samples(), 3);
+  b.set_goal(0, {-110, 14, 7.5});
+  std::string msg;
+  EXPECT_EQ(kind_thrown([&] { td::stages::evaluate(b); }, msg), td::Error::Kind::Usage);
+  td::stages::begin(b, td::Task::Inverse);
+  EXPECT_EQ(kind_thrown([&] { td::stages::free_motion(b); }, msg), td::Error::Kind::Usage);
+  EXPECT_NE(msg.find("factorize"), std::string::npos) << msg;
+  double residual = 0;
+  for (int k = 0; k < 3; ++k) {
+    residual = td::stages::evaluate(b);
+    td::stages::factorize(b);
+    td::stages::free_motion(b);
+    td::stages::constraint_rows(b);
+    td::stages::compliance(b);
+    EXPECT_EQ(td::stages::qp(b), "optimal");
+    td::stages::correction(b);
+    // after the step: the residual the sample of step k reports
+    residual = td::stages::evaluate(b);
+    EXPECT_EQ(residual, r.sample(k).residual()) << "step " << k;
+  }
+  expect_bitwise(a, b);
+  EXPECT_GT(b.lambda()[0], 100.0);  // the cable pulls
+}
+
+// The per-call inputs are checked before any is set; values for an actuator the inverse task
+// finds are refused; the kinematic Jacobian needs a constrained solve on the State; the builder
+// refuses non-finite numbers rather than writing them as absent keys.
+TEST(PublicApi, InputsAreCheckedBeforeAnyIsSet) {
+  std::string msg;
+  // the Finger's scene with a second, force-controlled cable
+  td::SceneBuilder b = finger_forward_builder();
+  td::Cable second;
+  second.name = "second";
+  second.pull_point = td::Point{0, 12.5, 12.5};
+  second.points = {{-17.5, 12.5, 12.5}, {-47.5, 12.5, 12.5}};
+  second.value_type = td::Cable::Value::Force;
+  b.add(second);
+  const td::Model model(b.build());
+  td::State st = model.make_state();
+  Eigen::VectorXd values(2);
+  values << 3.0, std::numeric_limits<double>::infinity();
+  EXPECT_EQ(kind_thrown([&] { td::solve_forward(st, values); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("'second' is infinite"), std::string::npos) << msg;
+  EXPECT_TRUE(std::isnan(st.engine().imposed_override[0]));  // the first value was not set either
+
+  const td::Model inverse(td::Scene::parse(finger_inverse_text(", effectorGoal: [-110, 10, 7.5]", "")));
+  td::State iv = inverse.make_state();
+  EXPECT_EQ(kind_thrown([&] { iv.set_actuation(0, 2.0); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("no valueType"), std::string::npos) << msg;
+  EXPECT_EQ(kind_thrown([&] { td::kinematic_jacobian(iv); }, msg), td::Error::Kind::Usage);
+  ASSERT_TRUE(td::solve(iv).converged());
+  EXPECT_GT(td::kinematic_jacobian(iv)(1, 0), 0.0);
+  iv.reset();
+  EXPECT_EQ(kind_thrown([&] { td::kinematic_jacobian(iv); }, msg), td::Error::Kind::Usage);
+
+  td::SceneBuilder c = finger_forward_builder();
+  td::Cable bad = second;
+  bad.max_force = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(kind_thrown([&] { c.add(bad); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("max_force is not finite"), std::string::npos) << msg;
+  EXPECT_EQ(kind_thrown([&] { c.set("solver.tolerance", std::nan("")); }, msg), td::Error::Kind::Input);
+  c.set("effectors", int64_t(3));
+  EXPECT_EQ(kind_thrown([&] { c.add(td::Effector{}); }, msg), td::Error::Kind::Input);
+  EXPECT_NE(msg.find("not a list"), std::string::npos) << msg;
 }

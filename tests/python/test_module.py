@@ -139,6 +139,8 @@ def test_arrays_are_views_of_the_engine():
     state = tendril.Model(tendril.Scene.load(FINGER)).make_state()
     before = state.displacement
     ptr = before.__array_interface__["data"][0]
+    lam = state.lambda_
+    lam_ptr = lam.__array_interface__["data"][0]
     assert not before.flags.writeable and not before.flags.owndata
     r = tendril.solve(state)
     after = state.displacement
@@ -146,6 +148,7 @@ def test_arrays_are_views_of_the_engine():
     assert np.abs(before).max() > 5  # the view taken before the solve sees the new displacement
     with pytest.raises(ValueError):
         before[0, 0] = 1.0
+    r_lambda = r.last.lambda_[0]
     # a result's arrays keep the result alive
     eff = r.last.effector
     w = r.compliance
@@ -153,7 +156,9 @@ def test_arrays_are_views_of_the_engine():
     gc.collect()
     assert eff.shape == (1, 3) and np.isfinite(eff).all()
     assert w.shape == (4, 4) and w[3, 3] > 0
-    assert state.lambda_.__array_interface__["data"][0] == state.lambda_.__array_interface__["data"][0]
+    # the multipliers' view taken before the solve is the same storage and shows the tension it found
+    assert state.lambda_.__array_interface__["data"][0] == lam_ptr
+    assert lam[0] == r_lambda and lam[0] > 100
 
 
 def test_compliance_blocks():
@@ -163,6 +168,9 @@ def test_compliance_blocks():
     assert r.w_ea.shape == (3, 1) and r.w_aa.shape == (1, 1) and r.w_sa.shape == (0, 1)
     np.testing.assert_array_equal(r.w_ea, w[0:3, 3:4])
     np.testing.assert_array_equal(r.w_aa, w[3:4, 3:4])
+    # the blocks are views of W, not copies
+    assert r.w_ea.__array_interface__["data"][0] == w[0:3, 3:4].__array_interface__["data"][0]
+    assert np.shares_memory(r.w_aa, w)
     j = tendril.kinematic_jacobian(state)
     np.testing.assert_allclose(j, r.w_ea / r.w_aa[0, 0], rtol=1e-12)
 
@@ -236,7 +244,7 @@ def test_bad_input_raises_tendril_errors_naming_the_input():
         tendril.Scene.from_dict(bad)
     bad = finger_dict()
     bad["material"]["poissonRatio"] = float("nan")
-    with pytest.raises(ValueError):  # json refuses NaN: never handed over as a silent value
+    with pytest.raises(tendril.InputError, match="not JSON compliant"):  # never handed over as a silent value
         tendril.Scene.from_dict(bad)
     nodes, tets = box_mesh(1, 1, 1, (1, 1, 1))
     with pytest.raises(tendril.InputError, match="tets"):
@@ -247,6 +255,59 @@ def test_bad_input_raises_tendril_errors_naming_the_input():
         tendril.Scene.from_dict({"material": {"youngModulus": 1, "poissonRatio": 0.3}, "fixed": [{"nodes": [0]}]},
                                 nodes=nodes, tets=tets)
     assert issubclass(tendril.InputError, tendril.Error) and issubclass(tendril.Error, RuntimeError)
+    # an index of the wrong type, a value for an actuator the inverse task finds, an empty batch
+    with pytest.raises(tendril.InputError, match="name .str. or index .int."):
+        state.set_goal(0.5, [0, 0, 0])
+    with pytest.raises(tendril.UsageError, match="out of range"):
+        state.set_goal(3, [0, 0, 0])
+    with pytest.raises(tendril.InputError, match="no valueType"):
+        state.set_actuation("cable", 2.0)
+    with pytest.raises(tendril.InputError, match="no samples"):
+        tendril.run_batch(tendril.Model(tendril.Scene.load(FINGER)), "forward", [0])
+    with pytest.raises(tendril.UsageError, match="no constrained solve"):
+        tendril.kinematic_jacobian(model.make_state())
+    # numpy values in a scene dict are taken as numbers; an object that is not a value is refused
+    d = finger_dict()
+    d["gravity"] = np.array([0.0, -9810.0, 0.0])
+    d["material"]["youngModulus"] = np.float64(600)
+    a = tendril.Model(tendril.Scene.from_dict(d)).make_state()
+    b = tendril.Model(tendril.Scene.load(FINGER)).make_state()
+    tendril.solve(a)
+    tendril.solve(b)
+    np.testing.assert_array_equal(a.displacement, b.displacement)
+    d["material"]["youngModulus"] = object()
+    with pytest.raises(tendril.InputError, match="not a scene value"):
+        tendril.Scene.from_dict(d)
+
+
+def test_a_state_serves_one_thread_at_a_time():
+    """Solves release the GIL: a second thread's call on a State in use is refused, never a race."""
+    model = tendril.Model(tendril.Scene.load(FINGER))
+    state = model.make_state()
+    errors, solved, done = [], [], threading.Event()
+
+    def solve_many():
+        try:
+            for v in np.linspace(0.5, 12, 200):
+                try:
+                    solved.append(tendril.solve_forward(state, [v]).converged)
+                except tendril.UsageError:
+                    pass  # the other thread held the State at that moment: refused too, not raced
+        finally:
+            done.set()
+
+    t = threading.Thread(target=solve_many)
+    t.start()
+    deadline = time.perf_counter() + 120
+    while not done.is_set() and time.perf_counter() < deadline:
+        try:
+            state.clear_inputs()
+        except tendril.UsageError as e:
+            errors.append(str(e))
+    t.join(timeout=10)
+    assert done.is_set()
+    assert errors and "in use by another call" in errors[0]
+    assert solved and all(solved)
 
 
 def test_state_keeps_its_model_alive():
@@ -274,3 +335,38 @@ def test_batch_equals_the_command_lines_sweep(tmp_path):
     np.testing.assert_array_equal(out["effector"], tip)
     np.testing.assert_array_equal(out["lambda"][:, 0], [float(r["cable.lambda"]) for r in rows])
     np.testing.assert_array_equal(out["iterations"], [int(r["iterations"]) for r in rows])
+
+
+def test_stages_in_order_are_the_steps_modes_steps():
+    text = open(FINGER_INVERSE).read().replace("stepsPerGoal: 10", "stepsPerGoal: 3")
+    model = tendril.Model(tendril.Scene.parse(text, os.path.dirname(FINGER_INVERSE)))
+    a, b = model.make_state(), model.make_state()
+    r = tendril.solve_inverse(a, [[-110, 14, 7.5]], "steps")
+    assert len(r) == 3 and not r.diverged, r.status
+    b.set_goal("tip", [-110, 14, 7.5])
+    with pytest.raises(tendril.UsageError):
+        tendril.stages.factorize(b)
+    tendril.stages.begin(b, "inverse")
+    for k in range(3):
+        tendril.stages.evaluate(b)
+        for stage in ("factorize", "free_motion", "constraint_rows", "compliance", "qp", "correction"):
+            getattr(tendril.stages, stage)(b)
+        assert tendril.stages.evaluate(b) == r[k].residual
+    np.testing.assert_array_equal(a.displacement, b.displacement)
+    np.testing.assert_array_equal(a.lambda_, b.lambda_)
+
+
+def test_dynamic_scene_equals_the_command_line(tmp_path):
+    """scenes/finger/finger-dynamic.yaml (1,000 semi-implicit steps): every step's time, tip and
+    tension against trajectory.csv, the final displacement against displacements.csv."""
+    scene = os.path.join(SOURCE, "scenes", "finger", "finger-dynamic.yaml")
+    u_cli, _ = cli_run(scene, tmp_path / "cli")
+    rows = trajectory(tmp_path / "cli")
+    state = tendril.Model(tendril.Scene.load(scene)).make_state()
+    r = tendril.solve(state)
+    assert r.task == "dynamic" and len(r) == len(rows) == 1000
+    np.testing.assert_array_equal(state.displacement, u_cli)
+    for sample, row in zip(r, rows):
+        assert sample.time == float(row["time"])
+        assert sample.effector[0, 1] == float(row["tip.y"])
+        assert sample.lambda_[0] == float(row["cable.lambda"])
