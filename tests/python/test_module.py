@@ -370,3 +370,14 @@ def test_dynamic_scene_equals_the_command_line(tmp_path):
         assert sample.time == float(row["time"])
         assert sample.effector[0, 1] == float(row["tip.y"])
         assert sample.lambda_[0] == float(row["cable.lambda"])
+
+
+def test_run_sweep_writes_what_the_command_line_writes(tmp_path):
+    scene = os.path.join(SOURCE, "scenes", "finger", "workspace.yaml")
+    subprocess.run([CLI, "sweep", scene, "--out", str(tmp_path / "cli"), "-q"], check=True, capture_output=True)
+    summary = tendril.run_sweep(scene, str(tmp_path / "py"), threads=2)
+    assert (summary.samples, summary.computed, summary.resumed, summary.converged) == (1000, 1000, 0, 1000)
+    assert (tmp_path / "py" / "results.csv").read_bytes() == (tmp_path / "cli" / "results.csv").read_bytes()
+    # run again into the same folder: everything is resumed, nothing recomputed
+    again = tendril.run_sweep(scene, str(tmp_path / "py"))
+    assert (again.computed, again.resumed) == (0, 1000)
