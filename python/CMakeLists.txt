@@ -4,7 +4,7 @@
 # without numpy (pyenv, a venv) does not break the build. The module lands in build/python/
 # (importable with PYTHONPATH=build/python) with its type stubs; `cmake --install` puts both where
 # that interpreter looks under the install prefix (TENDRIL_PYTHON_INSTALL_DIR).
-set(TENDRIL_PYTHON "" CACHE FILEPATH "python3 to build the module for (default: the first with numpy and pybind11)")
+set(TENDRIL_PYTHON "" CACHE STRING "python3 to build the module for, a path or a name on PATH (default: the first with numpy and pybind11)")
 if(TENDRIL_SANITIZE)
   message(FATAL_ERROR "TENDRIL_BUILD_PYTHON with TENDRIL_SANITIZE: a python3 process cannot load a module built with "
                       "the sanitizers' runtime; configure the sanitized build with -DTENDRIL_BUILD_PYTHON=OFF")
@@ -14,6 +14,16 @@ endif()
 set(_tendril_named "${TENDRIL_PYTHON}")
 if(NOT _tendril_named AND Python_EXECUTABLE AND NOT Python_EXECUTABLE STREQUAL "${TENDRIL_CHOSEN_PYTHON}")
   set(_tendril_named "${Python_EXECUTABLE}")
+endif()
+if(_tendril_named AND NOT IS_ABSOLUTE "${_tendril_named}")  # a bare name: the one on PATH
+  find_program(_tendril_named_path NAMES "${_tendril_named}" NO_CACHE)
+  if(NOT _tendril_named_path)
+    message(FATAL_ERROR "${_tendril_named} (TENDRIL_PYTHON or Python_EXECUTABLE): not found on PATH")
+  endif()
+  set(_tendril_named "${_tendril_named_path}")
+endif()
+if(_tendril_named AND NOT EXISTS "${_tendril_named}")
+  message(FATAL_ERROR "${_tendril_named} (TENDRIL_PYTHON or Python_EXECUTABLE): no such file")
 endif()
 find_program(TENDRIL_PATH_PYTHON3 NAMES python3 NO_CACHE)
 set(_tendril_py "")
@@ -56,11 +66,24 @@ add_custom_command(TARGET tendril_python POST_BUILD
 execute_process(COMMAND "${Python_EXECUTABLE}" -c [=[
 import os, sys, sysconfig
 prefix = sys.argv[1]
-if sysconfig.get_default_scheme() == "posix_local":
+scheme = getattr(sysconfig, "get_default_scheme", getattr(sysconfig, "_get_default_scheme", lambda: "posix_prefix"))()
+if scheme == "posix_local":
     print("lib/python3/dist-packages" if prefix == "/usr" else f"lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages")
 else:
     print(os.path.relpath(sysconfig.get_path("platlib", scheme="posix_prefix", vars={"base": prefix, "platbase": prefix}), prefix))
-]=] "${CMAKE_INSTALL_PREFIX}" OUTPUT_VARIABLE _default_pydir OUTPUT_STRIP_TRAILING_WHITESPACE)
-set(TENDRIL_PYTHON_INSTALL_DIR "${_default_pydir}" CACHE STRING "where cmake --install puts the module, relative to the prefix")
-install(TARGETS tendril_python LIBRARY DESTINATION ${TENDRIL_PYTHON_INSTALL_DIR})
-install(FILES tendril.pyi DESTINATION ${TENDRIL_PYTHON_INSTALL_DIR})
+]=] "${CMAKE_INSTALL_PREFIX}" OUTPUT_VARIABLE _default_pydir RESULT_VARIABLE _rc OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT _rc EQUAL 0 OR NOT _default_pydir)
+  message(FATAL_ERROR "${Python_EXECUTABLE} could not say where its modules go under ${CMAKE_INSTALL_PREFIX}; "
+                      "set -DTENDRIL_PYTHON_INSTALL_DIR")
+endif()
+# empty: that directory, recomputed on every configure (a new prefix or interpreter is followed)
+set(TENDRIL_PYTHON_INSTALL_DIR "" CACHE STRING "where cmake --install puts the module, relative to the prefix (empty: the interpreter's)")
+if(TENDRIL_PYTHON_INSTALL_DIR)
+  set(_pydir "${TENDRIL_PYTHON_INSTALL_DIR}")
+else()
+  set(_pydir "${_default_pydir}")
+endif()
+set(TENDRIL_PYTHON_INSTALLED_DIR "${_pydir}" CACHE INTERNAL "the module's install directory in effect (tests/install)")
+message(STATUS "Python module installs into PREFIX/${_pydir}")
+install(TARGETS tendril_python LIBRARY DESTINATION ${_pydir})
+install(FILES tendril.pyi DESTINATION ${_pydir})

@@ -106,10 +106,11 @@ Eigen::VectorXd vector_of(const py::handle& obj, py::ssize_t n, const char* what
 int index_of(const py::handle& h, int n, const std::function<int(const std::string&)>& by_name, const char* what) {
   if (py::isinstance<py::str>(h)) return by_name(h.cast<std::string>());
   if (py::isinstance<py::int_>(h) && !py::isinstance<py::bool_>(h)) {
-    const long long i = h.cast<long long>();
-    if (i < 0 || i >= n)
-      throw td::Error(td::Error::Kind::Usage, std::string(what) + " index " + std::to_string(i) + " out of range (the model has " +
-                                                  std::to_string(n) + ")");
+    int overflow = 0;
+    const long long i = PyLong_AsLongLongAndOverflow(h.ptr(), &overflow);
+    if (overflow != 0 || i < 0 || i >= n)
+      throw td::Error(td::Error::Kind::Usage, std::string(what) + " index " + std::string(py::str(h)) +
+                                                  " out of range (the model has " + std::to_string(n) + ")");
     return int(i);
   }
   input_error(std::string(what) + ": give its name (str) or index (int), not " + std::string(py::str(h.get_type().attr("__name__"))));
@@ -148,13 +149,18 @@ td::Scene scene_from_dict(const py::dict& d, const py::object& nodes, const py::
                 " (NaN and infinity have no JSON form: leave the key out instead)");
   }
   if (nodes.is_none() != tets.is_none()) input_error("Scene.from_dict: give both nodes and tets, or neither");
+  if (nodes.is_none() && !regions.is_none()) input_error("Scene.from_dict: regions tag the tetrahedra of nodes and tets; give those too");
   if (nodes.is_none()) return td::Scene::parse(text, base_dir, name);
   std::vector<int32_t> reg;
   if (!regions.is_none()) {
-    try {
-      reg = py::array_t<int32_t, py::array::forcecast>::ensure(regions).cast<std::vector<int32_t>>();
-    } catch (const py::cast_error&) {
-      input_error("regions: expected one integer tag per tetrahedron");
+    py::array a = py::array::ensure(regions);
+    if (!a || a.ndim() != 1 || (a.dtype().kind() != 'i' && a.dtype().kind() != 'u'))
+      input_error("regions: expected a 1-d sequence of integer tags, one per tetrahedron");
+    auto d = py::array_t<int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    for (py::ssize_t i = 0; i < d.shape(0); ++i) {
+      const int64_t v = d.data()[i];
+      if (v < INT32_MIN || v > INT32_MAX) input_error("regions: tag " + std::to_string(v) + " is out of the 32-bit range");
+      reg.push_back(int32_t(v));
     }
   }
   return td::Scene::parse(text, rows3(nodes, "nodes"), tets4(tets), reg, base_dir, name);

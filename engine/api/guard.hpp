@@ -31,6 +31,8 @@ auto guarded(F&& f) -> decltype(f()) {
     throw Error(Error::Kind::Internal, "out of memory");
   } catch (const std::exception& e) {
     throw Error(Error::Kind::Internal, e.what());
+  } catch (...) {
+    throw Error(Error::Kind::Internal, "an exception that is not a std::exception");
   }
 }
 

@@ -70,19 +70,33 @@ Task Model::task() const { return task_; }
 Mode Model::mode() const { return mode_; }
 State Model::make_state() const { return State(*this); }
 
-State::State(const Model& model) : model_(model), tracking_(std::make_unique<Tracking>()) {
+State::State(const Model& model) : model_(model) {
   detail::guarded([&] {
+    tracking_ = std::make_unique<Tracking>();
     state_ = std::make_unique<tendril::State>(model.engine()->make_state());
     return 0;
   });
 }
 State::State(State&&) noexcept = default;
-State& State::operator=(State&&) noexcept = default;
+State& State::operator=(State&& o) {
+  if (this == &o) return *this;
+  if ((tracking_ && tracking_->busy) || (o.tracking_ && o.tracking_->busy))
+    detail::usage("a State in use by another call cannot be moved onto or from");
+  model_ = o.model_;
+  state_ = std::move(o.state_);
+  tracking_ = std::move(o.tracking_);
+  return *this;
+}
 State::~State() = default;
 
-ConstRowsX3Map State::displacement() const { return {state_->u.data(), model_.n_nodes(), 3}; }
+ConstRowsX3Map State::displacement() const { return {live()->u.data(), model_.n_nodes(), 3}; }
 
-RowsX3 State::positions() const { return model_.rest_positions() + displacement(); }
+RowsX3 State::positions() const {
+  return detail::guarded([&] {
+    const detail::InUse in_use(const_cast<State&>(*this));  // a copy: not while a solve writes u
+    return RowsX3(model_.rest_positions() + displacement());
+  });
+}
 
 void State::set_displacement(const Eigen::Ref<const RowsX3>& u) {
   detail::guarded([&] {
@@ -102,12 +116,11 @@ void State::set_displacement(const Eigen::Ref<const RowsX3>& u) {
     state_->factor_valid = false;
     state_->factor_contraction = INFINITY;
     tracking_->compliance_valid = false;
-    tracking_->stage = tracking_->stage == Tracking::Stage::NotBegun ? Tracking::Stage::NotBegun : Tracking::Stage::Ready;
     return 0;
   });
 }
 
-ConstVectorMap State::lambda() const { return {state_->lambda.data(), Eigen::Index(state_->lambda.size())}; }
+ConstVectorMap State::lambda() const { return {live()->lambda.data(), Eigen::Index(live()->lambda.size())}; }
 
 namespace detail {
 

@@ -52,8 +52,12 @@ double evaluate(State& state) {
   return detail::guarded([&] {
     const detail::InUse in_use(state);
     State::Tracking& p = of(state);
+    if (p.stage != Stage::Ready && p.stage != Stage::Evaluated)
+      detail::usage("stages::evaluate: finish the step first (correction), or begin again");
     const tendril::Model& m = *state.model().engine();
     tendril::State& st = state.engine();
+    // as steps mode before each step: the goals and imposed values, with the State's inputs now
+    constrained_steps::set_goal(m, st, 0);
     const constrained_steps::Iterate it = constrained_steps::evaluate(m, st, p.task, m.options.free_motion_keeps_actuation);
     const ConstraintSet& c = m.constraints;
     for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];

@@ -108,6 +108,9 @@ Result solve_held(State& state, Task task, Mode mode, bool single_goal) {
     if (task == Task::Inverse && m.constraints.effectors.empty()) detail::usage("solve: an inverse task needs an effector");
     if (task == Task::ForwardKinematics && m.constraints.sensors.empty())
       detail::usage("solve: a forward-kinematics task needs a sensor");
+    // whatever happens below, a stage-by-stage step in progress is over and W is not this x's
+    state.tracking().stage = State::Tracking::Stage::NotBegun;
+    state.tracking().compliance_valid = false;
     DynamicResult r;
     if (task == Task::Dynamic) {
       if (mode == Mode::Steps) detail::usage("solve: the dynamic task has no steps mode (it takes time steps)");
@@ -117,8 +120,8 @@ Result solve_held(State& state, Task task, Mode mode, bool single_goal) {
     } else {
       static_cast<StaticResult&>(r) = solve_static(m, st, spec.mode);
     }
-    state.tracking().compliance_valid = task != Task::Static || !m.constraints.actuators.empty();
-    state.tracking().stage = State::Tracking::Stage::NotBegun;  // a solve ends any stage-by-stage step
+    // W is this solve's where it ran a constrained step (the dynamic task's too, with constraints)
+    state.tracking().compliance_valid = !m.constraints.empty() && (task != Task::Static || !m.constraints.actuators.empty());
     return make_result(m, std::move(r));
   }
 }
@@ -176,12 +179,12 @@ Eigen::MatrixXd kinematic_jacobian(State& state) {
   return detail::guarded([&] {
     const detail::InUse in_use(state);
     const tendril::Model& m = *state.model().engine();
-    if (!state.tracking().compliance_valid)
-      detail::usage("kinematic_jacobian: no constrained solve has run on this State since it was made, reset or moved "
-                    "(the Jacobian comes from the last solve's compliance W)");
-    const std::vector<double> j = tendril::kinematic_jacobian(m, state.engine());
     const Eigen::Index rows = m.constraints.n_effector_rows(), cols = m.constraints.n_actuators();
-    if (Eigen::Index(j.size()) != rows * cols) detail::usage("kinematic_jacobian: the model has no effector or no actuator");
+    if (rows == 0 || cols == 0) detail::usage("kinematic_jacobian: the model has no effector or no actuator");
+    if (!state.tracking().compliance_valid)
+      detail::usage("kinematic_jacobian: no constrained solve has run on this State since it was made, reset or given "
+                    "a displacement (the Jacobian comes from the last solve's compliance W)");
+    const std::vector<double> j = tendril::kinematic_jacobian(m, state.engine());
     return Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(j.data(), rows, cols));
   });
 }

@@ -55,6 +55,9 @@ class Model {
   State make_state() const;
 
   const std::shared_ptr<const tendril::Model>& engine() const { return model_; }
+  // handles: copies share the compiled model; there is no move, which would leave an empty handle
+  Model(const Model&) = default;
+  Model& operator=(const Model&) = default;
 
  private:
   Model() = default;
@@ -69,8 +72,10 @@ class Model {
 class State {
  public:
   explicit State(const Model& model);
+  /// A State moves (into a container, out of a function); the State moved from is empty: any call
+  /// on it is a Usage error. Moving onto a State in use by another call is a Usage error too.
   State(State&&) noexcept;
-  State& operator=(State&&) noexcept;
+  State& operator=(State&&);
   ~State();
 
   const Model& model() const { return model_; }
@@ -97,12 +102,19 @@ class State {
   /// Back to a fresh State at rest (no inputs, no factor, no warm start), without reallocating.
   void reset();
 
-  tendril::State& engine() { return *state_; }
-  const tendril::State& engine() const { return *state_; }
+  tendril::State& engine() { return *live(); }
+  const tendril::State& engine() const { return *live(); }
   struct Tracking;  ///< what the API tracks about this State (engine/api/tracking.hpp)
-  Tracking& tracking() { return *tracking_; }
+  Tracking& tracking() const {
+    live();
+    return *tracking_;
+  }
 
  private:
+  tendril::State* live() const {
+    if (!state_) throw Error(Error::Kind::Usage, "this State was moved from: use the State it was moved into");
+    return state_.get();
+  }
   Model model_;
   std::unique_ptr<tendril::State> state_;
   std::unique_ptr<Tracking> tracking_;

@@ -50,6 +50,9 @@ class Scene {
   struct Impl;
   const Impl& impl() const { return *impl_; }
   explicit Scene(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+  // handles: copies share the scene; there is no move, which would leave an empty handle behind
+  Scene(const Scene&) = default;
+  Scene& operator=(const Scene&) = default;
 
  private:
   std::shared_ptr<const Impl> impl_;

@@ -24,6 +24,8 @@ class Result;
 /// into the Result, valid while it lives.
 class Sample {
  public:
+  Sample(const Sample&) = default;  // a handle: no move, which would leave an empty one
+  Sample& operator=(const Sample&) = default;
   ConstRowsX3Map effector() const;  ///< n_effectors x 3, effector positions
   ConstRowsX3Map goals() const;     ///< n_effectors x 3, the goals it was solved for
   ConstVectorMap lambda() const;    ///< per actuator: tension or pressure
@@ -71,6 +73,9 @@ class Result {
   Eigen::MatrixXd w_sa() const;
 
   const tendril::DynamicResult& engine() const { return *r_; }
+  // handles: copies share the result; there is no move, which would leave an empty handle
+  Result(const Result&) = default;
+  Result& operator=(const Result&) = default;
   explicit Result(std::shared_ptr<const tendril::DynamicResult> r, int ne, int na, int ns)
       : r_(std::move(r)), ne_(ne), na_(na), ns_(ns) {}
 

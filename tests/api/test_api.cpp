@@ -349,6 +349,37 @@ TEST(PublicApi, StagesInOrderAreTheStepsModesSteps) {
   }
   expect_bitwise(a, b);
   EXPECT_GT(b.lambda()[0], 100.0);  // the cable pulls
+  // evaluate in the middle of a step (after qp, before correction) refuses
+  td::stages::evaluate(b);
+  td::stages::factorize(b);
+  td::stages::free_motion(b);
+  td::stages::constraint_rows(b);
+  td::stages::compliance(b);
+  td::stages::qp(b);
+  EXPECT_EQ(kind_thrown([&] { td::stages::evaluate(b); }, msg), td::Error::Kind::Usage);
+  // a goal set between steps is taken by the next step, as steps mode takes each step's goal
+  td::stages::correction(b);
+  b.set_goal(0, {-110, 9, 7.5});
+  td::stages::evaluate(b);
+  EXPECT_EQ(b.engine().goals[0][1], 9.0);
+}
+
+// A State moved from is empty: calls on it are Usage errors, never a crash; the one moved into works.
+TEST(PublicApi, MovedFromStateRefusesCalls) {
+  const td::Model model(finger_forward_builder().build());
+  td::State a = model.make_state();
+  td::State b = std::move(a);
+  std::string msg;
+  EXPECT_EQ(kind_thrown([&] { td::solve(a); }, msg), td::Error::Kind::Usage);
+  EXPECT_NE(msg.find("moved from"), std::string::npos) << msg;
+  EXPECT_EQ(kind_thrown([&] { a.displacement(); }, msg), td::Error::Kind::Usage);
+  EXPECT_EQ(kind_thrown([&] { a.reset(); }, msg), td::Error::Kind::Usage);
+  EXPECT_TRUE(td::solve(b).converged());
+  std::vector<td::State> many;
+  for (int i = 0; i < 3; ++i) many.push_back(model.make_state());  // States go into containers
+  EXPECT_TRUE(td::solve(many[2]).converged());
+  a = std::move(many[0]);  // a moved-from State can be moved into
+  EXPECT_TRUE(td::solve(a).converged());
 }
 
 // The per-call inputs are checked before any is set; values for an actuator the inverse task

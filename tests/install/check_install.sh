@@ -23,7 +23,7 @@ cmake --build "$tmp/build" > "$tmp/build.log" || { cat "$tmp/build.log"; exit 1;
 if [ -n "$python" ]; then
   # (a temporary prefix is on no interpreter's path: PYTHONPATH points at it; that the directory is
   # where the interpreter looks under a real prefix is python/CMakeLists.txt's sysconfig rule)
-  pydir=$(sed -n 's/^TENDRIL_PYTHON_INSTALL_DIR:[A-Z]*=//p' "$build_dir/CMakeCache.txt")
+  pydir=$(sed -n 's/^TENDRIL_PYTHON_INSTALLED_DIR:[A-Z]*=//p' "$build_dir/CMakeCache.txt")
   [ -f "$tmp/prefix/$pydir/tendril.pyi" ] || { echo "no type stubs in $tmp/prefix/$pydir"; exit 1; }
   PYTHONPATH="$tmp/prefix/$pydir" "$python" -c "
 import tendril

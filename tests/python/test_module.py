@@ -260,6 +260,14 @@ def test_bad_input_raises_tendril_errors_naming_the_input():
         state.set_goal(0.5, [0, 0, 0])
     with pytest.raises(tendril.UsageError, match="out of range"):
         state.set_goal(3, [0, 0, 0])
+    with pytest.raises(tendril.UsageError, match="out of range"):
+        state.set_goal(2**70, [0, 0, 0])
+    nodes, tets = box_mesh(1, 1, 1, (1, 1, 1))
+    small = {"material": {"youngModulus": 1, "poissonRatio": 0.3}, "fixed": [{"nodes": [0, 1, 2, 3]}]}
+    with pytest.raises(tendril.InputError, match="integer tags"):
+        tendril.Scene.from_dict(small, nodes=nodes, tets=tets, regions=[0.5] * len(tets))
+    with pytest.raises(tendril.InputError, match="give those too"):
+        tendril.Scene.from_dict(finger_dict(), regions=[1])
     with pytest.raises(tendril.InputError, match="no valueType"):
         state.set_actuation("cable", 2.0)
     with pytest.raises(tendril.InputError, match="no samples"):
