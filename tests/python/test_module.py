@@ -389,3 +389,23 @@ def test_run_sweep_writes_what_the_command_line_writes(tmp_path):
     # run again into the same folder: everything is resumed, nothing recomputed
     again = tendril.run_sweep(scene, str(tmp_path / "py"))
     assert (again.computed, again.resumed) == (0, 1000)
+
+
+def test_type_stubs_cover_the_module():
+    """python/tendril.pyi (copied beside the module) declares every public name and member."""
+    import ast
+    stub_path = os.path.join(os.path.dirname(tendril.__file__), "tendril.pyi")
+    tree = ast.parse(open(stub_path).read())
+    classes = {n.name: {b.name for b in n.body if isinstance(b, ast.FunctionDef)} for n in tree.body
+               if isinstance(n, ast.ClassDef)}
+    functions = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    missing = []
+    for name in (n for n in dir(tendril) if not n.startswith("_")):
+        obj = getattr(tendril, name)
+        if name in classes:
+            if isinstance(obj, type) and issubclass(obj, BaseException):
+                continue
+            missing += [f"{name}.{a}" for a in dir(obj) if not a.startswith("_") and a not in classes[name]]
+        elif name not in functions:
+            missing.append(name)
+    assert not missing, missing
