@@ -82,7 +82,7 @@ void BM_TendrilAssembly(benchmark::State& bs) {
   Fixture& f = fixture(int(bs.range(0)));
   for (auto _ : bs) {
     step::rotations(*f.model, f.state);
-    step::internal_forces(*f.model, f.state, true);
+    step::internal_forces(*f.model, f.state, true, step::Balance::Static);
     benchmark::DoNotOptimize(f.state.values.data());
   }
   report(bs, *f.model);

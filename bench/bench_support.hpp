@@ -132,7 +132,7 @@ inline void deform_and_assemble(const Model& m, State& st, double relative, unsi
   std::fill(st.u.begin(), st.u.end(), 0.0);
   for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] = u(rng);
   step::rotations(m, st);
-  step::internal_forces(m, st, true);
+  step::internal_forces(m, st, true, step::Balance::Static);
 }
 
 /// A gravity-like right-hand side on the free DOFs: -node mass along z (unit density).

@@ -656,7 +656,6 @@ void State::reset() {
   factor_fresh = false;
   factor_contraction = INFINITY;
   last_pcg_iterations = 0;
-  inertia.on = false;
   inertia.mass_coef = inertia.inertia_coef = 0;
   inertia.stiffness_scale = 1;
   for (std::vector<double>* v : {&residual, &dx, &u_base, &full_a, &full_b, &diag, &lambda, &lambda_prev, &lambda_base,

@@ -113,6 +113,9 @@ struct TaskSpec {
   /// embedder's per-call goal: the State's overrides replace the scene's values) instead of one
   /// goal per trajectory entry.
   bool single_goal = false;
+  /// The stages solve implicit Euler's equation of a time step (State::inertia), not the static
+  /// balance: set by task dynamic and by the forward tasks' pseudo-transient settle for their steps.
+  bool time_step = false;
   bool steps() const { return mode == StaticMode::Steps; }
   bool inverse() const { return task == TaskKind::Inverse; }
   /// inverse or forward kinematics: free actuators are unknowns of the QP (3.22-3.28)

@@ -59,8 +59,9 @@ struct State {
   step::StageTimes times;         ///< accumulated per-stage timings
 
   /// The time step a dynamic task is taking (engine/tasks/dynamic_task.hpp), from x_t = rest +
-  /// u_start with velocity v_start: while `on`, the stages solve implicit Euler's equation of the
-  /// step instead of the static balance (step::residual_from_forces, the tangent assembly):
+  /// u_start with velocity v_start. Stages called with step::Balance::TimeStep (the task says so:
+  /// TaskSpec::time_step) solve implicit Euler's equation of the step with these data instead of
+  /// the static balance (step::residual_from_forces, the tangent assembly):
   ///   residual  F_ext - F(x) + H^T lambda - mass_coef M (u - u_start) + inertia_coef M v_start
   ///             - D (u - u_start)
   ///   tangent   stiffness_scale K(x) + D + mass_coef M      (M the lumped mass)
@@ -72,7 +73,6 @@ struct State {
   /// (`damping`, the elastic tangent at the step's start: positive semi-definite and blind to
   /// rigid rotations, so it only dissipates), with stiffness_scale 1.
   struct Inertia {
-    bool on = false;
     double mass_coef = 0, inertia_coef = 0, stiffness_scale = 1;
     std::vector<double> u_start, v_start;  ///< n_nodes x 3 each
     std::vector<double> damping;           ///< nnz over the tangent's pattern, or empty: no D

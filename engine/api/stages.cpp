@@ -72,7 +72,7 @@ void factorize(State& state) {
     const detail::InUse in_use(state);
     State::Tracking& p = of(state);
     expect(p, Stage::Evaluated, "factorize", "evaluate");
-    step::factorize_tangent(*state.model().engine(), state.engine());
+    step::factorize_tangent(*state.model().engine(), state.engine(), step::Balance::Static);
     p.stage = Stage::Factorized;
     return 0;
   });
@@ -83,7 +83,7 @@ void free_motion(State& state) {
     const detail::InUse in_use(state);
     State::Tracking& p = of(state);
     expect(p, Stage::Factorized, "free_motion", "factorize");
-    step::free_motion(*state.model().engine(), state.engine());
+    step::free_motion(*state.model().engine(), state.engine(), step::Balance::Static);
     p.stage = Stage::FreeMotion;
     return 0;
   });

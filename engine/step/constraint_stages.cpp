@@ -86,7 +86,7 @@ TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<doub
   std::vector<double> rest(nnz, 0.0), zero(st.u.size(), 0.0), y(m.n_free, 0.0), y0(m.n_free, 0.0);
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, zero.data(), nullptr,
                                    m.n_nodes, nullptr, rest.data(), int64_t(nnz), exact);
-  tangent(m, st, exact);
+  tangent(m, st, exact, Balance::Static);  // the limit point is the static balance's
   constraint_curvature(m, st, true);
   for (int i = 0; i < m.constraints.n_actuators(); ++i)
     if (st.lambda[i] != 0)
@@ -102,7 +102,7 @@ TangentInertia tangent_inertia(const Model& m, State& st, const std::vector<doub
   return out;
 }
 
-void factorize_tangent(const Model& m, State& st, FactorReuse reuse) {
+void factorize_tangent(const Model& m, State& st, Balance balance, FactorReuse reuse) {
   kernels::TangentSpec projected = m.tangent;
   projected.project = true;
   // the ladder: the tangent as assembled, then projected elements, then without the pressure term;
@@ -113,7 +113,7 @@ void factorize_tangent(const Model& m, State& st, FactorReuse reuse) {
     if (rung == 1 && m.tangent.project) continue;  // already projected: rung 1 would repeat rung 0
     if (rung > 0) {
       ++st.tangent_fallbacks;
-      tangent(m, st, projected);
+      tangent(m, st, projected, balance);
     }
     constraint_curvature(m, st, rung < 2);
     if (rung == last) {

@@ -74,7 +74,7 @@ void constraint_curvature(const Model& m, State& st, bool pressure = true);
 /// is counted in State::tangent_fallbacks. Away from a limit point the exact tangent is definite
 /// near the solution, so Newton converges quadratically there. Throws SolveError when the last
 /// tangent does not factor either (an unfixed body, inverted elements).
-void factorize_tangent(const Model& m, State& st, FactorReuse reuse = FactorReuse::Refactor);
+void factorize_tangent(const Model& m, State& st, Balance balance, FactorReuse reuse = FactorReuse::Refactor);
 
 /// Where stage constraints takes the rows the QP works with.
 enum class RowsAt {

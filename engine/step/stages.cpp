@@ -59,9 +59,9 @@ class ElementTangentOperator final : public solvers::LinearOperator {
 };
 
 // A dynamic step's tangent: stiffness_scale K + mass_coef M over the assembled K (State::Inertia).
-void add_inertia_tangent(const Model& m, State& st) {
+void add_inertia_tangent(const Model& m, State& st, Balance balance) {
   const State::Inertia& in = st.inertia;
-  if (!in.on) return;
+  if (balance != Balance::TimeStep) return;
   if (in.stiffness_scale != 1)
     for (double& v : st.values) v *= in.stiffness_scale;
   if (!in.damping.empty())
@@ -129,7 +129,7 @@ void rotations(const Model& m, State& st) {
                         m.options.solver.refactor_drift;
 }
 
-ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
+ResidualNorms internal_forces(const Model& m, State& st, bool tangent, Balance balance) {
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
   const double* rot = m.options.linear() ? nullptr : st.rot.data();
   // the real-time mode assembles the tangent only for the steps that refactor
@@ -139,24 +139,24 @@ ResidualNorms internal_forces(const Model& m, State& st, bool tangent) {
                                    int64_t(st.values.size()), m.tangent);
   if (assemble) {
     st.assembled = m.tangent;
-    add_inertia_tangent(m, st);
+    add_inertia_tangent(m, st, balance);
   }
-  return residual_from_forces(m, st);
+  return residual_from_forces(m, st, balance);
 }
 
-void tangent(const Model& m, State& st) { tangent(m, st, m.tangent); }
+void tangent(const Model& m, State& st, Balance balance) { tangent(m, st, m.tangent, balance); }
 
-void tangent(const Model& m, State& st, const kernels::TangentSpec& spec) {
+void tangent(const Model& m, State& st, const kernels::TangentSpec& spec, Balance balance) {
   if (m.pattern.colptr.empty()) return;
   ScopedTimer t{st.times.internal_forces, st.times.n_internal_forces};
   const double* rot = m.options.linear() ? nullptr : st.rot.data();
   kernels::assemble_forces_tangent(m.elements(), m.coloring, kernels::ScatterMap{m.scatter.data()}, st.u.data(),
                                    rot, m.n_nodes, nullptr, st.values.data(), int64_t(st.values.size()), spec);
   st.assembled = spec;
-  add_inertia_tangent(m, st);
+  add_inertia_tangent(m, st, balance);
 }
 
-ResidualNorms residual_from_forces(const Model& m, State& st) {
+ResidualNorms residual_from_forces(const Model& m, State& st, Balance balance) {
   ResidualNorms r;
   const double s = st.load_scale;
   for (int32_t i = 0; i < m.n_free; ++i) {
@@ -164,7 +164,7 @@ ResidualNorms residual_from_forces(const Model& m, State& st) {
     st.residual[i] = s * m.f_ext[d] - st.force[d];
   }
   double inertial = 0;  // ||M a||: the inertial force, a term of the balance like the others
-  if (State::Inertia& in = st.inertia; in.on) {
+  if (State::Inertia& in = st.inertia; balance == Balance::TimeStep) {
     for (int32_t i = 0; i < m.n_free; ++i) {
       const int32_t d = m.free_dofs[i];
       const double f = m.node_mass[d / 3] * (in.inertia_coef * in.v_start[d] - in.mass_coef * (st.u[d] - in.u_start[d]));
@@ -223,7 +223,7 @@ void factorize(const Model& m, State& st, FactorReuse reuse) {
   }
 }
 
-int free_motion(const Model& m, State& st, double pcg_absolute_target) {
+int free_motion(const Model& m, State& st, Balance balance, double pcg_absolute_target) {
   if (direct(m) && realtime(m) && !st.factor_fresh && m.options.solver.refactor_pcg_tolerance > 0) {
     // stale factor: PCG on the current matrix-free tangent, preconditioned by it
     ScopedTimer t{st.times.free_motion, st.times.n_free_motion};
@@ -242,7 +242,7 @@ int free_motion(const Model& m, State& st, double pcg_absolute_target) {
       // refactors the tangent at the current x and solves with the fresh factor instead
       ++st.pcg_refinement_failures;
       st.refactor_due = true;
-      tangent(m, st);
+      tangent(m, st, balance);
       constraint_curvature(m, st);
       factorize(m, st);
       if (!st.factor_valid) throw SolveError("the tangent could not be factorized after a failed PCG refinement");

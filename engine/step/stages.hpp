@@ -63,19 +63,26 @@ struct ScopedStageTimer {
 /// Stage rotations.
 void rotations(const Model& m, State& st);
 
+/// Which equation the stages that assemble or read the force balance solve: the static balance,
+/// or implicit Euler's equation of the time step that State::inertia describes (task dynamic and
+/// the forward tasks' pseudo-transient settle: residual and tangent gain the inertia and damping
+/// terms, see State::Inertia). An argument of each such stage, chosen by the task that calls it
+/// (TaskSpec::time_step), never a flag kept in the State.
+enum class Balance { Static, TimeStep };
+
 /// Stage internal_forces: F(x) into st.force, st.residual = s F_ext - F(x) on free DOFs,
 /// and the tangent values when `tangent` (always when a direct or stale-factor solve needs it).
-ResidualNorms internal_forces(const Model& m, State& st, bool tangent);
+ResidualNorms internal_forces(const Model& m, State& st, bool tangent, Balance balance);
 
 /// The tangent values at x alone (forces, residual and rotations as they are): for an iteration
 /// that decides to refactor after its forces were evaluated (modified Newton).
-void tangent(const Model& m, State& st);
+void tangent(const Model& m, State& st, Balance balance);
 /// The same with an explicit element tangent (the definiteness fallbacks of factorize_tangent).
-void tangent(const Model& m, State& st, const kernels::TangentSpec& spec);
+void tangent(const Model& m, State& st, const kernels::TangentSpec& spec, Balance balance);
 
 /// The residual st.residual = s F_ext - F(x) from the internal forces already in st.force
 /// (no assembly): for a new goal at an unchanged x.
-ResidualNorms residual_from_forces(const Model& m, State& st);
+ResidualNorms residual_from_forces(const Model& m, State& st, Balance balance);
 
 /// Whether the factorize stage may keep a valid factor: modified Newton keeps it across the
 /// iterations that contract enough (KeepValid); every other caller refactors.
@@ -90,6 +97,7 @@ void factorize(const Model& m, State& st, FactorReuse reuse = FactorReuse::Refac
 /// the residual is below pcg_absolute_target when that is > 0 (inexact Newton: no inner solve is
 /// made more accurate than the outer tolerance needs). Returns the PCG iterations (0 for a
 /// direct solve).
-int free_motion(const Model& m, State& st, double pcg_absolute_target = 0);
+/// `balance`: the equation whose tangent a failed stale-factor refinement reassembles.
+int free_motion(const Model& m, State& st, Balance balance, double pcg_absolute_target = 0);
 
 }  // namespace tendril::step

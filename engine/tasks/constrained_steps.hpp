@@ -17,6 +17,9 @@ struct ConstraintSet;
 
 namespace tendril::constrained_steps {
 
+/// The equation a task's stages solve (TaskSpec::time_step: a dynamic or settle step's).
+inline step::Balance balance(const TaskSpec& t) { return t.time_step ? step::Balance::TimeStep : step::Balance::Static; }
+
 /// The number of goals: the longest trajectory (1 without any).
 int n_goals(const ConstraintSet& c);
 

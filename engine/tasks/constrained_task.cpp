@@ -56,7 +56,7 @@ void set_goal(const Model& m, State& st, int g) {
 Iterate evaluate(const Model& m, State& st, const TaskSpec& t, bool keep_unknown, bool tangent) {
   step::rotations(m, st);
   Iterate it;
-  it.norms = step::internal_forces(m, st, tangent);
+  it.norms = step::internal_forces(m, st, tangent, balance(t));
   const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, t, keep_unknown);
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
@@ -69,7 +69,7 @@ Iterate evaluate(const Model& m, State& st, const TaskSpec& t, bool keep_unknown
 // As evaluate, reusing the forces and tangent already assembled at this x (a new goal).
 Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown) {
   Iterate it;
-  it.norms = step::residual_from_forces(m, st);
+  it.norms = step::residual_from_forces(m, st, balance(t));
   const step::ConstraintForceNorms cn = step::add_known_constraint_forces(m, st, t, keep_unknown);
   it.norms.residual = cn.residual_all;
   it.norms.h_lambda = cn.h_lambda;
@@ -80,8 +80,8 @@ Iterate refresh(const Model& m, State& st, const TaskSpec& t, bool keep_unknown)
 // One linearized step from an evaluated x: factorize, free motion, constraints, compliance, QP, correction.
 step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bool step_limits, step::RowsAt rows,
                                 step::FactorReuse reuse, step::Jacobian jac, double exact_tolerance) {
-  step::factorize_tangent(m, st, reuse);
-  step::free_motion(m, st);
+  step::factorize_tangent(m, st, balance(t), reuse);
+  step::free_motion(m, st, balance(t));
   if (jac == step::Jacobian::Exact) {
     step::exact_jacobian(m, st);
     step::exact_free_motion(m, st, exact_tolerance);
@@ -509,7 +509,7 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
       if (k == sol.max_iterations) break;
       effector_positions(m, st, before);
       st.lambda_prev = st.lambda;
-      if (!hold && !with_tangent) step::tangent(m, st);  // to refactor, at the forces' x
+      if (!hold && !with_tangent) step::tangent(m, st, balance(t));  // to refactor, at the forces' x
       if (anderson.on()) anderson.gather(m, st, x_before);
       a.q = linearized_step(m, st, t, false, step::RowsAt::FreeMotion,
                             hold ? step::FactorReuse::KeepValid : step::FactorReuse::Refactor,

@@ -30,7 +30,6 @@ bool scaled_damping(const Model& m, const DynamicOptions& d) {
 // The Inertia coefficients of the scene's scheme for a step of length h (State::Inertia).
 void set_coefficients(const Model& m, const DynamicOptions& d, State& st, double h) {
   State::Inertia& in = st.inertia;
-  in.on = true;
   in.stiffness_scale = 1;
   if (d.first_order) {
     in.mass_coef = 1 / h;
@@ -114,12 +113,6 @@ void add_energies(const Model& m, const State& st, const std::vector<double>& v,
                                              m.options.linear() ? nullptr : st.rot.data());
 }
 
-// Turns the inertia off for the lifetime of the scope's end (whatever way the task leaves).
-struct InertiaOff {
-  State& st;
-  ~InertiaOff() { st.inertia.on = false; }
-};
-
 }  // namespace
 
 DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer, const SampleObserver& on_sample) {
@@ -134,14 +127,14 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   DynamicResult r;
   // the free actuators are not unknowns (no inverse dynamics); the mode stays the default, since a
   // dynamic scene has no mode key (its steps are dynamic.steps, each one linearized step)
-  const TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};
+  TaskSpec spec{TaskKind::Dynamic, StaticMode::Converged};
+  spec.time_step = true;  // the stages solve each time step's equation (State::inertia)
   r.spec = spec;
   st.residual_reference = 0;
   st.qp_warm = false;
   const int64_t pcg_failures_before = st.pcg_refinement_failures;
   step::apply_prescribed(m, st, 1.0);
   set_inertia(m, d, st);
-  InertiaOff off{st};
   const bool keep = m.options.free_motion_keeps_actuation;
   const bool iterate = d.scheme == DynamicScheme::BackwardEuler;
   std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
@@ -240,8 +233,9 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   }
   r.load_fraction = double(r.steps_taken) / d.steps;
   // the static balance of the final state (no inertia)
-  st.inertia.on = false;
-  const Iterate fin = evaluate(m, st, spec, false);
+  TaskSpec statics = spec;
+  statics.time_step = false;
+  const Iterate fin = evaluate(m, st, statics, false);
   r.norms = fin.norms;
   r.residual = fin.relative;
   r.converged = !r.diverged && r.residual <= sol.tolerance;
@@ -270,17 +264,18 @@ SettleOutcome settle(const Model& m, State& st, const TaskSpec& t, const Dynamic
                      double motion_tolerance) {
   SettleOutcome out;
   set_inertia(m, d, st);
-  InertiaOff off{st};
+  TaskSpec steps = t;  // the task's rows and multipliers, each settle step's equation
+  steps.time_step = true;
   std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
   try {
-    evaluate(m, st, t, true);
+    evaluate(m, st, steps, true);
     for (int k = 0; k < max_steps; ++k) {
       const std::vector<double> u0 = st.u;
       begin_step(m, d, st, v, d.dt);
-      refresh(m, st, t, true);
-      linearized_step(m, st, t, false, step::RowsAt::Current);
+      refresh(m, st, steps, true);
+      linearized_step(m, st, steps, false, step::RowsAt::Current);
       end_step(st, d.dt, v);
-      evaluate(m, st, t, true);
+      evaluate(m, st, steps, true);
       ++out.steps;
       out.last_motion = largest_motion(m, st, u0) / m.length_scale;
       if (out.last_motion <= motion_tolerance) {

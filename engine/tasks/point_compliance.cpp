@@ -15,10 +15,10 @@ std::array<double, 9> point_compliance(const Model& m, State& st, const TaskSpec
   std::array<double, 9> out{};
   if (nodes.empty()) return out;
   step::rotations(m, st);
-  step::tangent(m, st);
+  step::tangent(m, st, step::Balance::Static);
   // the tangent of the equilibrium, load terms included (consistent tangent), made definite the way
   // the solves make it
-  step::factorize_tangent(m, st);
+  step::factorize_tangent(m, st, step::Balance::Static);
   const int nf = m.n_free;
   Eigen::MatrixXd t = Eigen::MatrixXd::Zero(nf, 3);
   for (std::size_t i = 0; i < nodes.size(); ++i)

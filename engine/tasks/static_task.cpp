@@ -40,7 +40,7 @@ void update_displacements(const Model& m, State& st, const std::vector<double>& 
 // rotations_current: st.rot already belongs to st.u (the line search's accepted trial).
 step::ResidualNorms evaluate(const Model& m, State& st, bool tangent, bool rotations_current = false) {
   if (!rotations_current) step::rotations(m, st);
-  return step::internal_forces(m, st, tangent);
+  return step::internal_forces(m, st, tangent, step::Balance::Static);
 }
 
 // Applies the prescribed motion at scale s and records the force it causes as the residual's
@@ -112,7 +112,7 @@ void solve_steps(const Model& m, State& st, StaticResult& r, const StepObserver&
     NewtonRecord rec;
     rec.increment = k;
     rec.residual = norms.relative();
-    rec.linear_iterations = step::free_motion(m, st);
+    rec.linear_iterations = step::free_motion(m, st, step::Balance::Static);
     for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i];
     rec.increment_norm = free_norm(m, st.dx) / std::max(displacement_norm(m, st), 1e-300);
     r.history.push_back(rec);
@@ -145,7 +145,7 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
       return true;
     }
     if (it == sol.max_iterations) break;
-    if (needs_factor(m)) step::factorize_tangent(m, st);
+    if (needs_factor(m)) step::factorize_tangent(m, st, step::Balance::Static);
     // the inner solve need not beat a tenth of the Newton tolerance in absolute terms
     const double pcg_target = 0.1 * sol.tolerance * std::max({norms.f_ext, norms.f_int, norms.h_lambda, norms.reference});
     NewtonRecord rec;
@@ -165,15 +165,15 @@ bool newton_at(const Model& m, State& st, StaticResult& r, double s_try, int inc
         evaluate(m, st, false);  // the residual and rotations at the iterate again
         kernels::TangentSpec projected = m.tangent;
         projected.project = true;
-        step::tangent(m, st, projected);
+        step::tangent(m, st, projected, step::Balance::Static);
         step::factorize(m, st);
         ++st.tangent_fallbacks;
         alpha = 1;
       }
-      rec.linear_iterations += step::free_motion(m, st, pcg_target);
+      rec.linear_iterations += step::free_motion(m, st, step::Balance::Static, pcg_target);
       // method large with solver.exactJacobian: the Newton step of the exact Jacobian near the
       // solution (as in the constrained tasks, engine/step/exact_jacobian.hpp)
-      if (m.exact_jacobian && attempt == 0 && rel < step::kExactStart && !st.inertia.on) {
+      if (m.exact_jacobian && attempt == 0 && rel < step::kExactStart) {
         step::exact_jacobian(m, st);
         step::exact_free_motion(m, st, step::exact_forcing(rel));
       }

@@ -242,15 +242,15 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
   // PCG (no factor) runs the static task's stages; it has no constrained tasks
   const std::vector<Stage> static_stages = {
       {"rotations", [&] { step::rotations(*m, st); }},
-      {"internal_forces", [&] { step::internal_forces(*m, st, true); }},
-      {"free_motion", [&] { step::free_motion(*m, st); }},
+      {"internal_forces", [&] { step::internal_forces(*m, st, true, step::Balance::Static); }},
+      {"free_motion", [&] { step::free_motion(*m, st, step::Balance::Static); }},
   };
   const std::vector<Stage> constrained_stages = {
       {"rotations", [&] { step::rotations(*m, st); }},
-      {"internal_forces", [&] { step::internal_forces(*m, st, true); }},
+      {"internal_forces", [&] { step::internal_forces(*m, st, true, step::Balance::Static); }},
       {"known_constraint_forces", [&] { step::add_known_constraint_forces(*m, st, task, true); }},
-      {"factorize_tangent", [&] { step::factorize_tangent(*m, st); }, s.solver.cholesky.kind == solvers::FactorKind::Native},
-      {"free_motion", [&] { step::free_motion(*m, st); }},
+      {"factorize_tangent", [&] { step::factorize_tangent(*m, st, step::Balance::Static); }, s.solver.cholesky.kind == solvers::FactorKind::Native},
+      {"free_motion", [&] { step::free_motion(*m, st, step::Balance::Static); }},
       {"constraints", [&] { step::constraints(*m, st); }},
       {"compliance", [&] { step::compliance(*m, st); }},
       {"qp", [&] { step::qp(*m, st, task, task.steps()); }},

@@ -110,7 +110,7 @@ inline Eigen::MatrixXd fd_force_jacobian(const Model& m, const std::vector<doubl
       probe.u = u;
       probe.u[m.free_dofs[j]] += sign * h;
       step::rotations(m, probe);
-      step::internal_forces(m, probe, false);
+      step::internal_forces(m, probe, false, step::Balance::Static);
       Eigen::VectorXd& f = sign > 0 ? fp : fm;
       for (int32_t i = 0; i < m.n_free; ++i) f[i] = probe.force[m.free_dofs[i]];
     }

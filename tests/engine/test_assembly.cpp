@@ -59,7 +59,7 @@ TEST(Assembly, TangentEqualsDenseElementSum) {
   State st = m->make_state();
   perturb(*m, st, 0.05, 11);
   step::rotations(*m, st);
-  step::internal_forces(*m, st, true);
+  step::internal_forces(*m, st, true, step::Balance::Static);
   const Eigen::MatrixXd ref = dense_reference(*m, st);
   EXPECT_LT((dense_from_csc(*m, st.values) - ref).norm(), 1e-12 * ref.norm());
 }
@@ -84,7 +84,7 @@ TEST(Assembly, ConsistentTangentMatchesFiniteDifferencesOfForces) {
     }
     perturb(*m, st, 0.05, 21);
     step::rotations(*m, st);
-    step::internal_forces(*m, st, true);
+    step::internal_forces(*m, st, true, step::Balance::Static);
     const Eigen::MatrixXd k = dense_from_csc(*m, st.values);
     const Eigen::MatrixXd fd = test::fd_force_jacobian(*m, st.u);
     const Eigen::MatrixXd sym = 0.5 * (fd + fd.transpose());
@@ -97,7 +97,7 @@ TEST(Assembly, ConsistentTangentMatchesFiniteDifferencesOfForces) {
     State ste = me->make_state();
     ste.u = st.u;
     step::rotations(*me, ste);
-    step::internal_forces(*me, ste, true);
+    step::internal_forces(*me, ste, true, step::Balance::Static);
     EXPECT_GT((sym - dense_from_csc(*me, ste.values)).norm(), 1e-2 * k.norm());
   }
 }
@@ -109,7 +109,7 @@ TEST(Assembly, LinearForcesAreTangentTimesDisplacement) {
   auto m = deformed_box_model(3, s);
   State st = m->make_state();
   perturb(*m, st, 0.05, 12);
-  step::internal_forces(*m, st, true);
+  step::internal_forces(*m, st, true, step::Balance::Static);
   const Eigen::MatrixXd k = dense_from_csc(*m, st.values);
   Eigen::VectorXd u(m->n_free), f(m->n_free);
   for (int32_t i = 0; i < m->n_free; ++i) {
@@ -130,7 +130,7 @@ TEST(Assembly, ThreadCountIndependent) {
     State st = m->make_state();
     perturb(*m, st, 0.03, 13);
     step::rotations(*m, st);
-    step::internal_forces(*m, st, true);
+    step::internal_forces(*m, st, true, step::Balance::Static);
     (threads == 1 ? f1 : f2) = st.force;
     (threads == 1 ? v1 : v2) = st.values;
   }
@@ -144,7 +144,7 @@ TEST(Assembly, MatrixFreeProductEqualsAssembled) {
   State st = m->make_state();
   perturb(*m, st, 0.05, 14);
   step::rotations(*m, st);
-  step::internal_forces(*m, st, true);
+  step::internal_forces(*m, st, true, step::Balance::Static);
   std::mt19937 rng(15);
   std::uniform_real_distribution<double> u(-1, 1);
   std::vector<double> v(m->n_free), y_csc(m->n_free), full(3 * m->n_nodes, 0.0), y_full(3 * m->n_nodes);

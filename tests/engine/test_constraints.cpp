@@ -200,7 +200,7 @@ TEST(Constraints, ComplianceMatchesDenseResponse) {
   auto m = build_model(s, box_mesh({4, 1, 1}, {16, 4, 4}));
   State st = m->make_state();
   step::rotations(*m, st);
-  step::internal_forces(*m, st, true);
+  step::internal_forces(*m, st, true, step::Balance::Static);
   step::factorize(*m, st);
   std::fill(st.dx.begin(), st.dx.end(), 0.0);
   step::constraints(*m, st);

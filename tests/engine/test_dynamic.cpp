@@ -55,7 +55,7 @@ TetMesh one_tet() {
 Eigen::Matrix3d free_node_stiffness(const Model& m) {
   State st = m.make_state();
   step::rotations(m, st);
-  step::internal_forces(m, st, true);
+  step::internal_forces(m, st, true, step::Balance::Static);
   return test::dense_from_csc(m, st.values);
 }
 
@@ -156,7 +156,7 @@ TEST(Dynamic, CantileverFirstModeFrequency) {
   // the first mode of the discrete beam
   State probe = m0->make_state();
   step::rotations(*m0, probe);
-  step::internal_forces(*m0, probe, true);
+  step::internal_forces(*m0, probe, true, step::Balance::Static);
   const Eigen::MatrixXd k = test::dense_from_csc(*m0, probe.values);
   Eigen::VectorXd mdiag(m0->n_free);
   for (int32_t i = 0; i < m0->n_free; ++i) mdiag[i] = m0->node_mass[m0->free_dofs[i] / 3];

@@ -108,7 +108,7 @@ TEST(Hyperelastic, AssembledTangentMatchesFiniteDifferencesOfForces) {
     State st = m->make_state();
     bend(*m, st, 3);
     step::rotations(*m, st);
-    step::internal_forces(*m, st, true);
+    step::internal_forces(*m, st, true, step::Balance::Static);
     const Eigen::MatrixXd k = dense_from_csc(*m, st.values);
     const Eigen::MatrixXd fd = test::fd_force_jacobian(*m, st.u);
     EXPECT_LT((fd - k).norm(), 1e-6 * k.norm()) << nl.name;
@@ -117,7 +117,7 @@ TEST(Hyperelastic, AssembledTangentMatchesFiniteDifferencesOfForces) {
                                         p.project = true;
                                         return p;
                                       }()}) {
-      step::tangent(*m, st, spec);
+      step::tangent(*m, st, spec, step::Balance::Static);
       const Eigen::MatrixXd ks = dense_from_csc(*m, st.values);
       if (spec.project) {
         EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(ks).eigenvalues().minCoeff(), -1e-10 * ks.norm())
