@@ -330,17 +330,17 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   int failed = 0;
   std::map<int, int> iterations;
   std::map<int, bool> converged;
-  const std::vector<std::string> head = split(plan.header);
-  const int c_conv = column(head, "converged"), c_iter = column(head, "iterations");
-  for (const auto& [id, line] : rows) {
-    text += line + "\n";
-    const std::vector<std::string> cols = split(line);
-    const bool conv = c_conv >= 0 && int(cols.size()) > c_conv && cols[c_conv] == "1";
+  for (const auto& [id, line] : rows) text += line + "\n";
+  // the outputs below read the merged rows as typed values, parsed once
+  const ResultTable table = result_table(plan.header, rows);
+  const int c_conv = table.column("converged"), c_iter = table.column("iterations");
+  for (const ResultTable::Record& r : table.records) {
+    const bool conv = table.flag(r, c_conv);
     out.converged += conv;
-    converged[id] = conv;
-    if (c_iter >= 0 && int(cols.size()) > c_iter) iterations[id] = std::atoi(cols[c_iter].c_str());
+    converged[r.id] = conv;
+    if (table.has(r, c_iter)) iterations[r.id] = std::isfinite(r.v[c_iter]) ? int(r.v[c_iter]) : 0;
     if (conv)
-      ++histogram[iterations[id]];
+      ++histogram[iterations[r.id]];
     else
       ++failed;
   }
@@ -392,21 +392,17 @@ SweepOutcome run_sweep(const std::string& scene_path, const std::string& out_dir
   }
 
   if (kind == SweepKind::Workspace) {
-    scatter_outputs(scene, dir, plan.header, rows, "workspace", scene.sweep.inputs[0].actuator + ".input",
+    scatter_outputs(scene, dir, table, "workspace", scene.sweep.inputs[0].actuator + ".input",
                     scene.sweep.inputs[0].actuator + " input", "workspace");
   } else if (kind == SweepKind::Reachability) {
-    scatter_outputs(scene, dir, plan.header, rows, "reachability", scene.effectors[0].name + ".error",
+    scatter_outputs(scene, dir, table, "reachability", scene.effectors[0].name + ".error",
                     scene.effectors[0].name + " error", "reached positions");
     int reached = 0;
-    const std::vector<std::string> h = split(plan.header);
-    const int cr = column(h, "reached");
-    for (const auto& [id, line] : rows) {
-      const auto c = split(line);
-      reached += cr >= 0 && int(c.size()) > cr && c[cr] == "1";
-    }
+    const int cr = table.column("reached");
+    for (const ResultTable::Record& r : table.records) reached += table.flag(r, cr);
     j["reached"] = reached;
   } else {
-    design_outputs(scene, dir, plan.header, rows, j);
+    design_outputs(scene, dir, table, j);
   }
   nlohmann::json hist = nlohmann::json::object();
   for (const auto& [k, v] : histogram) hist[std::to_string(k)] = v;

@@ -245,36 +245,33 @@ Plan design_plan(const SceneDef& scene) {
 }
 
 // designs.csv, the design curves and the design goal, from the merged rows.
-void design_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
-                    const std::map<int, std::string>& rows, nlohmann::json& j) {
+void design_outputs(const SceneDef& scene, const fs::path& dir, const ResultTable& table, nlohmann::json& j) {
   const SweepDef& w = scene.sweep;
-  const std::vector<std::string> h = split(header);
-  const int c_design = column(h, "design"), c_load = column(h, w.load_actuator + ".input"), c_dx = column(h, "tip.dx"),
-            c_el = column(h, "elongation"), c_strain = column(h, "peak_strain"), c_conv = column(h, "converged"),
-            c_k = column(h, "tip.kx");
+  const int c_design = table.column("design"), c_load = table.column(w.load_actuator + ".input"),
+            c_dx = table.column("tip.dx"), c_el = table.column("elongation"), c_strain = table.column("peak_strain"),
+            c_conv = table.column("converged"), c_k = table.column("tip.kx");
   struct Curve {
     std::vector<double> params, load, elong, disp, strain;
     std::vector<std::array<double, 3>> tip, k;
     bool converged = true;
   };
   std::map<int, Curve> curves;
-  for (const auto& [id, line] : rows) {
-    const std::vector<std::string> c = split(line);
-    if (int(c.size()) != int(h.size())) continue;
-    Curve& cv = curves[std::atoi(c[c_design].c_str())];
+  for (const ResultTable::Record& r : table.records) {
+    if (!table.complete(r)) continue;
+    const std::vector<double>& c = r.v;
+    Curve& cv = curves[std::isfinite(c[c_design]) ? int(c[c_design]) : 0];
     if (cv.params.empty())
-      for (std::size_t i = 0; i < w.inputs.size(); ++i) cv.params.push_back(std::strtod(c[c_design + 1 + i].c_str(), nullptr));
-    const double dx = std::strtod(c[c_dx].c_str(), nullptr), dy = std::strtod(c[c_dx + 1].c_str(), nullptr),
-                 dz = std::strtod(c[c_dx + 2].c_str(), nullptr);
-    cv.load.push_back(std::strtod(c[c_load].c_str(), nullptr));
+      for (std::size_t i = 0; i < w.inputs.size(); ++i) cv.params.push_back(c[c_design + 1 + i]);
+    const double dx = c[c_dx], dy = c[c_dx + 1], dz = c[c_dx + 2];
+    cv.load.push_back(c[c_load]);
     cv.tip.push_back({dx, dy, dz});
     cv.disp.push_back(std::sqrt(dx * dx + dy * dy + dz * dz));
-    cv.elong.push_back(std::strtod(c[c_el].c_str(), nullptr));
-    cv.strain.push_back(std::strtod(c[c_strain].c_str(), nullptr));
+    cv.elong.push_back(c[c_el]);
+    cv.strain.push_back(c[c_strain]);
     cv.k.push_back({NAN, NAN, NAN});
     if (c_k >= 0)
-      for (int a = 0; a < 3; ++a) cv.k.back()[a] = std::strtod(c[c_k + a].c_str(), nullptr);
-    cv.converged &= c[c_conv] == "1";
+      for (int a = 0; a < 3; ++a) cv.k.back()[a] = c[c_k + a];
+    cv.converged &= table.flag(r, c_conv);
   }
   auto at_load = [](const std::vector<double>& x, const std::vector<double>& y, double t) {
     for (std::size_t k = 0; k + 1 < x.size(); ++k)

@@ -49,6 +49,27 @@ void add_tail(std::string& s, const BatchResult& r);
 std::vector<std::string> split(const std::string& line);
 /// A column's index by name in a header (-1 when absent).
 int column(const std::vector<std::string>& header, const std::string& name);
+/// The merged rows as typed values, parsed once for the outputs that summarize a sweep (the
+/// iteration histogram, the reached count, the scatter plots, the designs): every field as a
+/// double the way strtod reads it (a number exactly as %.17g wrote it; 0 for the qp column's text),
+/// with the count of fields the row has, so a short or malformed row is seen as one.
+struct ResultTable {
+  struct Record {
+    int id = 0;
+    int fields = 0;          ///< fields the row has (a complete row has one per column)
+    std::vector<double> v;   ///< per field
+  };
+  std::vector<std::string> columns;
+  std::vector<Record> records;  ///< in sample order
+  /// A column's index by name (-1 when absent).
+  int column(const std::string& name) const;
+  bool complete(const Record& r) const { return r.fields == int(columns.size()); }
+  bool has(const Record& r, int c) const { return c >= 0 && c < r.fields; }
+  /// A 0/1 column (converged, reached, ...) that holds 1 in this row.
+  bool flag(const Record& r, int c) const { return has(r, c) && r.v[c] == 1; }
+};
+ResultTable result_table(const std::string& header, const std::map<int, Row>& rows);
+
 /// Up to n samples for the cold-start check, fixed by the chains alone.
 std::vector<int> cold_samples(const std::vector<std::vector<int>>& chains, int n);
 /// Each sample run alone from rest: its iterations and convergence.
@@ -88,12 +109,10 @@ class SweepLock {
 Plan workspace_plan(const SceneDef& scene);     ///< sweep_workspace.cpp
 Plan reachability_plan(const SceneDef& scene);  ///< sweep_reachability.cpp
 Plan design_plan(const SceneDef& scene);        ///< sweep_design.cpp
-/// designs.csv, the design curves and the design goal, from the merged rows (sweep_design.cpp).
-void design_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
-                    const std::map<int, std::string>& rows, nlohmann::json& j);
+/// designs.csv, the design curves and the design goal, from the merged results (sweep_design.cpp).
+void design_outputs(const SceneDef& scene, const fs::path& dir, const ResultTable& table, nlohmann::json& j);
 /// Scatter plots of the first effector's positions in three projections (sweep_scatter.cpp).
-void scatter_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
-                     const std::map<int, std::string>& rows, const std::string& prefix, const std::string& color_column,
-                     const std::string& color_label, const std::string& what);
+void scatter_outputs(const SceneDef& scene, const fs::path& dir, const ResultTable& table, const std::string& prefix,
+                     const std::string& color_column, const std::string& color_label, const std::string& what);
 
 }  // namespace tendril::sweep_detail

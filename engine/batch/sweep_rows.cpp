@@ -81,6 +81,24 @@ int column(const std::vector<std::string>& header, const std::string& name) {
   return it == header.end() ? -1 : int(it - header.begin());
 }
 
+int ResultTable::column(const std::string& name) const { return sweep_detail::column(columns, name); }
+
+ResultTable result_table(const std::string& header, const std::map<int, Row>& rows) {
+  ResultTable t;
+  t.columns = split(header);
+  t.records.reserve(rows.size());
+  for (const auto& [id, line] : rows) {
+    ResultTable::Record r;
+    r.id = id;
+    const std::vector<std::string> fields = split(line);
+    r.fields = int(fields.size());
+    r.v.reserve(fields.size());
+    for (const std::string& f : fields) r.v.push_back(std::strtod(f.c_str(), nullptr));
+    t.records.push_back(std::move(r));
+  }
+  return t;
+}
+
 // Up to n samples for the cold-start check, fixed by the chains alone: the middle sample of
 // evenly spaced chains that have at least two samples (so the sample itself was warm-started).
 std::vector<int> cold_samples(const std::vector<std::vector<int>>& chains, int n) {

@@ -38,23 +38,20 @@
 namespace tendril::sweep_detail {
 
 // Scatter plots of the first effector's positions in three projections.
-void scatter_outputs(const SceneDef& scene, const fs::path& dir, const std::string& header,
-                     const std::map<int, std::string>& rows, const std::string& prefix, const std::string& color_column,
-                     const std::string& color_label, const std::string& what) {
+void scatter_outputs(const SceneDef& scene, const fs::path& dir, const ResultTable& table, const std::string& prefix,
+                     const std::string& color_column, const std::string& color_label, const std::string& what) {
   if (scene.effectors.empty()) return;
   const std::string name = scene.effectors[0].name;
-  const std::vector<std::string> h = split(header);
-  const int e0 = column(h, name + ".x"), cc = column(h, color_column), cv = column(h, "converged");
+  const int e0 = table.column(name + ".x"), cc = table.column(color_column), cv = table.column("converged");
   std::vector<double> px, py, pz, color;
   std::vector<char> failed;
-  for (const auto& [id, line] : rows) {
-    const std::vector<std::string> c = split(line);
-    if (c.size() != h.size() || e0 < 0) continue;
-    px.push_back(std::strtod(c[e0].c_str(), nullptr));
-    py.push_back(std::strtod(c[e0 + 1].c_str(), nullptr));
-    pz.push_back(std::strtod(c[e0 + 2].c_str(), nullptr));
-    color.push_back(cc >= 0 ? std::strtod(c[cc].c_str(), nullptr) : NAN);
-    failed.push_back(cv >= 0 && c[cv] != "1");
+  for (const ResultTable::Record& r : table.records) {
+    if (!table.complete(r) || e0 < 0) continue;
+    px.push_back(r.v[e0]);
+    py.push_back(r.v[e0 + 1]);
+    pz.push_back(r.v[e0 + 2]);
+    color.push_back(cc >= 0 ? r.v[cc] : NAN);
+    failed.push_back(cv >= 0 && !table.flag(r, cv));
   }
   int n_ok = 0;
   for (char f : failed) n_ok += !f;
