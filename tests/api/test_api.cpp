@@ -423,3 +423,39 @@ TEST(PublicApi, InputsAreCheckedBeforeAnyIsSet) {
   EXPECT_EQ(kind_thrown([&] { c.add(td::Effector{}); }, msg), td::Error::Kind::Input);
   EXPECT_NE(msg.find("not a list"), std::string::npos) << msg;
 }
+
+// Materials in code: a stiffer region appended as a JSON entry and a hyperelastic base set key by
+// key give the answers of the YAML that states them.
+TEST(PublicApi, MaterialsBuiltInCodeEqualTheYaml) {
+  td::SceneBuilder b = finger_forward_builder();
+  b.append("materials", R"({"box": [-60, -1, -1, -40, 16, 16], "youngModulus": 2400})");
+  std::string yaml = read_text(source_path("scenes/finger/finger.yaml"));
+  const std::size_t at = yaml.find("gravity:");
+  ASSERT_NE(at, std::string::npos);
+  yaml.insert(at, "materials:\n  - {box: [-60, -1, -1, -40, 16, 16], youngModulus: 2400}\n");
+  const td::Model code(b.build()), file(td::Scene::parse(yaml, source_path("scenes/finger")));
+  td::State a = code.make_state(), f = file.make_state();
+  ASSERT_TRUE(td::solve(a).converged());
+  td::solve(f);
+  expect_bitwise(a, f);
+  // the region changed the answer: not the plain finger's
+  const td::Model plain(finger_forward_builder().build());
+  td::State p = plain.make_state();
+  td::solve(p);
+  EXPECT_GT((a.displacement() - p.displacement()).cwiseAbs().maxCoeff(), 0.1);
+
+  td::SceneBuilder h = finger_forward_builder();
+  h.material(600, 0.45);
+  h.set("material.model", "neoHookean").set("material.youngModulus", 600.0).set("material.poissonRatio", 0.45);
+  h.set("material.totalMass", 0.075);
+  std::string hyper = read_text(source_path("scenes/finger/finger.yaml"));
+  const std::string line = "material: {youngModulus: 600, poissonRatio: 0.45, totalMass: 0.075}";
+  const std::size_t m = hyper.find(line);
+  ASSERT_NE(m, std::string::npos);
+  hyper.replace(m, line.size(), "material: {model: neoHookean, youngModulus: 600, poissonRatio: 0.45, totalMass: 0.075}");
+  const td::Model hc(h.build()), hf(td::Scene::parse(hyper, source_path("scenes/finger")));
+  td::State x = hc.make_state(), y = hf.make_state();
+  ASSERT_TRUE(td::solve(x).converged());
+  td::solve(y);
+  expect_bitwise(x, y);
+}
