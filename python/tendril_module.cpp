@@ -23,41 +23,33 @@ struct SolveTag {};
 struct UsageTag {};
 struct InternalTag {};
 
-// A read-only numpy view of `rows x cols` doubles at `data` (row-major), kept alive by `owner`.
+// A read-only numpy view of doubles at `data` with the given shape and strides (in elements),
+// kept alive by `owner`; an empty view points at a dummy (numpy wants an address).
+py::array strided(const double* data, std::vector<py::ssize_t> shape, std::vector<py::ssize_t> strides, py::handle owner) {
+  static const double empty = 0;
+  for (auto& s : strides) s *= py::ssize_t(sizeof(double));
+  py::array a(py::dtype::of<double>(), std::move(shape), std::move(strides), data ? data : &empty, owner);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+// row-major rows x cols; a vector; column-major rows x cols (W)
 py::array view(const double* data, py::ssize_t rows, py::ssize_t cols, py::handle owner) {
-  static const double empty = 0;
-  py::array a(py::dtype::of<double>(), {rows, cols}, {py::ssize_t(cols * sizeof(double)), py::ssize_t(sizeof(double))},
-              data ? data : &empty, owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  return strided(data, {rows, cols}, {cols, 1}, owner);
 }
-py::array view(const double* data, py::ssize_t n, py::handle owner) {
-  static const double empty = 0;
-  py::array a(py::dtype::of<double>(), {n}, {py::ssize_t(sizeof(double))}, data ? data : &empty, owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
-}
-// Column-major k x k (the compliance W).
+py::array view(const double* data, py::ssize_t n, py::handle owner) { return strided(data, {n}, {1}, owner); }
 py::array view_colmajor(const double* data, py::ssize_t rows, py::ssize_t cols, py::handle owner) {
-  static const double empty = 0;
-  py::array a(py::dtype::of<double>(), {rows, cols}, {py::ssize_t(sizeof(double)), py::ssize_t(rows * sizeof(double))},
-              data ? data : &empty, owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  return strided(data, {rows, cols}, {1, std::max<py::ssize_t>(rows, 1)}, owner);
 }
 
 // A block of a Result's W (column-major k x k) as a strided read-only view: 0 W_ea, 1 W_aa, 2 W_sa.
 py::array block(py::object self, int which) {
   const td::Result& r = self.cast<const td::Result&>();
   const auto w = r.compliance();
-  const py::ssize_t k = w.rows(), na = r.w_aa().rows(), ne3 = r.w_ea().rows(), ns = r.w_sa().rows();
+  const py::ssize_t k = w.rows(), ne3 = 3 * r.n_effectors(), na = r.n_actuators(), ns = r.n_sensors();
   const py::ssize_t row0 = which == 0 ? 0 : which == 1 ? ne3 : ne3 + na, rows = which == 0 ? ne3 : which == 1 ? na : ns;
-  static const double empty = 0;
-  const double* at = k > 0 ? w.data() + row0 + ne3 * k : &empty;
-  py::array a(py::dtype::of<double>(), {rows, na}, {py::ssize_t(sizeof(double)), py::ssize_t(std::max<py::ssize_t>(k, 1) * sizeof(double))},
-              at, self);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
+  if (k == 0)  // no step formed W: NaN of the block's shape, as the C++ blocks give
+    return py::cast(which == 0 ? r.w_ea() : which == 1 ? r.w_aa() : r.w_sa());
+  return strided(w.data() + row0 + ne3 * k, {rows, na}, {1, k}, self);
 }
 
 [[noreturn]] void input_error(const std::string& m) { throw td::Error(td::Error::Kind::Input, m); }

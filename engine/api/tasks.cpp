@@ -76,21 +76,20 @@ Sample Result::last() const {
   return Sample(r_, n_samples() - 1);
 }
 ConstMatrixMap Result::compliance() const {
-  const Eigen::Index k = Eigen::Index(std::llround(std::sqrt(double(r_->w.size()))));
+  const Eigen::Index k = 3 * ne_ + na_ + ns_;  // the constraint rows; W is k x k when a step formed it
+  if (Eigen::Index(r_->w.size()) != k * k) return {r_->w.data(), 0, 0};
   return {r_->w.data(), k, k};
 }
-Eigen::MatrixXd Result::w_ea() const {
-  if (r_->w.empty()) return Eigen::MatrixXd(3 * ne_, na_);
-  return compliance().block(0, 3 * ne_, 3 * ne_, na_);
+namespace {
+// A block of W, or NaN of the block's shape when no step formed W (never uninitialized values).
+Eigen::MatrixXd w_block(const ConstMatrixMap& w, Eigen::Index row, Eigen::Index col, Eigen::Index rows, Eigen::Index cols) {
+  if (w.size() == 0) return Eigen::MatrixXd::Constant(rows, cols, NAN);
+  return w.block(row, col, rows, cols);
 }
-Eigen::MatrixXd Result::w_aa() const {
-  if (r_->w.empty()) return Eigen::MatrixXd(na_, na_);
-  return compliance().block(3 * ne_, 3 * ne_, na_, na_);
-}
-Eigen::MatrixXd Result::w_sa() const {
-  if (r_->w.empty()) return Eigen::MatrixXd(ns_, na_);
-  return compliance().block(3 * ne_ + na_, 3 * ne_, ns_, na_);
-}
+}  // namespace
+Eigen::MatrixXd Result::w_ea() const { return w_block(compliance(), 0, 3 * ne_, 3 * ne_, na_); }
+Eigen::MatrixXd Result::w_aa() const { return w_block(compliance(), 3 * ne_, 3 * ne_, na_, na_); }
+Eigen::MatrixXd Result::w_sa() const { return w_block(compliance(), 3 * ne_ + na_, 3 * ne_, ns_, na_); }
 
 // ---- tasks ----
 Result solve(State& state) { return solve(state, state.model().task(), state.model().mode()); }

@@ -68,9 +68,12 @@ class Result {
   /// then one per sensor): a view, k x k. Its blocks (thesis 3.16-3.19) are W_ea = W.block(0,
   /// 3 ne, 3 ne, na), W_aa = W.block(3 ne, 3 ne, na, na), W_sa = W.block(3 ne + na, 3 ne, ns, na).
   ConstMatrixMap compliance() const;
-  Eigen::MatrixXd w_ea() const;
+  Eigen::MatrixXd w_ea() const;  ///< copies of W's blocks; NaN of the block's shape when no step formed W
   Eigen::MatrixXd w_aa() const;
   Eigen::MatrixXd w_sa() const;
+  int n_effectors() const { return ne_; }  ///< the model's counts, which size W's blocks
+  int n_actuators() const { return na_; }
+  int n_sensors() const { return ns_; }
 
   const tendril::DynamicResult& engine() const { return *r_; }
   // handles: copies share the result; there is no move, which would leave an empty handle
