@@ -300,7 +300,7 @@ struct CholeskyFactor::Impl {
     native = symbolic->stats.kind == FactorKind::Native;
     if (native) {
       lx.resize(static_cast<std::size_t>(symbolic->plan.xsize()));
-      work_native.resize(std::max<std::size_t>(symbolic->plan.update_buffer, symbolic->plan.max_below));
+      work_native.resize(std::max<std::size_t>(symbolic->plan.factor_work(), symbolic->plan.max_below));
       return;
     }
     factor = cholmod_copy_factor(symbolic->factor, &common.c);

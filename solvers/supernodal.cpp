@@ -44,18 +44,9 @@ int32_t factor_panel_columns(double* x, int32_t nsrow, int32_t nscol) {
   return -1;
 }
 
-int32_t factor_panel(double* x, int32_t nsrow, int32_t nscol) {
+int32_t factor_panel(double* x, int32_t nsrow, int32_t nscol, dense::Pack pack) {
   if (nscol <= kColumnSweepMaxWidth) return factor_panel_columns(x, nsrow, nscol);
-  Panel diag(x, nscol, nscol, Eigen::OuterStride<>(nsrow));
-  const Eigen::Index info = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(diag);
-  if (info >= 0) return int32_t(info);
-  for (int32_t j = 0; j < nscol; ++j)
-    if (!std::isfinite(diag(j, j))) return j;
-  if (nsrow > nscol) {
-    Panel below(x + nscol, nsrow - nscol, nscol, Eigen::OuterStride<>(nsrow));
-    diag.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(below);
-  }
-  return -1;
+  return int32_t(dense::panel_llt(x, nsrow, nscol, pack));
 }
 
 }  // namespace
@@ -130,10 +121,12 @@ SupernodalPlan make_supernodal_plan(int32_t nsuper, const int32_t* super, const 
         p.update_buffer = std::max<std::size_t>(p.update_buffer, std::size_t(u.nrows) * std::size_t(u.ncols));
       }
       const double ndcol = super[u.source + 1] - super[u.source];
+      p.pack.cover(dense::gemm_nt_pack(u.nrows, u.ncols, int64_t(ndcol)));
       p.flops += ndcol * u.ncols * (u.nrows - 0.5 * (u.ncols - 1));
     }
     for (int32_t i = pi[t]; i < pi[t + 1]; ++i) map[s[i]] = -1;
     const double nscol = super[t + 1] - super[t], nsrow = pi[t + 1] - pi[t];
+    if (nscol > kColumnSweepMaxWidth) p.pack.cover(dense::panel_llt_pack(int64_t(nsrow), int64_t(nscol)));
     p.flops += nscol * nscol * nscol / 6 + (nsrow - nscol) * nscol * nscol / 2;
   }
 
@@ -159,20 +152,19 @@ int32_t supernodal_factorize(const SupernodalPlan& p, const double* a, double* l
   const std::size_t nnz = p.a_to_x.size();
   for (std::size_t q = 0; q < nnz; ++q) lx[p.a_to_x[q]] = a[q];
 
+  const dense::Pack pack{work + SupernodalPlan::round8(p.update_buffer),
+                         work + SupernodalPlan::round8(p.update_buffer) + SupernodalPlan::round8(p.pack.a), p.pack};
   for (int32_t t = 0; t < p.nsuper; ++t) {
     const int32_t k1 = p.super[t], nscol = p.super[t + 1] - k1, nsrow = p.rowptr[t + 1] - p.rowptr[t];
     double* x = lx + p.xptr[t];
     for (int32_t k = p.uptr[t]; k < p.uptr[t + 1]; ++k) {
       const SupernodalUpdate& u = p.updates[k];
       const int32_t d = u.source, dcol = p.super[d + 1] - p.super[d], drow = p.rowptr[d + 1] - p.rowptr[d];
-      const ConstPanel l1(lx + p.xptr[d] + u.first, u.nrows, dcol, Eigen::OuterStride<>(drow));
-      const auto l2 = l1.topRows(u.ncols);
+      const double* l1 = lx + p.xptr[d] + u.first;  // u.nrows x dcol; its top u.ncols rows are L2
       if (u.contiguous) {
-        Panel target(x + u.rel0 + int64_t(u.rel0) * nsrow, u.nrows, u.ncols, Eigen::OuterStride<>(nsrow));
-        target.noalias() -= l1 * l2.transpose();
+        dense::gemm_nt(u.nrows, u.ncols, dcol, l1, drow, l1, drow, x + u.rel0 + int64_t(u.rel0) * nsrow, nsrow, false, pack);
       } else {
-        Eigen::Map<Eigen::MatrixXd> c(work, u.nrows, u.ncols);
-        c.noalias() = l1 * l2.transpose();
+        dense::gemm_nt(u.nrows, u.ncols, dcol, l1, drow, l1, drow, work, u.nrows, true, pack);
         const int32_t* rel = p.rel.data() + u.rel_offset;
         for (int32_t j = 0; j < u.ncols; ++j) {
           double* col = x + int64_t(rel[j]) * nsrow;
@@ -181,7 +173,7 @@ int32_t supernodal_factorize(const SupernodalPlan& p, const double* a, double* l
         }
       }
     }
-    const int32_t failed = factor_panel(x, nsrow, nscol);
+    const int32_t failed = factor_panel(x, nsrow, nscol, pack);
     if (failed >= 0) return k1 + failed;
   }
   return -1;

@@ -4,8 +4,8 @@
 // its relaxed amalgamation), in the permuted ordering. Left-looking: each supernode gathers the
 // updates of its descendants, precomputed once per pattern as a list of dense blocks with their
 // target positions, then factors its diagonal block and solves its off-diagonal panel. All the
-// arithmetic is dense (Eigen kernels on blocks), there is no call into BLAS, nothing allocated
-// per factorization, no shared mutable state: distinct factors run concurrently and scale.
+// arithmetic is dense (Eigen kernels on blocks, solvers/dense_kernels.hpp), there is no call
+// into BLAS, nothing allocated per factorization, no shared mutable state: distinct factors run concurrently and scale.
 //
 // Layout: supernode t owns columns super[t] .. super[t+1]-1 (nscol of them) and the row list
 // rows[rowptr[t] .. rowptr[t+1]) (nsrow entries, its own columns first, ascending); its values
@@ -17,6 +17,7 @@
 #include <new>
 #include <vector>
 
+#include "solvers/dense_kernels.hpp"
 #include "solvers/sparse.hpp"
 
 namespace tendril::solvers::detail {
@@ -71,8 +72,13 @@ struct SupernodalPlan {
   std::vector<int64_t> a_to_x;  ///< entry p of the unpermuted matrix -> index in the factor values
   std::size_t update_buffer = 0;  ///< doubles of the largest non-contiguous update block
   std::size_t max_below = 0;      ///< the largest nsrow - nscol (solve workspace per rhs)
+  dense::PackSize pack;           ///< the dense kernels' packing space (the largest need)
   double flops = 0;               ///< multiply-adds of one factorization, padding included
   int64_t xsize() const { return xptr.empty() ? 0 : xptr.back(); }
+  /// Doubles of supernodal_factorize's workspace: the update block, then the packing space,
+  /// each part starting on 64 bytes.
+  std::size_t factor_work() const { return round8(update_buffer) + round8(pack.a) + round8(pack.b); }
+  static std::size_t round8(std::size_t n) { return (n + 7) / 8 * 8; }
 };
 
 /// The plan from a supernodal structure (nsuper supernodes: super nsuper + 1, pi nsuper + 1,
@@ -82,7 +88,7 @@ SupernodalPlan make_supernodal_plan(int32_t nsuper, const int32_t* super, const 
                                     const CscPattern& lower, const std::vector<int32_t>& a_scatter);
 
 /// Factorizes the original matrix's values (in its pattern's order) into lx (plan.xsize()),
-/// with work of at least plan.update_buffer doubles. Returns -1, or the permuted column where
+/// with work of plan.factor_work() doubles, 64-byte aligned; allocates nothing. Returns -1, or the permuted column where
 /// the matrix is not (numerically) positive definite, a non-finite value included.
 int32_t supernodal_factorize(const SupernodalPlan& plan, const double* a_values, double* lx, double* work);
 

@@ -9,8 +9,9 @@
 // but CHOLMOD's factorization, whose library allocations (its workspace per call) are counted and
 // printed: that is the list of what the libraries allocate. Each allocation is attributed by its
 // caller's address (dladdr): this executable (Tendril, with Eigen and the STL inlined) or a shared
-// library. One case is open and printed rather than asserted: the native factorization's Eigen
-// level-3 packing (Stage::known_eigen_packing).
+// library. The 24,000-tet native case has supernodes wide enough that Eigen's level-3 kernels
+// would pack into heap blocks (136 per factorization before solvers/dense_kernels.hpp gave them
+// their packing space): it is asserted like every other stage.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 #include <malloc.h>
@@ -173,7 +174,9 @@ Counts count(const std::function<void()>& f) {
   g_counting = true;
   f();
   g_counting = false;
-  Counts c{g_new.load(), g_malloc.load()};
+  Counts c;
+  c.news = g_new.load();
+  c.mallocs = g_malloc.load();
   Dl_info self{};
   dladdr(reinterpret_cast<void*>(&count), &self);
   const int n = std::min(g_n_callers.load(), kCallers);
@@ -227,11 +230,6 @@ SceneDef scene(LinearSolverKind kind, const std::string& factor, PcgPrecondition
 struct Stage {
   const char* name;
   std::function<void()> run;
-  /// Open (issue 10): the native supernodal factorization's panel updates and its dense Cholesky
-  /// of wide supernodes go through Eigen's level-3 kernels (GEMM, TRSM, the blocked LLT), which
-  /// pack panels above EIGEN_STACK_ALLOCATION_LIMIT (128 KiB) into heap blocks on every call. The
-  /// solves no longer do (column by column since 2026-12-17). Counted and printed, not asserted.
-  bool known_eigen_packing = false;
 };
 
 void expect_no_allocation(const std::string& name, const SceneDef& s, int cells) {
@@ -249,7 +247,7 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
       {"rotations", [&] { step::rotations(*m, st); }},
       {"internal_forces", [&] { step::internal_forces(*m, st, true, step::Balance::Static); }},
       {"known_constraint_forces", [&] { step::add_known_constraint_forces(*m, st, task, true); }},
-      {"factorize_tangent", [&] { step::factorize_tangent(*m, st, step::Balance::Static); }, s.solver.cholesky.kind == solvers::FactorKind::Native},
+      {"factorize_tangent", [&] { step::factorize_tangent(*m, st, step::Balance::Static); }},
       {"free_motion", [&] { step::free_motion(*m, st, step::Balance::Static); }},
       {"constraints", [&] { step::constraints(*m, st); }},
       {"compliance", [&] { step::compliance(*m, st); }},
@@ -260,25 +258,21 @@ void expect_no_allocation(const std::string& name, const SceneDef& s, int cells)
   // warm up: the first factorization and solves size their workspaces
   for (int k = 0; k < 3; ++k)
     for (const Stage& g : stages) g.run();
-  std::string libraries, open;
+  std::string libraries;
   long library_total = 0;
   for (const Stage& g : stages) {
     const Counts c = count(g.run);
     EXPECT_EQ(c.news, 0) << name << ": stage " << g.name << " called operator new";
-    if (g.known_eigen_packing && c.own > 0)
-      open += std::string(open.empty() ? "" : "; ") + g.name + ": " + std::to_string(c.own) + " Eigen level-3 packing blocks";
-    else
-      EXPECT_EQ(c.own, 0) << name << ": stage " << g.name << " allocated in Tendril's own code (" << c.news
-                          << " operator new, " << c.mallocs << " malloc-family calls in all)";
+    EXPECT_EQ(c.own, 0) << name << ": stage " << g.name << " allocated in Tendril's own code (" << c.news
+                        << " operator new, " << c.mallocs << " malloc-family calls in all)";
     for (const auto& [lib, k] : c.libraries) {
       libraries += std::string(libraries.empty() ? "" : "; ") + g.name + ": " + lib + " " + std::to_string(k);
       library_total += k;
     }
   }
-  std::printf("%s (%d tets, factor %s): %s%s; the libraries allocated %ld block(s)%s%s\n", name.c_str(), m->n_tets,
-              solvers::factor_kind_name(s.solver.cholesky.kind), open.empty() ? "no allocation in Tendril's code" : "open: ", open.c_str(),
-              library_total, libraries.empty() ? "" : ": ", libraries.c_str());
-  if (!open.empty()) ::testing::Test::RecordProperty(name + "_open", open);
+  std::printf("%s (%d tets, factor %s): the libraries allocated %ld block(s)%s%s\n", name.c_str(), m->n_tets,
+              solvers::factor_kind_name(s.solver.cholesky.kind), library_total, libraries.empty() ? "" : ": ",
+              libraries.c_str());
   ::testing::Test::RecordProperty(name + "_library_allocations", libraries.empty() ? "none" : libraries);
 }
 
