@@ -256,6 +256,20 @@ int main(int argc, char** argv) {
     if (!huge && !large)
       add(benchmark::RegisterBenchmark(("factor/" + mesh + "/eigen_simplicial_ldlt").c_str(), bench_eigen, mesh), mesh);
   }
+  // The native/CHOLMOD crossover (the rule's kNativeMaxFlops): clamped cubes and robot-like beams
+  // whose factorizations span 1e8 to 1e10 flops (sum of squared column counts, METIS), native vs
+  // CHOLMOD supernodal, both METIS.  bench_factorization --benchmark_filter=crossover
+  for (const char* mesh : {"box10x9x9", "box12x12x12", "box14x14x14", "box16x16x16", "box18x18x18", "box40x8x8",
+                           "box60x10x10", "box80x12x12", "box21x21x21"})
+    for (const char* factor : {"native", "supernodal"}) {
+      auto* b = benchmark::RegisterBenchmark((std::string("crossover/") + mesh + "/" + factor).c_str(), bench_cholmod,
+                                             std::string(mesh), std::string(factor), std::string("metis"));
+      b->UseRealTime()->Unit(benchmark::kMillisecond);
+      if (std::string(mesh) == "box21x21x21")
+        b->Iterations(3);
+      else
+        b->MinTime(0.3);
+    }
   for (const std::string& mesh : {"finger", "diamond", "box21x21x21"})
     for (bool stale : {false, true})
       benchmark::RegisterBenchmark(("pcg/" + mesh + (stale ? "/stale_cholesky" : "/jacobi")).c_str(), bench_pcg, mesh, stale)

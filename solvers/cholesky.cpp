@@ -36,12 +36,16 @@ namespace {
 constexpr double kSupernodalMinFlopsPerEntry = 40;
 
 // Tendril's own supernodal factor (Native) below this many flops (sum of squared column counts)
-// and CHOLMOD above. bench_factorization, same run, 1 core, METIS, factorize times native vs
-// CHOLMOD's best kind: Finger (4.8e5) 0.13 vs 0.30 ms, Trunk (3.6e6) 0.84 vs 2.0, Diamond
-// (1.3e7) 2.4-2.7 vs 5.8-8.1, 3k-DOF box (1.2e8) 11.1 vs 13.8-16.7; 30k-DOF box (1.5e10)
-// 660 vs 515 ms, where OpenBLAS's kernels on wide fronts win. Native also scales across TBB
-// workers (no BLAS calls, which the pthread OpenBLAS serializes).
-constexpr double kNativeMaxFlops = 2e9;
+// and CHOLMOD above. bench_factorization's crossover family (2026-12-22, 2-core AMD EPYC, one
+// run, 1 core, METIS both, tangents of the clamped boxes), factorize time CHOLMOD supernodal /
+// native: cubes 1.2e8 flops 1.44, 5.5e8 1.20, 1.4e9 1.10, 2.9e9 1.01, 6.0e9 0.97, 1.5e10 0.90;
+// beams (robot-like, 40x8x8 .. 80x12x12 cells) 7.9e8 1.24, 3.5e9 1.08, 1.15e10 0.99. Parity is
+// near 3.5e9 for cubes and 1e10 for beams; flops per factor entry (about 750 for both at
+// parity) does not separate them, so the rule is one flop count between the two. The native
+// solves are faster at every size (1.2-1.4x), and native scales across TBB workers (no BLAS
+// calls, which the pthread OpenBLAS serializes). The bundled robots (Finger 3.6e5 .. Diamond
+// 1.2e7) factor 2.2-3.3x faster native than CHOLMOD's best kind.
+constexpr double kNativeMaxFlops = 4e9;
 
 // Small fronts (robot-sized meshes) get coarser supernodes than CHOLMOD's default relaxed
 // amalgamation (nrelax 4/16/48, zrelax .8/.1/.05): bench_factorization's scratch study on the

@@ -210,7 +210,7 @@ TEST(Cholesky, RejectsMalformedPattern) {
 }
 
 // The rule (thresholds in cholesky.cpp): robot-sized patterns go to Tendril's own supernodal
-// factor; above 2e9 flops narrow fronts (flops/nnz(L) < 40) go to CHOLMOD simplicial, wide ones
+// factor; above 4e9 flops (the measured crossover, bench_factorization) narrow fronts (flops/nnz(L) < 40) go to CHOLMOD simplicial, wide ones
 // to CHOLMOD supernodal.
 TEST(Cholesky, FactorKindRule) {
   const TestMatrix beam = grid_spd(60, 2, 2);
@@ -223,6 +223,8 @@ TEST(Cholesky, FactorKindRule) {
   EXPECT_EQ(choose_factor_kind(1e10, 1e8), FactorKind::Supernodal);
   EXPECT_EQ(choose_factor_kind(1e10, 1e9), FactorKind::Simplicial);
   EXPECT_EQ(choose_factor_kind(1e9, 1e8), FactorKind::Native);
+  EXPECT_EQ(choose_factor_kind(3.9e9, 5e6), FactorKind::Native);
+  EXPECT_EQ(choose_factor_kind(4.1e9, 5e6), FactorKind::Supernodal);
 }
 
 TEST(Cholesky, OpenMpToggleKeepsResults) {
