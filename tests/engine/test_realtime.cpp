@@ -52,6 +52,26 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+// The tip's distance from the equilibrium under a run's final actuator forces (its last sample's
+// multipliers imposed as force control), converged by full Newton.
+double distance_to_equilibrium(SceneDef s, const ConstrainedResult& run) {
+  const ConstraintSample& last = run.samples.back();
+  s.task = TaskKind::Forward;
+  s.mode = StaticMode::Converged;
+  s.steps_per_goal = 1;
+  for (std::size_t i = 0; i < s.actuators.size(); ++i) {
+    s.actuators[i].value_type = ValueType::Force;
+    s.actuators[i].value = last.lambda[i];
+    s.actuators[i].trajectory.clear();
+  }
+  for (EffectorDef& e : s.effectors) e.trajectory.clear();
+  const test::Solved eq = test::solve_scene(s);
+  EXPECT_TRUE(eq.result.converged) << eq.result.status;
+  double d = 0;
+  for (int c = 0; c < 3; ++c) d += std::pow(eq.result.samples.back().effector[0][c] - last.effector[0][c], 2);
+  return std::sqrt(d);
+}
+
 SceneDef diamond() {
   SceneDef s = load_scene(test::source_path("scenes/diamond/diamond.yaml"));
   s.steps_per_goal = 40;
@@ -89,10 +109,35 @@ TEST(RealTime, StaleFactorTracksTheExactMode) {
   EXPECT_LT(effector_error(refined.result, exact.result).first, 1e-3 * travel);
   RecordProperty("error_of_travel", std::to_string(error / travel));
   RecordProperty("refactorizations", std::to_string(rt.factorizations));
-  // one linearization per step leaves a residual in both modes; the stale factor's is of the
-  // same order as the exact mode's (measured 1.8e-3 relative in both)
   RecordProperty("residual_stale", std::to_string(rt.result.residual));
-  EXPECT_LT(rt.result.residual, 10 * exact.result.residual + 1e-8);
+}
+
+// Where a held goal settles. Reference: the equilibrium under the run's own final cable
+// tensions, converged by full Newton (task forward, force control). With
+// freeMotionActuation: previous the free motion carries the tensions, the rows are built at an
+// x_free that tends to x, and both the exact and the stale-factor steps settle on that
+// equilibrium (measured 6e-11 mm, relative residual 1e-13; the tensions are the converged
+// mode's to 6 digits). With the default zero (SOFA's scheme: lambda_a = 0 in the free motion,
+// the rows at x_free) the rows are always built at the unactuated x_free, so the fixed point is
+// not an equilibrium: measured 0.31 mm from it on this Diamond (5.7% of the travel), relative
+// residual 1.8e-3 in both modes; the stale factor changes neither.
+TEST(RealTime, HeldGoalSettlesOnTheEquilibriumWithPreviousActuation) {
+  SceneDef s = diamond();
+  s.free_motion_keeps_actuation = true;
+  const test::Solved exact = run(s, 0), rt = run(s, 0.05);
+  ASSERT_TRUE(exact.result.completed && rt.result.completed);
+  const double travel = effector_error(exact.result, exact.result).second;
+  for (const test::Solved* r : {&exact, &rt}) {
+    EXPECT_LT(distance_to_equilibrium(s, r->result), 1e-8 * travel);
+    EXPECT_LT(r->result.residual, 1e-10);
+  }
+  SceneDef zero = diamond();
+  const test::Solved exact0 = run(zero, 0), rt0 = run(zero, 0.05);
+  const double off_exact = distance_to_equilibrium(zero, exact0.result), off_rt = distance_to_equilibrium(zero, rt0.result);
+  EXPECT_GT(off_exact, 0.01 * travel);  // the scheme's fixed point, not round-off
+  EXPECT_NEAR(off_rt, off_exact, 0.01 * off_exact);
+  EXPECT_NEAR(rt0.result.residual, exact0.result.residual, 0.01 * exact0.result.residual);
+  RecordProperty("zero_actuation_offset_mm", std::to_string(off_exact));
 }
 
 // A PCG refinement capped below what it needs (one iteration to a 1e-14 residual) fails at
