@@ -3,6 +3,7 @@
 //   tendril sweep SCENE --out DIR       run the scene's sweep (resumes)
 //   tendril mesh box ... --out FILE     write a structured tetrahedral box mesh
 //   tendril mesh bellows [--set NAME=VALUE ...] --out FILE.msh   the parametric bellows
+//   tendril robustness --kp KP --ki KI [--gamma G] [--json]       the PI loop's robustness bound
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -18,8 +19,10 @@
 #endif
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "engine/batch/sweep.hpp"
+#include "engine/cli/robustness_command.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/mesh_gen/generate.hpp"
@@ -27,6 +30,7 @@
 #include "engine/output/write_msh.hpp"
 #include "engine/run.hpp"
 #include "solvers/cholesky.hpp"
+#include "solvers/robustness.hpp"
 
 namespace {
 
@@ -141,6 +145,18 @@ int main(int argc, char** argv) {
   bellows->add_option("--set", bellows_sets, "NAME=VALUE, e.g. wallThickness=1.75 (repeatable; defaults otherwise)");
   bellows->add_option("-o,--out", mesh_out, "output mesh (.msh, Gmsh 2.2 ASCII)")->required();
 
+  CLI::App* robust = app.add_subcommand(
+      "robustness", "The closed loop's robustness bound (thesis 4.19-4.40): the largest inversion error gamma it is "
+                    "certified stable under, for PI gains in sensor space");
+  double kp = 0.14, ki = 0.0003, margin = tendril::solvers::kCertificateMargin;
+  std::optional<double> gamma;
+  bool as_json = false;
+  robust->add_option("--kp", kp, "proportional gain per control period (default 0.14, the thesis's)");
+  robust->add_option("--ki", ki, "integral gain per control period (default 0.0003, the thesis's)");
+  robust->add_option("--gamma", gamma, "also give the certificate (P, alpha) for this gamma");
+  robust->add_option("--margin", margin, "a certificate's required margin: largest eigenvalue of Q scaled to a unit diagonal <= -MARGIN (default 1e-6)");
+  robust->add_flag("--json", as_json, "print JSON (max_gamma, P, alpha, method, ...)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -198,6 +214,7 @@ int main(int argc, char** argv) {
     }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
     if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
+    if (*robust) return tendril::cli::robustness_command(kp, ki, gamma, margin, as_json);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kBadInput;

@@ -673,6 +673,14 @@ std::vector<CatalogCase> catalog() {
       {"sweep_without_a_sweep_section",
        [](const fs::path& d) { return "sweep " + (d / kScene).string() + " --out " + (d / "out").string(); }, 1,
        "the scene has no `sweep:` section"},
+      {"robustness_negative_kp", [](const fs::path&) -> std::string { return "robustness --kp -0.1 --ki 0.001"; }, 1,
+       "--kp: must be a positive number"},
+      {"robustness_zero_ki", [](const fs::path&) -> std::string { return "robustness --ki 0"; }, 1,
+       "--ki: must be a positive number"},
+      {"robustness_margin_out_of_range", [](const fs::path&) -> std::string { return "robustness --margin 2"; }, 1,
+       "--margin: must be in (0, 1)"},
+      {"robustness_gain_not_a_number", [](const fs::path&) -> std::string { return "robustness --kp fast"; }, 2,
+       "--kp"},
   };
 }
 
@@ -691,3 +699,23 @@ TEST_P(CliCatalog, ExitCodeAndMessage) {
 
 INSTANTIATE_TEST_SUITE_P(Files, CliCatalog, ::testing::ValuesIn(catalog()),
                          [](const ::testing::TestParamInfo<CatalogCase>& i) { return std::string(i.param.name); });
+
+// tendril robustness for the thesis's gains (4.39-4.40): the bound, a certificate for gamma = 0.98,
+// as JSON; destabilizing gains are reported with their poles (exit 0: not bad input).
+TEST(Cli, RobustnessBoundForTheThesisGains) {
+  const CliResult r = run_cli("robustness --kp 0.14 --ki 0.0003 --gamma 0.98 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_NEAR(j["max_gamma"].get<double>(), 0.98685, 1e-4);
+  EXPECT_LE(j["max_gamma_certified"].get<double>(), j["max_gamma"].get<double>());
+  EXPECT_TRUE(j["certificate_at_gamma"]["valid"].get<bool>());
+  EXPECT_LT(j["certificate_at_gamma"]["Q_eigenvalues"][2].get<double>(), 0);
+  EXPECT_EQ(j["P"].size(), 2u);
+  EXPECT_GT(j["alpha"].get<double>(), 0);
+  EXPECT_NE(j["method"].get<std::string>().find("small gain"), std::string::npos);
+  const CliResult text = run_cli("robustness --kp 0.14 --ki 0.0003");
+  EXPECT_NE(text.output.find("max gamma = 0.9868725"), std::string::npos) << text.output;
+  const CliResult bad = run_cli("robustness --kp 2.5 --ki 0.01");
+  EXPECT_EQ(bad.exit_code, 0) << bad.output;
+  EXPECT_NE(bad.output.find("unstable: a pole at |z| = 1.49599"), std::string::npos) << bad.output;
+}
