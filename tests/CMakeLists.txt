@@ -44,6 +44,11 @@ if(TARGET tendril_python)
   add_test(NAME PythonExamples
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/run_examples.sh ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR})
   set_tests_properties(PythonExamples PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  # tendril control and its plots (matplotlib from the same interpreter)
+  add_test(NAME ControlRunAndPlot
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/control/run_and_plot.sh $<TARGET_FILE:tendril_cli> ${Python_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(ControlRunAndPlot PROPERTIES TIMEOUT 300)
 endif()
 
 # The installed package works for another project (find_package(Tendril)).

@@ -23,6 +23,8 @@
 
 #include "engine/batch/sweep.hpp"
 #include "engine/cli/robustness_command.hpp"
+#include "engine/control/control_loop.hpp"
+#include "engine/scene/scene_def.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/mesh_gen/generate.hpp"
@@ -88,6 +90,26 @@ int mesh_bellows_command(const std::vector<std::string>& sets, const std::string
   return kOk;
 }
 
+int control_command(const std::string& scene_path, const std::string& out, bool progress) {
+  const tendril::SceneDef scene = tendril::load_scene(scene_path);
+  int last = -1;
+  const tendril::ControlOutcome o = tendril::run_control(scene, [&](int done, int total) {
+    const int pct = 100 * done / total;
+    if (progress && pct / 10 != last) {
+      last = pct / 10;
+      std::fprintf(stderr, "\rcontrol: period %d of %d (%d%%)%s", done, total, pct, done == total ? "\n" : "");
+    }
+  });
+  tendril::write_control(scene, o, out);
+  std::printf("%s: %s; results in %s\n", scene_path.c_str(), o.status.c_str(), out.c_str());
+  std::printf("  feedforward: max error %.4g, RMS %.4g, steady state %.4g (sensors %.4g)\n", o.ff_summary.max_error,
+              o.ff_summary.rms_error, o.ff_summary.steady_state_error, o.ff_summary.steady_sensor_error);
+  std::printf("  closed loop: max error %.4g, RMS %.4g, steady state %.4g (sensors %.4g), settling %.3g s\n",
+              o.cl_summary.max_error, o.cl_summary.rms_error, o.cl_summary.steady_state_error,
+              o.cl_summary.steady_sensor_error, o.cl_summary.settling_time);
+  return kOk;
+}
+
 }  // namespace
 
 // A sweep with failed samples (not converged, or not finite) still exits 0, but says so on stderr.
@@ -144,6 +166,15 @@ int main(int argc, char** argv) {
   std::vector<std::string> bellows_sets;
   bellows->add_option("--set", bellows_sets, "NAME=VALUE, e.g. wallThickness=1.75 (repeatable; defaults otherwise)");
   bellows->add_option("-o,--out", mesh_out, "output mesh (.msh, Gmsh 2.2 ASCII)")->required();
+
+  CLI::App* control = app.add_subcommand(
+      "control", "Run the scene's `control:` scenario: feedforward and the closed loop on a simulated plant; writes "
+                 "DIR/control.csv and DIR/summary.json");
+  std::string control_scene, control_out;
+  bool control_quiet = false;
+  control->add_option("scene", control_scene, "scene file with a control: section (docs/control.md)")->required();
+  control->add_option("-o,--out", control_out, "output folder")->required();
+  control->add_flag("-q,--quiet", control_quiet, "no progress line");
 
   CLI::App* robust = app.add_subcommand(
       "robustness", "The closed loop's robustness bound (thesis 4.19-4.40): the largest inversion error gamma it is "
@@ -214,6 +245,7 @@ int main(int argc, char** argv) {
     }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
     if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
+    if (*control) return control_command(control_scene, control_out, !control_quiet);
     if (*robust) return tendril::cli::robustness_command(kp, ki, gamma, margin, as_json);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -621,6 +621,85 @@ std::vector<double> design_values(const SweepInputDef& d) {
   return v;
 }
 
+LoadDef parse_load(const Field& f) {
+  f.only_keys({"box", "sphere", "nodes", "region", "force", "forcePerNode"});
+  LoadDef l;
+  l.select = parse_selector(f, true);
+  if (f.has("force") == f.has("forcePerNode")) f.fail("give force (total, split equally) or forcePerNode");
+  l.per_node = f.has("forcePerNode");
+  l.force = l.per_node ? f["forcePerNode"].numbers<3>() : f["force"].numbers<3>();
+  return l;
+}
+
+std::vector<LoadDef> parse_load_list(const Field& f) {
+  if (!f.node.IsSequence()) f.fail("expected a list of loads (selector and force)");
+  std::vector<LoadDef> out;
+  for (std::size_t i = 0; i < f.node.size(); ++i) out.push_back(parse_load(f.at(i)));
+  return out;
+}
+
+void parse_control(const Field& f, SceneDef& s) {
+  f.only_keys({"period", "kp", "ki", "maxVariation", "targets", "periodsPerTarget", "input", "plant", "disturbance"});
+  ControlDef& c = s.control;
+  c.present = true;
+  c.where = f.where();
+  if (f.has("period")) c.period = f["period"].positive();
+  if (f.has("kp")) c.kp = f["kp"].positive();
+  if (f.has("ki")) c.ki = f["ki"].positive();
+  if (s.effectors.empty()) f.fail("a control scenario needs an effector (its targets are effector positions)");
+  if (s.sensors.empty()) f.fail("the closed loop runs in sensor space: the scene needs sensors");
+  if (s.actuators.empty()) f.fail("a control scenario needs actuators");
+  if (!f.has("targets")) f.fail("targets (a list of [x, y, z] via points for the first effector) are required");
+  {
+    const Field t = f["targets"];
+    if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of [x, y, z] points");
+    for (std::size_t i = 0; i < t.node.size(); ++i) c.targets.push_back(t.at(i).numbers<3>());
+  }
+  if (f.has("periodsPerTarget")) {
+    c.periods_per_target = f["periodsPerTarget"].integer();
+    if (c.periods_per_target < 1) f["periodsPerTarget"].fail("must be at least 1");
+  }
+  if (f.has("input")) {
+    const std::string k = f["input"].choice({"force", "pressure", "displacement", "volumeGrowth"});
+    c.input = k == "force" || k == "pressure" ? ValueType::Force : ValueType::Displacement;
+  }
+  if (f.has("maxVariation")) {
+    const Field v = f["maxVariation"];
+    if (!v.node.IsSequence() || v.node.size() != s.actuators.size())
+      v.fail("expected one number per actuator (" + std::to_string(s.actuators.size()) + ")");
+    for (std::size_t i = 0; i < v.node.size(); ++i) c.max_variation.push_back(v.at(i).positive());
+  }
+  if (f.has("plant")) {
+    const Field p = f["plant"];
+    p.only_keys({"youngModulusScale", "gravityScale", "payload", "sensorResolution", "sensorNoise", "seed", "deadZone",
+                 "lag"});
+    if (p.has("youngModulusScale")) c.young_scale = p["youngModulusScale"].positive();
+    if (p.has("gravityScale")) {
+      c.gravity_scale = p["gravityScale"].number();
+      if (c.gravity_scale < 0) p["gravityScale"].fail("must not be negative");
+    }
+    if (p.has("payload")) c.payload = parse_load_list(p["payload"]);
+    auto non_negative = [&](const char* key, double& out) {
+      if (!p.has(key)) return;
+      out = p[key].number();
+      if (out < 0) p[key].fail("must not be negative");
+    };
+    non_negative("sensorResolution", c.sensor_resolution);
+    non_negative("sensorNoise", c.sensor_noise);
+    non_negative("deadZone", c.dead_zone);
+    non_negative("lag", c.lag);
+    if (p.has("seed")) c.seed = uint64_t(p["seed"].integer());
+  }
+  if (f.has("disturbance")) {
+    const Field d = f["disturbance"];
+    d.only_keys({"atPeriod", "loads"});
+    if (!d.has("atPeriod") || !d.has("loads")) d.fail("a disturbance needs atPeriod and loads");
+    c.disturbance_period = d["atPeriod"].integer();
+    if (c.disturbance_period < 0) d["atPeriod"].fail("must not be negative");
+    c.disturbance = parse_load_list(d["loads"]);
+  }
+}
+
 void parse_sweep(const Field& f, SceneDef& s) {
   f.only_keys({"type", "kind", "sampling", "samples", "seed", "scramble", "chainLength", "coldCheck", "inputs", "load", "target"});
   SweepDef& w = s.sweep;
@@ -911,7 +990,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
                  "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "pointMapping", "stepsPerGoal", "freeMotionActuation",
-                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic"});
+                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic", "control"});
 
   if (top.has("units")) {
     s.units_name = top["units"].text();
@@ -988,16 +1067,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
   if (top.has("loads")) {
     const Field list = top["loads"];
     if (!list.node.IsSequence()) list.fail("expected a list of loads");
-    for (std::size_t i = 0; i < list.node.size(); ++i) {
-      const Field f = list.at(i);
-      f.only_keys({"box", "sphere", "nodes", "region", "force", "forcePerNode"});
-      LoadDef l;
-      l.select = parse_selector(f, true);
-      if (f.has("force") == f.has("forcePerNode")) f.fail("give force (total, split equally) or forcePerNode");
-      l.per_node = f.has("forcePerNode");
-      l.force = l.per_node ? f["forcePerNode"].numbers<3>() : f["force"].numbers<3>();
-      s.loads.push_back(l);
-    }
+    for (std::size_t i = 0; i < list.node.size(); ++i) s.loads.push_back(parse_load(list.at(i)));
   }
   if (top.has("formulation"))
     s.formulation = top["formulation"].choice({"corotational", "linear"}) == "linear" ? Formulation::Linear
@@ -1046,6 +1116,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
     }
   }
   if (top.has("sweep")) parse_sweep(top["sweep"], s);
+  if (top.has("control")) parse_control(top["control"], s);
   {
     std::set<std::string> names;
     auto unique = [&](const std::string& n, const std::string& where) {

@@ -178,6 +178,31 @@ struct SweepDef {
 };
 
 
+/// `tendril control` (docs/control.md): a closed-loop scenario. The model is the scene; the plant
+/// (the simulated real robot) is the scene with `plant:`'s differences; the controller is the
+/// thesis's PI law in sensor space with QP allocation (4.8-4.15).
+struct ControlDef {
+  bool present = false;
+  std::string where;
+  double period = 0.1;   ///< s, the time axis
+  double kp = 0.14, ki = 0.0003;  ///< per period (4.11, 4.12)
+  std::vector<double> max_variation;  ///< per actuator, the most its input may change in one period (empty: unlimited)
+  std::vector<std::array<double, 3>> targets;  ///< via points of effector 0 in turn
+  int periods_per_target = 50;
+  ValueType input = ValueType::Force;  ///< what the plant's actuators take: force/pressure or displacement/volume growth
+  // the plant
+  double young_scale = 1;             ///< every Young's modulus times this
+  double gravity_scale = 1;
+  std::vector<LoadDef> payload;        ///< loads the model does not know
+  double sensor_resolution = 0;        ///< quantization step of the measured lengths (0: none)
+  double sensor_noise = 0;             ///< standard deviation of Gaussian noise on them
+  uint64_t seed = 1;
+  double dead_zone = 0;                ///< the plant ignores a command change smaller than this
+  double lag = 0;                      ///< first-order actuator lag: time constant in periods (0: none)
+  int disturbance_period = -1;         ///< from this period on, `disturbance` loads the plant too
+  std::vector<LoadDef> disturbance;
+};
+
 struct SceneDef {
   std::string path;        ///< the scene file (or the name a scene parsed from text was given)
   std::string base_dir;    ///< the directory relative paths in the scene resolve against
@@ -217,6 +242,7 @@ struct SceneDef {
   double goal_tolerance = 1e-4;
   bool goal_tolerance_relative = true;
   SweepDef sweep;                     ///< `tendril sweep`
+  ControlDef control;                 ///< `tendril control`
 
   /// The task and mode to hand to the tasks (the Model does not keep them).
   TaskSpec task_spec() const { return {task, mode}; }

@@ -1,0 +1,407 @@
+#include "engine/control/control_loop.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "engine/error.hpp"
+#include "engine/model.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "solvers/qp.hpp"
+#include "solvers/robustness.hpp"
+
+namespace tendril {
+
+namespace {
+
+double dist(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+// The model's scene: every actuator unknown (the inverse and forward-kinematics tasks find them).
+SceneDef model_scene(const SceneDef& s) {
+  SceneDef m = s;
+  for (ActuatorDef& a : m.actuators) {
+    a.value_type = ValueType::Free;
+    a.trajectory.clear();
+  }
+  for (EffectorDef& e : m.effectors) e.trajectory.clear();
+  for (SensorDef& z : m.sensors) z.trajectory.clear(), z.target.reset();
+  m.task = TaskKind::Inverse;
+  m.mode = StaticMode::Converged;
+  return m;
+}
+
+// The plant's scene: the scene with control.plant's differences, actuators taking the control input.
+SceneDef plant_scene(const SceneDef& s, bool disturbed) {
+  const ControlDef& c = s.control;
+  SceneDef p = model_scene(s);
+  for (ActuatorDef& a : p.actuators) {
+    a.value_type = c.input;
+    a.value = 0;
+  }
+  if (c.young_scale != 1) {
+    if (p.material.hyper) throw InputError(c.where + ".plant.youngModulusScale: applies to linear materials only (the scene's base material is hyperelastic)");
+    p.material.young *= c.young_scale;
+    for (MaterialRegionDef& r : p.materials) {
+      if (r.hyper) throw InputError(c.where + ".plant.youngModulusScale: applies to linear materials only (a `materials` entry is hyperelastic)");
+      r.young *= c.young_scale;
+    }
+  }
+  for (double& g : p.gravity) g *= c.gravity_scale;
+  p.loads.insert(p.loads.end(), c.payload.begin(), c.payload.end());
+  if (disturbed) p.loads.insert(p.loads.end(), c.disturbance.begin(), c.disturbance.end());
+  p.task = TaskKind::Forward;
+  return p;
+}
+
+struct Solved {
+  ConstrainedResult r;
+  bool ok = false;
+};
+
+Solved solve_single(const Model& m, State& st, TaskKind task) {
+  TaskSpec spec{task, StaticMode::Converged};
+  spec.single_goal = true;
+  Solved s;
+  s.r = solve_constrained(m, st, spec);
+  s.ok = s.r.converged && !s.r.samples.empty();
+  return s;
+}
+
+struct Limits {
+  std::vector<double> lo, hi;
+};
+Limits input_limits(const SceneDef& s) {
+  Limits l;
+  for (const ActuatorDef& a : s.actuators) {
+    const bool force = s.control.input == ValueType::Force;
+    l.lo.push_back(force ? a.min_force : a.min_delta);
+    l.hi.push_back(force ? a.max_force : a.max_delta);
+  }
+  return l;
+}
+
+// The plant with its actuators and sensors: dead zone, lag and limits on the way in,
+// quantization and noise on the way out.
+class Plant {
+ public:
+  Plant(const SceneDef& s, std::shared_ptr<const Model> calm, std::shared_ptr<const Model> disturbed)
+      : c_(s.control), limits_(input_limits(s)), calm_(std::move(calm)), disturbed_(std::move(disturbed)),
+        st_(calm_->make_state()), rng_(s.control.seed) {
+    applied_.assign(s.actuators.size(), 0.0);
+    held_.assign(s.actuators.size(), 0.0);
+  }
+  // Applies the command for this period and settles the plant; false when it did not converge
+  // (the state stays the last converged one).
+  bool step(int period, const std::vector<double>& command) {
+    if (!switched_ && c_.disturbance_period >= 0 && period >= c_.disturbance_period && disturbed_) {
+      State next = disturbed_->make_state();
+      next.u = st_.u;  // same mesh and DOFs: a warm start
+      st_ = std::move(next);
+      switched_ = true;
+    }
+    const Model& m = switched_ ? *disturbed_ : *calm_;
+    const double keep = c_.lag > 0 ? std::exp(-1.0 / c_.lag) : 0.0;
+    for (std::size_t i = 0; i < command.size(); ++i) {
+      if (std::abs(command[i] - held_[i]) > c_.dead_zone) held_[i] = command[i];
+      const double target = std::clamp(held_[i], limits_.lo[i], limits_.hi[i]);
+      applied_[i] = keep * applied_[i] + (1 - keep) * target;
+      st_.imposed_override[i] = applied_[i];
+    }
+    last_ = solve_single(m, st_, TaskKind::Forward);
+    return last_.ok;
+  }
+  std::vector<double> measure() {
+    std::vector<double> s = last_.r.samples.back().sensor;
+    std::normal_distribution<double> noise(0.0, 1.0);
+    for (double& v : s) {
+      if (c_.sensor_noise > 0) v += c_.sensor_noise * noise(rng_);
+      if (c_.sensor_resolution > 0) v = std::round(v / c_.sensor_resolution) * c_.sensor_resolution;
+    }
+    return s;
+  }
+  std::array<double, 3> effector() const { return last_.r.samples.back().effector[0]; }
+  const std::vector<double>& applied() const { return applied_; }
+
+ private:
+  const ControlDef& c_;
+  Limits limits_;
+  std::shared_ptr<const Model> calm_, disturbed_;
+  State st_;
+  std::mt19937_64 rng_;
+  std::vector<double> applied_, held_;
+  Solved last_;
+  bool switched_ = false;
+};
+
+// The actuation change that best produces the sensor change v: min |J du - v|^2 + mu |du|^2
+// within the limits and the variation bounds. Returns whether a bound is active.
+bool allocate(solvers::QpSolver& qp, const Eigen::MatrixXd& j, const Eigen::VectorXd& v, const std::vector<double>& u,
+              const Limits& lim, const std::vector<double>& max_var, std::vector<double>& du) {
+  const int n = int(j.cols());
+  Eigen::MatrixXd q = j.transpose() * j;
+  const double mu = 1e-10 * std::max(q.trace() / n, 1e-300);
+  q.diagonal().array() += mu;
+  const Eigen::VectorXd c = -j.transpose() * v;
+  std::vector<double> lb(n), ub(n);
+  for (int i = 0; i < n; ++i) {
+    const double var = max_var.empty() ? INFINITY : max_var[i];
+    lb[i] = std::max(lim.lo[i] - u[i], -var);
+    ub[i] = std::min(lim.hi[i] - u[i], var);
+    if (lb[i] > ub[i]) lb[i] = ub[i] = std::clamp(0.0, lb[i], ub[i]);  // already outside: hold
+  }
+  solvers::QpProblem p;
+  p.n = n;
+  p.q = q.data();
+  p.c = c.data();
+  p.lb = lb.data();
+  p.ub = ub.data();
+  du.assign(n, 0.0);
+  qp.solve(p, du.data(), false);
+  bool active = false;
+  for (int i = 0; i < n; ++i) active = active || qp.bound_state()[i] != solvers::kQpFree;
+  return active;
+}
+
+ControllerSummary summarize(const std::string& name, const std::vector<ControlRow>& rows, const ControlDef& c,
+                            double gamma) {
+  ControllerSummary s;
+  s.name = name;
+  double sum2 = 0;
+  for (const ControlRow& r : rows) {
+    s.max_error = std::max(s.max_error, r.error);
+    sum2 += r.error * r.error;
+    s.saturated_periods += r.saturated;
+    s.ratio_above_gamma += std::isfinite(r.inversion_ratio) && r.inversion_ratio > gamma;
+    s.plant_failures += !r.plant_converged;
+  }
+  s.rms_error = rows.empty() ? 0 : std::sqrt(sum2 / double(rows.size()));
+  s.final_error = rows.empty() ? 0 : rows.back().error;
+  const int n = c.periods_per_target;
+  double settle = 0;
+  for (std::size_t t = 0; t < c.targets.size(); ++t) {
+    const std::size_t b = t * n, e = std::min(rows.size(), b + n);
+    if (b >= e) break;
+    const ControlRow& last = rows[e - 1];
+    s.steady_state_error = std::max(s.steady_state_error, last.error);
+    for (std::size_t k = 0; k < last.measured.size(); ++k)
+      s.steady_sensor_error = std::max(s.steady_sensor_error, std::abs(last.measured[k] - last.desired[k]));
+    // the step from where the segment started to its target
+    const std::array<double, 3> from = b == 0 ? rows[b].effector : rows[b - 1].effector, to = c.targets[t];
+    const double step = dist(from, to);
+    const double band = std::max(0.05 * step, last.error + std::max(c.sensor_resolution, 1e-12));
+    std::size_t settled = b;
+    for (std::size_t k = b; k < e; ++k)
+      if (rows[k].error > band) settled = k + 1;
+    settle = std::max(settle, double(settled - b) * c.period);
+    if (step > 0) {
+      std::array<double, 3> dir;
+      for (int a = 0; a < 3; ++a) dir[a] = (to[a] - from[a]) / step;
+      for (std::size_t k = b; k < e; ++k) {
+        double past = 0;
+        for (int a = 0; a < 3; ++a) past += (rows[k].effector[a] - to[a]) * dir[a];
+        s.overshoot = std::max(s.overshoot, past / step);
+      }
+    }
+  }
+  s.settling_time = settle;
+  return s;
+}
+
+}  // namespace
+
+ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, int)>& progress) {
+  const ControlDef& c = scene.control;
+  if (!c.present) throw InputError(scene.path + ": the scene has no `control:` section (docs/control.md)");
+  const auto model = build_model(model_scene(scene));
+  // the estimator: the same model, its forward kinematics without the energy term when the
+  // sensors determine the actuation (at least as many as actuators), so that it inverts the
+  // measured lengths exactly rather than trading them against the deformation energy
+  SceneDef estimator_def = model_scene(scene);
+  if (scene.sensors.size() >= scene.actuators.size()) estimator_def.epsilon = 0;
+  const auto estimator = build_model(estimator_def);
+  const auto plant_calm = build_model(plant_scene(scene, false));
+  const auto plant_disturbed = c.disturbance.empty() ? nullptr : build_model(plant_scene(scene, true));
+  const int ne = int(scene.effectors.size()), na = int(scene.actuators.size()), ns = int(scene.sensors.size());
+  const bool force = c.input == ValueType::Force;
+  const Limits lim = input_limits(scene);
+
+  ControlOutcome o;
+  for (const SensorDef& z : scene.sensors) o.sensors.push_back(z.name);
+  for (const ActuatorDef& a : scene.actuators) o.actuators.push_back(a.name);
+  const solvers::RobustnessResult bound = solvers::robustness_bound(c.kp, c.ki);
+  o.max_gamma = bound.max_gamma;
+
+  // The reference: each target through the inverse model (the nominal model).
+  std::vector<std::vector<double>> desired, feedforward;
+  std::vector<std::array<double, 3>> model_effector;
+  int unreached = 0;
+  {
+    State st = model->make_state();
+    st.goal_override.assign(ne, {NAN, NAN, NAN});
+    for (const auto& t : c.targets) {
+      st.goal_override[0] = t;
+      const Solved s = solve_single(*model, st, TaskKind::Inverse);
+      if (s.r.samples.empty()) throw SolveError(c.where + ": the inverse model failed for a target: " + s.r.status);
+      const ConstraintSample& smp = s.r.samples.back();
+      unreached += !smp.reached;
+      desired.push_back(smp.sensor);
+      feedforward.push_back(force ? smp.lambda : smp.delta);
+      model_effector.push_back(smp.effector[0]);
+    }
+  }
+  const int total = int(c.targets.size()) * c.periods_per_target;
+
+  // Feedforward: the reference's actuation, open loop.
+  {
+    Plant plant(scene, plant_calm, plant_disturbed);
+    for (int k = 0; k < total; ++k) {
+      const int t = k / c.periods_per_target;
+      ControlRow r;
+      r.period = k;
+      r.time = k * c.period;
+      r.target_index = t;
+      r.target = c.targets[t];
+      r.command = feedforward[t];
+      r.plant_converged = plant.step(k, r.command);
+      r.applied = plant.applied();
+      r.effector = plant.effector();
+      r.estimate = model_effector[t];
+      r.error = dist(r.effector, r.target);
+      r.desired = desired[t];
+      r.measured = plant.measure();
+      o.feedforward.push_back(std::move(r));
+      if (progress) progress(k + 1, 2 * total);
+    }
+  }
+
+  // Closed loop: feedforward of each target change plus the PI correction, allocated by the QP.
+  {
+    Plant plant(scene, plant_calm, plant_disturbed);
+    State est = estimator->make_state();
+    solvers::QpSolver qp;
+    std::vector<double> u = feedforward[0], du;
+    Eigen::VectorXd h = Eigen::VectorXd::Zero(ns), v_prev;
+    std::vector<double> s_prev;
+    for (int k = 0; k < total; ++k) {
+      const int t = k / c.periods_per_target;
+      if (k > 0 && k % c.periods_per_target == 0)
+        for (int i = 0; i < na; ++i) u[i] += feedforward[t][i] - feedforward[t - 1][i];
+      for (int i = 0; i < na; ++i) u[i] = std::clamp(u[i], lim.lo[i], lim.hi[i]);
+      ControlRow r;
+      r.period = k;
+      r.time = k * c.period;
+      r.target_index = t;
+      r.target = c.targets[t];
+      r.command = u;
+      r.plant_converged = plant.step(k, u);
+      r.applied = plant.applied();
+      r.effector = plant.effector();
+      r.error = dist(r.effector, r.target);
+      r.desired = desired[t];
+      r.measured = plant.measure();
+      // the measured response to last period's correction (4.19): ds - v
+      if (!s_prev.empty() && v_prev.size() == ns && v_prev.norm() > 2 * std::max(c.sensor_resolution, 1e-9) &&
+          k % c.periods_per_target != 0) {
+        Eigen::VectorXd ds(ns);
+        for (int i = 0; i < ns; ++i) ds[i] = r.measured[i] - s_prev[i];
+        r.inversion_ratio = (ds - v_prev).norm() / v_prev.norm();
+      }
+      // the estimator: the model put into the measured lengths
+      for (int i = 0; i < ns; ++i) est.sensor_override[i] = r.measured[i];
+      const Solved e = solve_single(*estimator, est, TaskKind::ForwardKinematics);
+      r.estimate = e.r.samples.empty() ? std::array<double, 3>{NAN, NAN, NAN} : e.r.samples.back().effector[0];
+      // J_sa at the estimator's state: sensor motion per unit of the input
+      const int k3 = 3 * ne, kdim = k3 + na + ns;
+      Eigen::MatrixXd j = Eigen::MatrixXd::Zero(ns, na);
+      if (int(e.r.w.size()) == kdim * kdim) {
+        const Eigen::Map<const Eigen::MatrixXd> w(e.r.w.data(), kdim, kdim);
+        const Eigen::MatrixXd wsa = w.block(k3 + na, k3, ns, na);
+        j = force ? wsa : Eigen::MatrixXd(wsa * w.block(k3, k3, na, na).completeOrthogonalDecomposition().pseudoInverse());
+      }
+      // PI in sensor space (4.8-4.12)
+      Eigen::VectorXd err(ns);
+      for (int i = 0; i < ns; ++i) err[i] = r.measured[i] - r.desired[i];
+      const Eigen::VectorXd v = -c.kp * err - c.ki * h;
+      r.saturated = allocate(qp, j, v, u, lim, c.max_variation, du);
+      if (!r.saturated) h += err;  // conditional integration: no windup while the allocation saturates
+      for (int i = 0; i < na; ++i) u[i] += du[i];
+      Eigen::VectorXd jdu(ns);
+      jdu = j * Eigen::Map<const Eigen::VectorXd>(du.data(), na);
+      v_prev = jdu;  // the change the allocation asked for
+      s_prev = r.measured;
+      o.closed_loop.push_back(std::move(r));
+      if (progress) progress(total + k + 1, 2 * total);
+    }
+  }
+  o.ff_summary = summarize("feedforward", o.feedforward, c, bound.max_gamma);
+  o.cl_summary = summarize("closed_loop", o.closed_loop, c, bound.max_gamma);
+  char buf[300];
+  std::snprintf(buf, sizeof buf, "%d periods; final effector error feedforward %.4g, closed loop %.4g%s", total,
+                o.ff_summary.final_error, o.cl_summary.final_error,
+                unreached ? "; some targets are out of the model's reach (closest answers used)" : "");
+  o.status = buf;
+  return o;
+}
+
+void write_control(const SceneDef& scene, const ControlOutcome& o, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out_dir);
+  {
+    const std::string tmp = out_dir + "/control.csv.tmp";
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) throw InputError(out_dir + ": cannot write control.csv");
+    std::fprintf(f, "controller,period,time,target_index,target_x,target_y,target_z,effector_x,effector_y,effector_z,"
+                    "error,estimate_x,estimate_y,estimate_z");
+    for (const std::string& n : o.sensors) std::fprintf(f, ",desired_%s,measured_%s", n.c_str(), n.c_str());
+    for (const std::string& n : o.actuators) std::fprintf(f, ",command_%s,applied_%s", n.c_str(), n.c_str());
+    std::fprintf(f, ",inversion_ratio,ratio_above_gamma,saturated,plant_converged\n");
+    for (const auto* rows : {&o.feedforward, &o.closed_loop})
+      for (const ControlRow& r : *rows) {
+        std::fprintf(f, "%s,%d,%.17g,%d", rows == &o.feedforward ? "feedforward" : "closed_loop", r.period, r.time,
+                     r.target_index);
+        for (double x : r.target) std::fprintf(f, ",%.17g", x);
+        for (double x : r.effector) std::fprintf(f, ",%.17g", x);
+        std::fprintf(f, ",%.17g", r.error);
+        for (double x : r.estimate) std::fprintf(f, ",%.17g", x);
+        for (std::size_t i = 0; i < r.measured.size(); ++i) std::fprintf(f, ",%.17g,%.17g", r.desired[i], r.measured[i]);
+        for (std::size_t i = 0; i < r.command.size(); ++i) std::fprintf(f, ",%.17g,%.17g", r.command[i], r.applied[i]);
+        std::fprintf(f, ",%.17g,%d,%d,%d\n", r.inversion_ratio,
+                     std::isfinite(r.inversion_ratio) && r.inversion_ratio > o.max_gamma ? 1 : 0, r.saturated ? 1 : 0,
+                     r.plant_converged ? 1 : 0);
+      }
+    if (std::fclose(f) != 0) throw InputError(out_dir + ": cannot write control.csv");
+    fs::rename(tmp, out_dir + "/control.csv");
+  }
+  nlohmann::json j;
+  j["scene"] = scene.path;
+  j["status"] = o.status;
+  const ControlDef& c = scene.control;
+  j["controller"] = {{"kp", c.kp}, {"ki", c.ki}, {"period", c.period}, {"max_gamma", o.max_gamma}};
+  j["plant"] = {{"youngModulusScale", c.young_scale}, {"gravityScale", c.gravity_scale},
+                {"payload_loads", c.payload.size()}, {"sensorResolution", c.sensor_resolution},
+                {"sensorNoise", c.sensor_noise}, {"seed", c.seed}, {"deadZone", c.dead_zone}, {"lag", c.lag},
+                {"disturbance_period", c.disturbance_period}};
+  for (const ControllerSummary* s : {&o.ff_summary, &o.cl_summary})
+    j["controllers"][s->name] = {{"max_error", s->max_error},
+                                 {"rms_error", s->rms_error},
+                                 {"final_error", s->final_error},
+                                 {"steady_state_error", s->steady_state_error},
+                                 {"steady_sensor_error", s->steady_sensor_error},
+                                 {"settling_time", s->settling_time},
+                                 {"overshoot", s->overshoot},
+                                 {"saturated_periods", s->saturated_periods},
+                                 {"ratio_above_gamma_periods", s->ratio_above_gamma},
+                                 {"plant_failures", s->plant_failures}};
+  std::ofstream(out_dir + "/summary.json") << j.dump(2) << "\n";
+}
+
+}  // namespace tendril
