@@ -156,7 +156,7 @@ bool allocate(solvers::QpSolver& qp, const Eigen::MatrixXd& j, const Eigen::Vect
     const double var = max_var.empty() ? INFINITY : max_var[i];
     lb[i] = std::max(lim.lo[i] - u[i], -var);
     ub[i] = std::min(lim.hi[i] - u[i], var);
-    if (lb[i] > ub[i]) lb[i] = ub[i] = std::clamp(0.0, lb[i], ub[i]);  // already outside: hold
+    if (lb[i] > ub[i]) lb[i] = ub[i] = 0;  // (u is clamped to the limits first, so lb <= 0 <= ub)
   }
   solvers::QpProblem p;
   p.n = n;
