@@ -33,15 +33,19 @@ def main():
     sensors = [c[len("desired_"):] for c in cols if c.startswith("desired_")]
     actuators = [c[len("command_"):] for c in cols if c.startswith("command_")]
     fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True, sharey="row")
+    colours = matplotlib.colormaps["viridis"] if hasattr(matplotlib, "colormaps") else plt.get_cmap("viridis")
     for j, name in enumerate(["feedforward", "closed_loop"]):
         rs = [r for r in rows if r["controller"] == name]
         t = [float(r["time"]) for r in rs]
-        for s in sensors:
-            ax[0][j].plot(t, [float(r["desired_" + s]) for r in rs], "--", label=f"{s} desired")
-            ax[0][j].plot(t, [float(r["measured_" + s]) for r in rs], label=f"{s} measured")
-        for u in actuators:
-            ax[1][j].plot(t, [float(r["command_" + u]) for r in rs], "--", label=f"{u} command")
-            ax[1][j].plot(t, [float(r["applied_" + u]) for r in rs], label=f"{u} applied")
+        # one colour per sensor / actuator: dashed what was asked, solid what happened
+        for i, s in enumerate(sensors):
+            col = colours(i / max(len(sensors) - 1, 1))
+            ax[0][j].plot(t, [float(r["desired_" + s]) for r in rs], "--", color=col, lw=1, label=f"{s} desired")
+            ax[0][j].plot(t, [float(r["measured_" + s]) for r in rs], color=col, lw=1.2, label=f"{s} measured")
+        for i, u in enumerate(actuators):
+            col = colours(i / max(len(actuators) - 1, 1))
+            ax[1][j].plot(t, [float(r["command_" + u]) for r in rs], "--", color=col, lw=1, label=f"{u} command")
+            ax[1][j].plot(t, [float(r["applied_" + u]) for r in rs], color=col, lw=1.2, label=f"{u} applied")
         ax[2][j].plot(t, [float(r["error"]) for r in rs], color="k")
         ax[0][j].set_title(name.replace("_", " "))
         ax[2][j].set_xlabel("time (s)")
@@ -49,7 +53,7 @@ def main():
     ax[1][0].set_ylabel("actuation")
     ax[2][0].set_ylabel("effector error")
     for r in range(2):
-        ax[r][1].legend(fontsize=7, loc="best")
+        ax[r][1].legend(fontsize=6, loc="best", ncol=2 if len(sensors) + len(actuators) > 4 else 1)
     for row in ax:
         for x in row:
             x.grid(alpha=0.3)

@@ -21,8 +21,12 @@ namespace tendril {
 
 namespace {
 
-double dist(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+// The distance over the effector's controlled directions (useDirections).
+double controlled_dist(const std::array<double, 3>& a, const std::array<double, 3>& b, const std::array<bool, 3>& use) {
+  double d = 0;
+  for (int k = 0; k < 3; ++k)
+    if (use[k]) d += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(d);
 }
 
 // The model's scene: every actuator unknown (the inverse and forward-kinematics tasks find them).
@@ -172,7 +176,7 @@ bool allocate(solvers::QpSolver& qp, const Eigen::MatrixXd& j, const Eigen::Vect
 }
 
 ControllerSummary summarize(const std::string& name, const std::vector<ControlRow>& rows, const ControlDef& c,
-                            double gamma) {
+                            const std::array<bool, 3>& use, double gamma) {
   ControllerSummary s;
   s.name = name;
   double sum2 = 0;
@@ -196,7 +200,7 @@ ControllerSummary summarize(const std::string& name, const std::vector<ControlRo
       s.steady_sensor_error = std::max(s.steady_sensor_error, std::abs(last.measured[k] - last.desired[k]));
     // the step from where the segment started to its target
     const std::array<double, 3> from = b == 0 ? rows[b].effector : rows[b - 1].effector, to = c.targets[t];
-    const double step = dist(from, to);
+    const double step = controlled_dist(from, to, use);
     const double band = std::max(0.05 * step, last.error + std::max(c.sensor_resolution, 1e-12));
     std::size_t settled = b;
     for (std::size_t k = b; k < e; ++k)
@@ -204,7 +208,7 @@ ControllerSummary summarize(const std::string& name, const std::vector<ControlRo
     settle = std::max(settle, double(settled - b) * c.period);
     if (step > 0) {
       std::array<double, 3> dir;
-      for (int a = 0; a < 3; ++a) dir[a] = (to[a] - from[a]) / step;
+      for (int a = 0; a < 3; ++a) dir[a] = use[a] ? (to[a] - from[a]) / step : 0.0;
       for (std::size_t k = b; k < e; ++k) {
         double past = 0;
         for (int a = 0; a < 3; ++a) past += (rows[k].effector[a] - to[a]) * dir[a];
@@ -244,6 +248,7 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
   std::vector<std::vector<double>> desired, feedforward;
   std::vector<std::array<double, 3>> model_effector;
   int unreached = 0;
+  std::string unreached_list;
   {
     State st = model->make_state();
     st.goal_override.assign(ne, {NAN, NAN, NAN});
@@ -252,7 +257,12 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       const Solved s = solve_single(*model, st, TaskKind::Inverse);
       if (s.r.samples.empty()) throw SolveError(c.where + ": the inverse model failed for a target: " + s.r.status);
       const ConstraintSample& smp = s.r.samples.back();
-      unreached += !smp.reached;
+      if (!smp.reached) {
+        ++unreached;
+        char b[120];
+        std::snprintf(b, sizeof b, "%s%zu (%.3g away)", unreached_list.empty() ? "" : ", ", desired.size(), smp.goal_error);
+        unreached_list += b;
+      }
       desired.push_back(smp.sensor);
       feedforward.push_back(force ? smp.lambda : smp.delta);
       model_effector.push_back(smp.effector[0]);
@@ -275,7 +285,7 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       r.applied = plant.applied();
       r.effector = plant.effector();
       r.estimate = model_effector[t];
-      r.error = dist(r.effector, r.target);
+      r.error = controlled_dist(r.effector, r.target, scene.effectors[0].use);
       r.desired = desired[t];
       r.measured = plant.measure();
       o.feedforward.push_back(std::move(r));
@@ -305,7 +315,7 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       r.plant_converged = plant.step(k, u);
       r.applied = plant.applied();
       r.effector = plant.effector();
-      r.error = dist(r.effector, r.target);
+      r.error = controlled_dist(r.effector, r.target, scene.effectors[0].use);
       r.desired = desired[t];
       r.measured = plant.measure();
       // the measured response to last period's correction (4.19): ds - v
@@ -342,13 +352,14 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       if (progress) progress(total + k + 1, 2 * total);
     }
   }
-  o.ff_summary = summarize("feedforward", o.feedforward, c, bound.max_gamma);
-  o.cl_summary = summarize("closed_loop", o.closed_loop, c, bound.max_gamma);
+  o.ff_summary = summarize("feedforward", o.feedforward, c, scene.effectors[0].use, bound.max_gamma);
+  o.cl_summary = summarize("closed_loop", o.closed_loop, c, scene.effectors[0].use, bound.max_gamma);
   char buf[300];
-  std::snprintf(buf, sizeof buf, "%d periods; final effector error feedforward %.4g, closed loop %.4g%s", total,
-                o.ff_summary.final_error, o.cl_summary.final_error,
-                unreached ? "; some targets are out of the model's reach (closest answers used)" : "");
+  std::snprintf(buf, sizeof buf, "%d periods; final effector error feedforward %.4g, closed loop %.4g", total,
+                o.ff_summary.final_error, o.cl_summary.final_error);
   o.status = buf;
+  if (unreached)
+    o.status += "; targets out of the model's reach (closest answers used): " + unreached_list;
   return o;
 }
 

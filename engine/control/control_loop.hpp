@@ -25,7 +25,7 @@ struct ControlRow {
   std::array<double, 3> target{};
   std::array<double, 3> effector{};   ///< the plant's effector 0
   std::array<double, 3> estimate{};   ///< the estimator's (closed loop; the model's answer for feedforward)
-  double error = 0;                   ///< |effector - target|
+  double error = 0;                   ///< |effector - target| over the effector's controlled directions
   std::vector<double> desired;        ///< per sensor, the reference lengths
   std::vector<double> measured;       ///< per sensor, quantized and noisy
   std::vector<double> command;        ///< per actuator, what the controller sent
