@@ -319,8 +319,11 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       r.desired = desired[t];
       r.measured = plant.measure();
       // the measured response to last period's correction (4.19): ds - v
-      if (!s_prev.empty() && v_prev.size() == ns && v_prev.norm() > 2 * std::max(c.sensor_resolution, 1e-9) &&
-          k % c.periods_per_target != 0) {
+      // only where the predicted change stands well above what quantization and noise alone
+      // make of ds (up to about sqrt(ns) times the resolution): they add at most ~0.25 to the ratio
+      const double floor = 4 * std::sqrt(double(ns)) * std::max({c.sensor_resolution, c.sensor_noise, 1e-9});
+      if (!s_prev.empty() && v_prev.size() == ns && v_prev.norm() > floor && k % c.periods_per_target != 0 &&
+          k != c.disturbance_period) {
         Eigen::VectorXd ds(ns);
         for (int i = 0; i < ns; ++i) ds[i] = r.measured[i] - s_prev[i];
         r.inversion_ratio = (ds - v_prev).norm() / v_prev.norm();

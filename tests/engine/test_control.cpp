@@ -98,6 +98,33 @@ TEST(Control, ActuatorLimitsHoldAtEveryPeriod) {
   EXPECT_GT(sensor_error(o.closed_loop[2 * n - 1]), 10 * s.control.sensor_resolution);  // out of reach
 }
 
+// Effects the robustness bound does not cover (docs/control.md): a first-order actuator lag of 2
+// periods, a 2 mN dead zone and 0.005 mm of sensor noise on top of the mismatch. The loop stays
+// stable: it still ends each target with the sensor within a few noise levels of the desired
+// length, the command never oscillates between the limits, and it does better than feedforward.
+TEST(Control, StaysStableWithLagDeadZoneAndNoise) {
+  SceneDef s = finger();
+  s.control.lag = 2;
+  s.control.dead_zone = 2;
+  s.control.sensor_noise = 0.005;
+  const ControlOutcome o = run_control(s);
+  EXPECT_EQ(o.cl_summary.plant_failures, 0);
+  EXPECT_LT(o.cl_summary.steady_sensor_error, 0.05);  // measured 0.014 (noise 0.005, resolution 0.01)
+  EXPECT_LT(o.cl_summary.steady_sensor_error, 0.1 * o.ff_summary.steady_sensor_error);
+  EXPECT_EQ(o.cl_summary.saturated_periods, 0);
+  // the last 20 periods of each target: the command settles (no growing oscillation)
+  const int n = s.control.periods_per_target;
+  for (std::size_t t = 0; t < s.control.targets.size(); ++t) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = int(t + 1) * n - 20; k < int(t + 1) * n; ++k) {
+      lo = std::min(lo, o.closed_loop[k].command[0]);
+      hi = std::max(hi, o.closed_loop[k].command[0]);
+    }
+    EXPECT_LT(hi - lo, 20.0) << "target " << t;  // mN, against commands of 600-1,000
+  }
+  RecordProperty("steady_sensor_error", std::to_string(o.cl_summary.steady_sensor_error));
+}
+
 // When the plant is the model (no mismatch, payload, quantization or noise), the estimator's
 // effector is the plant's: the estimator's forward kinematics (no energy term: one sensor for one
 // actuator) inverts the measured length exactly (measured 2e-10 mm), and both controllers sit
