@@ -1,4 +1,5 @@
 #include "engine/control/control_loop.hpp"
+#include "engine/control/controller.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -146,35 +147,6 @@ class Plant {
   bool switched_ = false;
 };
 
-// The actuation change that best produces the sensor change v: min |J du - v|^2 + mu |du|^2
-// within the limits and the variation bounds. Returns whether a bound is active.
-bool allocate(solvers::QpSolver& qp, const Eigen::MatrixXd& j, const Eigen::VectorXd& v, const std::vector<double>& u,
-              const Limits& lim, const std::vector<double>& max_var, std::vector<double>& du) {
-  const int n = int(j.cols());
-  Eigen::MatrixXd q = j.transpose() * j;
-  const double mu = 1e-10 * std::max(q.trace() / n, 1e-300);
-  q.diagonal().array() += mu;
-  const Eigen::VectorXd c = -j.transpose() * v;
-  std::vector<double> lb(n), ub(n);
-  for (int i = 0; i < n; ++i) {
-    const double var = max_var.empty() ? INFINITY : max_var[i];
-    lb[i] = std::max(lim.lo[i] - u[i], -var);
-    ub[i] = std::min(lim.hi[i] - u[i], var);
-    if (lb[i] > ub[i]) lb[i] = ub[i] = 0;  // (u is clamped to the limits first, so lb <= 0 <= ub)
-  }
-  solvers::QpProblem p;
-  p.n = n;
-  p.q = q.data();
-  p.c = c.data();
-  p.lb = lb.data();
-  p.ub = ub.data();
-  du.assign(n, 0.0);
-  qp.solve(p, du.data(), false);
-  bool active = false;
-  for (int i = 0; i < n; ++i) active = active || qp.bound_state()[i] != solvers::kQpFree;
-  return active;
-}
-
 ControllerSummary summarize(const std::string& name, const std::vector<ControlRow>& rows, const ControlDef& c,
                             const std::array<bool, 3>& use, double gamma) {
   ControllerSummary s;
@@ -222,21 +194,31 @@ ControllerSummary summarize(const std::string& name, const std::vector<ControlRo
 
 }  // namespace
 
+ControlModels control_models(const SceneDef& scene) {
+  const ControlDef& c = scene.control;
+  if (!c.present) throw InputError(scene.path + ": the scene has no `control:` section (docs/control.md)");
+  ControlModels cm;
+  cm.model = build_model(model_scene(scene));
+  SceneDef estimator_def = model_scene(scene);
+  if (scene.sensors.size() >= scene.actuators.size()) estimator_def.epsilon = 0;
+  cm.estimator = build_model(estimator_def);
+  const Limits lim = input_limits(scene);
+  cm.settings.kp = c.kp;
+  cm.settings.ki = c.ki;
+  cm.settings.input = c.input;
+  cm.settings.lo = lim.lo;
+  cm.settings.hi = lim.hi;
+  cm.settings.max_variation = c.max_variation;
+  return cm;
+}
+
 ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, int)>& progress) {
   const ControlDef& c = scene.control;
   if (!c.present) throw InputError(scene.path + ": the scene has no `control:` section (docs/control.md)");
-  const auto model = build_model(model_scene(scene));
-  // the estimator: the same model, its forward kinematics without the energy term when the
-  // sensors determine the actuation (at least as many as actuators), so that it inverts the
-  // measured lengths exactly rather than trading them against the deformation energy
-  SceneDef estimator_def = model_scene(scene);
-  if (scene.sensors.size() >= scene.actuators.size()) estimator_def.epsilon = 0;
-  const auto estimator = build_model(estimator_def);
+  const ControlModels cm = control_models(scene);
   const auto plant_calm = build_model(plant_scene(scene, false));
   const auto plant_disturbed = c.disturbance.empty() ? nullptr : build_model(plant_scene(scene, true));
-  const int ne = int(scene.effectors.size()), na = int(scene.actuators.size()), ns = int(scene.sensors.size());
-  const bool force = c.input == ValueType::Force;
-  const Limits lim = input_limits(scene);
+  const int ns = int(scene.sensors.size());
 
   ControlOutcome o;
   for (const SensorDef& z : scene.sensors) o.sensors.push_back(z.name);
@@ -244,28 +226,19 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
   const solvers::RobustnessResult bound = solvers::robustness_bound(c.kp, c.ki);
   o.max_gamma = bound.max_gamma;
 
-  // The reference: each target through the inverse model (the nominal model).
-  std::vector<std::vector<double>> desired, feedforward;
-  std::vector<std::array<double, 3>> model_effector;
+  // The controller, and through its inverse model the reference for each target.
+  SensorSpaceController controller(cm.model, cm.estimator, cm.settings);
+  std::vector<Reference> refs;
   int unreached = 0;
   std::string unreached_list;
-  {
-    State st = model->make_state();
-    st.goal_override.assign(ne, {NAN, NAN, NAN});
-    for (const auto& t : c.targets) {
-      st.goal_override[0] = t;
-      const Solved s = solve_single(*model, st, TaskKind::Inverse);
-      if (s.r.samples.empty()) throw SolveError(c.where + ": the inverse model failed for a target: " + s.r.status);
-      const ConstraintSample& smp = s.r.samples.back();
-      if (!smp.reached) {
-        ++unreached;
-        char b[120];
-        std::snprintf(b, sizeof b, "%s%zu (%.3g away)", unreached_list.empty() ? "" : ", ", desired.size(), smp.goal_error);
-        unreached_list += b;
-      }
-      desired.push_back(smp.sensor);
-      feedforward.push_back(force ? smp.lambda : smp.delta);
-      model_effector.push_back(smp.effector[0]);
+  for (const auto& t : c.targets) {
+    refs.push_back(controller.reference(t));
+    if (!refs.back().reached) {
+      ++unreached;
+      char b[120];
+      std::snprintf(b, sizeof b, "%s%zu (%.3g away)", unreached_list.empty() ? "" : ", ", refs.size() - 1,
+                    refs.back().goal_error);
+      unreached_list += b;
     }
   }
   const int total = int(c.targets.size()) * c.periods_per_target;
@@ -280,13 +253,13 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       r.time = k * c.period;
       r.target_index = t;
       r.target = c.targets[t];
-      r.command = feedforward[t];
+      r.command = refs[t].actuation;
       r.plant_converged = plant.step(k, r.command);
       r.applied = plant.applied();
       r.effector = plant.effector();
-      r.estimate = model_effector[t];
+      r.estimate = refs[t].effector;
       r.error = controlled_dist(r.effector, r.target, scene.effectors[0].use);
-      r.desired = desired[t];
+      r.desired = refs[t].desired;
       r.measured = plant.measure();
       o.feedforward.push_back(std::move(r));
       if (progress) progress(k + 1, 2 * total);
@@ -296,60 +269,37 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
   // Closed loop: feedforward of each target change plus the PI correction, allocated by the QP.
   {
     Plant plant(scene, plant_calm, plant_disturbed);
-    State est = estimator->make_state();
-    solvers::QpSolver qp;
-    std::vector<double> u = feedforward[0], du;
-    Eigen::VectorXd h = Eigen::VectorXd::Zero(ns), v_prev;
+    Eigen::VectorXd predicted;
     std::vector<double> s_prev;
     for (int k = 0; k < total; ++k) {
       const int t = k / c.periods_per_target;
-      if (k > 0 && k % c.periods_per_target == 0)
-        for (int i = 0; i < na; ++i) u[i] += feedforward[t][i] - feedforward[t - 1][i];
-      for (int i = 0; i < na; ++i) u[i] = std::clamp(u[i], lim.lo[i], lim.hi[i]);
+      if (k % c.periods_per_target == 0) controller.set_reference(refs[t]);
       ControlRow r;
       r.period = k;
       r.time = k * c.period;
       r.target_index = t;
       r.target = c.targets[t];
-      r.command = u;
-      r.plant_converged = plant.step(k, u);
+      r.command = controller.command();
+      r.plant_converged = plant.step(k, r.command);
       r.applied = plant.applied();
       r.effector = plant.effector();
       r.error = controlled_dist(r.effector, r.target, scene.effectors[0].use);
-      r.desired = desired[t];
+      r.desired = refs[t].desired;
       r.measured = plant.measure();
-      // the measured response to last period's correction (4.19): ds - v
-      // only where the predicted change stands well above what quantization and noise alone
-      // make of ds (up to about sqrt(ns) times the resolution): they add at most ~0.25 to the ratio
+      // the measured response to last period's correction (4.19): ds against the predicted J du,
+      // only where the prediction stands well above what quantization and noise alone make of
+      // ds (up to about sqrt(ns) times the resolution): they add at most ~0.25 to the ratio
       const double floor = 4 * std::sqrt(double(ns)) * std::max({c.sensor_resolution, c.sensor_noise, 1e-9});
-      if (!s_prev.empty() && v_prev.size() == ns && v_prev.norm() > floor && k % c.periods_per_target != 0 &&
+      if (!s_prev.empty() && predicted.size() == ns && predicted.norm() > floor && k % c.periods_per_target != 0 &&
           k != c.disturbance_period) {
         Eigen::VectorXd ds(ns);
         for (int i = 0; i < ns; ++i) ds[i] = r.measured[i] - s_prev[i];
-        r.inversion_ratio = (ds - v_prev).norm() / v_prev.norm();
+        r.inversion_ratio = (ds - predicted).norm() / predicted.norm();
       }
-      // the estimator: the model put into the measured lengths
-      for (int i = 0; i < ns; ++i) est.sensor_override[i] = r.measured[i];
-      const Solved e = solve_single(*estimator, est, TaskKind::ForwardKinematics);
-      r.estimate = e.r.samples.empty() ? std::array<double, 3>{NAN, NAN, NAN} : e.r.samples.back().effector[0];
-      // J_sa at the estimator's state: sensor motion per unit of the input
-      const int k3 = 3 * ne, kdim = k3 + na + ns;
-      Eigen::MatrixXd j = Eigen::MatrixXd::Zero(ns, na);
-      if (int(e.r.w.size()) == kdim * kdim) {
-        const Eigen::Map<const Eigen::MatrixXd> w(e.r.w.data(), kdim, kdim);
-        const Eigen::MatrixXd wsa = w.block(k3 + na, k3, ns, na);
-        j = force ? wsa : Eigen::MatrixXd(wsa * w.block(k3, k3, na, na).completeOrthogonalDecomposition().pseudoInverse());
-      }
-      // PI in sensor space (4.8-4.12)
-      Eigen::VectorXd err(ns);
-      for (int i = 0; i < ns; ++i) err[i] = r.measured[i] - r.desired[i];
-      const Eigen::VectorXd v = -c.kp * err - c.ki * h;
-      r.saturated = allocate(qp, j, v, u, lim, c.max_variation, du);
-      if (!r.saturated) h += err;  // conditional integration: no windup while the allocation saturates
-      for (int i = 0; i < na; ++i) u[i] += du[i];
-      Eigen::VectorXd jdu(ns);
-      jdu = j * Eigen::Map<const Eigen::VectorXd>(du.data(), na);
-      v_prev = jdu;  // the change the allocation asked for
+      const SensorSpaceController::Step st = controller.step(r.measured);
+      r.estimate = st.estimate;
+      r.saturated = st.saturated;
+      predicted = st.predicted;
       s_prev = r.measured;
       o.closed_loop.push_back(std::move(r));
       if (progress) progress(total + k + 1, 2 * total);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/control/controller.hpp"
 #include "engine/scene/scene_def.hpp"
 
 namespace tendril {
@@ -55,6 +56,15 @@ struct ControlOutcome {
   double max_gamma = 0;  ///< robustness_bound(kp, ki)
   std::string status;
 };
+
+/// The controller's models and settings for a scene with a `control:` section: the model (every
+/// actuator free), the estimator (the same; epsilon 0 when the sensors are at least as many as
+/// the actuators, so its forward kinematics inverts them exactly) and the limits of the input.
+struct ControlModels {
+  std::shared_ptr<const Model> model, estimator;
+  ControllerSettings settings;
+};
+ControlModels control_models(const SceneDef& scene);
 
 /// Runs the scene's `control:` scenario (InputError when the scene has none).
 /// progress(done, total) is called after each period.
