@@ -10,6 +10,10 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Gmsh REQUIRED)
+# ZeroMQ (libzmq3-dev, cppzmq-dev): `tendril serve`, the real-time control server
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+find_path(TENDRIL_CPPZMQ_INCLUDE zmq.hpp REQUIRED)
 find_package(MPI COMPONENTS C QUIET)   # optional: `mpirun tendril sweep` shards a sweep
 if(TENDRIL_BUILD_TESTS OR TENDRIL_BUILD_BENCHMARKS)
   find_package(GTest REQUIRED)

@@ -8,7 +8,7 @@ target_compile_options(tendril_mesh_io PRIVATE $<$<CONFIG:Release>:-O2>)
 
 # The model, the state, constraints, the step pipeline, tasks, scene loading and output.
 file(GLOB_RECURSE TENDRIL_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER TENDRIL_ENGINE_SOURCES EXCLUDE REGEX "/(cli|mesh_io|api)/")
+list(FILTER TENDRIL_ENGINE_SOURCES EXCLUDE REGEX "/(cli|mesh_io|api|server)/")
 list(REMOVE_ITEM TENDRIL_ENGINE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/error.cpp)
 add_library(tendril_engine STATIC ${TENDRIL_ENGINE_SOURCES})
 add_library(Tendril::engine ALIAS tendril_engine)
@@ -30,11 +30,25 @@ target_link_libraries(tendril_api PUBLIC Eigen3::Eigen
                       PRIVATE tendril_engine tendril_warnings nlohmann_json::nlohmann_json spdlog::spdlog TBB::tbb)
 target_compile_options(tendril_api PRIVATE $<$<CONFIG:Release>:-O2>)
 
+# The real-time control server (`tendril serve`): ZeroMQ, kept out of the engine so that the
+# installed package's libraries do not need libzmq.
+file(GLOB TENDRIL_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*.cpp)
+add_library(tendril_server STATIC ${TENDRIL_SERVER_SOURCES})
+target_include_directories(tendril_server PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> ${TENDRIL_CPPZMQ_INCLUDE})
+target_link_libraries(tendril_server PUBLIC tendril_engine PkgConfig::ZMQ
+                      PRIVATE tendril_warnings nlohmann_json::nlohmann_json spdlog::spdlog)
+target_compile_options(tendril_server PRIVATE $<$<CONFIG:Release>:-O2>)
+
+# The example client of the server (examples/server/client.cpp): cppzmq and nlohmann-json only.
+add_executable(tendril_server_client ${PROJECT_SOURCE_DIR}/examples/server/client.cpp)
+target_include_directories(tendril_server_client PRIVATE ${TENDRIL_CPPZMQ_INCLUDE})
+target_link_libraries(tendril_server_client PRIVATE PkgConfig::ZMQ nlohmann_json::nlohmann_json tendril_warnings)
+
 # The command-line tool.
 file(GLOB TENDRIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(tendril_cli ${TENDRIL_CLI_SOURCES})
 set_target_properties(tendril_cli PROPERTIES OUTPUT_NAME tendril RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(tendril_cli PRIVATE tendril_engine tendril_warnings fmt::fmt spdlog::spdlog
+target_link_libraries(tendril_cli PRIVATE tendril_engine tendril_server tendril_warnings fmt::fmt spdlog::spdlog
                       nlohmann_json::nlohmann_json)
 if(MPI_C_FOUND)
   target_link_libraries(tendril_cli PRIVATE MPI::MPI_C)

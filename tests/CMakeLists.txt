@@ -29,6 +29,7 @@ if(NOT TENDRIL_SANITIZE)
   tendril_add_test_folder(alloc tendril_engine)
 endif()
 tendril_add_test_folder(api tendril_api tendril_engine)
+tendril_add_test_folder(server tendril_server tendril_engine nlohmann_json::nlohmann_json)
 if(TARGET test_engine)
   add_dependencies(test_engine tendril_cli)
   target_compile_definitions(test_engine PRIVATE TENDRIL_CLI="$<TARGET_FILE:tendril_cli>")
@@ -44,6 +45,11 @@ if(TARGET tendril_python)
   add_test(NAME PythonExamples
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/run_examples.sh ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR})
   set_tests_properties(PythonExamples PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  # tendril serve against real sockets: the C++ and Python example clients (pyzmq), errors, shutdown
+  add_test(NAME ServerClients
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/server/run_clients.sh $<TARGET_FILE:tendril_cli>
+                   $<TARGET_FILE:tendril_server_client> ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(ServerClients PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
   # tendril control and its plots (matplotlib from the same interpreter)
   add_test(NAME ControlRunAndPlot
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/control/run_and_plot.sh $<TARGET_FILE:tendril_cli> ${Python_EXECUTABLE}

@@ -9,7 +9,9 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #ifdef TENDRIL_HAVE_MPI
@@ -25,6 +27,8 @@
 #include "engine/cli/robustness_command.hpp"
 #include "engine/control/control_loop.hpp"
 #include "engine/scene/scene_def.hpp"
+#include "engine/server/serve.hpp"
+#include "engine/server/session.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/mesh_gen/generate.hpp"
@@ -87,6 +91,24 @@ int mesh_bellows_command(const std::vector<std::string>& sets, const std::string
   tendril::write_msh22(out, m.mesh);
   std::printf("%s: %zu nodes, %zu tetrahedra, %zu cavity triangles, length %.6g\n", out.c_str(), m.mesh.n_nodes(),
               m.mesh.n_tets(), m.mesh.n_triangles(), m.length);
+  return kOk;
+}
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+int serve_command(const std::string& scene, const std::string& bind) {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  tendril::ServeOptions o;
+  o.bind = bind;
+  o.on_ready = [&](const std::string& endpoint) {
+    std::printf("tendril serve: %s on %s (protocol %d)\n", scene.c_str(), endpoint.c_str(), tendril::kProtocolVersion);
+    std::fflush(stdout);
+  };
+  const tendril::ServeOutcome r = tendril::serve(scene, o, g_stop);
+  std::printf("tendril serve: stopped (%s) after %ld requests, %ld answered with an error\n",
+              r.by_request ? "shutdown request" : "signal", r.requests, r.errors);
   return kOk;
 }
 
@@ -176,6 +198,12 @@ int main(int argc, char** argv) {
   control->add_option("-o,--out", control_out, "output folder")->required();
   control->add_flag("-q,--quiet", control_quiet, "no progress line");
 
+  CLI::App* serve = app.add_subcommand(
+      "serve", "Serve the scene's controller over ZeroMQ (JSON requests, docs/server.md) until a shutdown request or a signal");
+  std::string serve_scene, serve_bind = "tcp://127.0.0.1:5555";
+  serve->add_option("scene", serve_scene, "scene with effectors, sensors and actuators (its control: section sets the gains)")->required();
+  serve->add_option("--bind", serve_bind, "ZeroMQ address (default tcp://127.0.0.1:5555)");
+
   CLI::App* robust = app.add_subcommand(
       "robustness", "The closed loop's robustness bound (thesis 4.19-4.40): the largest inversion error gamma it is "
                     "certified stable under, for PI gains in sensor space");
@@ -246,6 +274,7 @@ int main(int argc, char** argv) {
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
     if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
     if (*control) return control_command(control_scene, control_out, !control_quiet);
+    if (*serve) return serve_command(serve_scene, serve_bind);
     if (*robust) return tendril::cli::robustness_command(kp, ki, gamma, margin, as_json);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
