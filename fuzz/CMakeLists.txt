@@ -1,9 +1,11 @@
 # libFuzzer targets (TENDRIL_FUZZ=ON, with clang and TENDRIL_SANITIZE=ON): one per mesh reader
-# and one for scene loading. fuzz/run.sh runs them; docs/hardening.md explains how.
-set(TENDRIL_FUZZ_TARGETS msh vtk_legacy vtk_xml gid stl scene)
+# one for scene loading and one for the control server's protocol. fuzz/run.sh runs them; docs/hardening.md explains how.
+set(TENDRIL_FUZZ_TARGETS msh vtk_legacy vtk_xml gid stl scene server)
 
-# Coverage feedback from the code under fuzzing only: the mesh readers and the scene loader.
+# Coverage feedback from the code under fuzzing only: the mesh readers, the scene loader and the
+# server's session.
 target_compile_options(tendril_mesh_io PRIVATE -fsanitize=fuzzer-no-link)
+target_compile_options(tendril_server PRIVATE -fsanitize=fuzzer-no-link)
 file(GLOB TENDRIL_SCENE_SOURCES ${PROJECT_SOURCE_DIR}/engine/scene/*.cpp)
 set_property(SOURCE ${TENDRIL_SCENE_SOURCES} DIRECTORY ${PROJECT_SOURCE_DIR}/engine
              APPEND PROPERTY COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
@@ -16,6 +18,8 @@ foreach(t ${TENDRIL_FUZZ_TARGETS})
 endforeach()
 target_link_libraries(fuzz_scene PRIVATE tendril_engine)
 target_compile_definitions(fuzz_scene PRIVATE TENDRIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(fuzz_server PRIVATE tendril_server tendril_engine nlohmann_json::nlohmann_json)
+target_compile_definitions(fuzz_server PRIVATE TENDRIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Writes the VTK XML seeds with the tests' reference writer.
 add_executable(make_vtu_seeds make_vtu_seeds.cpp)

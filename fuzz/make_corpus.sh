@@ -12,7 +12,7 @@ make_vtu_seeds=$2
 max=16384
 
 rm -rf "$out"
-mkdir -p "$out"/{msh,vtk_legacy,vtk_xml,gid,stl,scene}
+mkdir -p "$out"/{msh,vtk_legacy,vtk_xml,gid,stl,scene,server}
 
 add() {  # TARGET FILE: a copy named after its folder and file, cut to $max bytes
   local to
@@ -57,3 +57,11 @@ for f in "$src"/scenes/*/*.yaml; do
          -e 's/((^|[[:space:]{,-])surface:)[[:space:]]*[^][:space:]#,{}[]+/\1 surface.stl/' \
       "$f" > "$out/scene/$(basename "$(dirname "$f")")-$(basename "$f")"
 done
+
+# the control server: request sequences, one request a line (fuzz_server)
+printf '%s\n' '{"v": 1, "type": "hello"}' '{"v": 1, "type": "get_state"}' > "$out/server/hello"
+printf '%s\n' '{"v": 1, "type": "set_target", "target": [-100.5836, -12.3664, 7.7101]}' \
+  '{"v": 1, "type": "measure", "lengths": [76.5]}' '{"v": 1, "type": "measure", "lengths": [76.3]}' \
+  '{"v": 1, "type": "get_state"}' > "$out/server/loop"
+printf '%s\n' '{"v": 1, "type": "set_gains", "kp": 0.2, "ki": 0.001}' '{"v": 1, "type": "shutdown"}' > "$out/server/gains"
+printf '%s\n' '{"v": 2}' 'nonsense' '[1,2]' '{"v": 1, "type": "measure", "lengths": [1e400]}' > "$out/server/bad"

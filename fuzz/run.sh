@@ -11,7 +11,7 @@ fuzz=$(cd "$1" && pwd)/fuzz
 secs=${2:-30}
 shift $(( $# >= 2 ? 2 : 1 ))
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(msh vtk_legacy vtk_xml gid stl scene)
+[ ${#targets[@]} -gt 0 ] || targets=(msh vtk_legacy vtk_xml gid stl scene server)
 
 # shellcheck source=../.ci/sanitizer-env.sh
 source "$here/../.ci/sanitizer-env.sh"
