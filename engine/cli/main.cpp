@@ -25,6 +25,7 @@
 
 #include "engine/batch/sweep.hpp"
 #include "engine/cli/robustness_command.hpp"
+#include "engine/control/cc_baseline.hpp"
 #include "engine/control/control_loop.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/server/serve.hpp"
@@ -198,6 +199,12 @@ int main(int argc, char** argv) {
   control->add_option("-o,--out", control_out, "output folder")->required();
   control->add_flag("-q,--quiet", control_quiet, "no progress line");
 
+  CLI::App* ccb = app.add_subcommand(
+      "cc-baseline", "Compare the constant-curvature model with the FEM over the scene's ccBaseline: samples (RMS and largest tip distance per load case)");
+  std::string ccb_scene, ccb_out;
+  ccb->add_option("scene", ccb_scene, "scene with a ccBaseline: section (docs/control.md)")->required();
+  ccb->add_option("-o,--out", ccb_out, "output folder: cc_baseline.csv, cc_baseline.json")->required();
+
   CLI::App* serve = app.add_subcommand(
       "serve", "Serve the scene's controller over ZeroMQ (JSON requests, docs/server.md) until a shutdown request or a signal");
   std::string serve_scene, serve_bind = "tcp://127.0.0.1:5555";
@@ -275,6 +282,17 @@ int main(int argc, char** argv) {
     if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
     if (*control) return control_command(control_scene, control_out, !control_quiet);
     if (*serve) return serve_command(serve_scene, serve_bind);
+    if (*ccb) {
+      const tendril::SceneDef scene = tendril::load_scene(ccb_scene);
+      const tendril::CcBaselineOutcome o = tendril::run_cc_baseline(scene);
+      tendril::write_cc_baseline(o, ccb_out);
+      std::printf("%s: constant curvature against the FEM (trunk length %.4g), tip distance:\n", ccb_scene.c_str(), o.length);
+      std::printf("  %-16s %8s %10s %10s %8s\n", "case", "samples", "RMS", "max", "RMS/L");
+      for (const auto& c : o.cases)
+        std::printf("  %-16s %4d/%-3d %10.4g %10.4g %7.2f%%\n", c.name.c_str(), c.converged, c.samples, c.rms, c.max,
+                    100 * c.rms / o.length);
+      return kOk;
+    }
     if (*robust) return tendril::cli::robustness_command(kp, ki, gamma, margin, as_json);
   } catch (const tendril::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -700,6 +700,51 @@ void parse_control(const Field& f, SceneDef& s) {
   }
 }
 
+void parse_cc_baseline(const Field& f, SceneDef& s) {
+  f.only_keys({"sections", "samples", "seed", "range", "cases"});
+  CcBaselineDef& c = s.cc_baseline;
+  c.present = true;
+  c.where = f.where();
+  if (!f.has("sections") || !f.has("range")) f.fail("sections (three sensor names each) and range: [lo, hi] are required");
+  const Field secs = f["sections"];
+  if (!secs.node.IsSequence() || secs.node.size() == 0) secs.fail("expected a non-empty list of [sensor, sensor, sensor]");
+  for (std::size_t i = 0; i < secs.node.size(); ++i) {
+    const Field one = secs.at(i);
+    if (!one.node.IsSequence() || one.node.size() != 3) one.fail("expected three sensor names");
+    std::array<std::string, 3> names;
+    for (std::size_t k = 0; k < 3; ++k) {
+      names[k] = one.at(k).text();
+      if (std::none_of(s.sensors.begin(), s.sensors.end(), [&](const SensorDef& z) { return z.name == names[k]; }))
+        one.at(k).fail("no sensor is named '" + names[k] + "'");
+    }
+    c.sections.push_back(names);
+  }
+  if (f.has("samples")) {
+    c.samples = f["samples"].integer();
+    if (c.samples < 1) f["samples"].fail("must be at least 1");
+  }
+  if (f.has("seed")) c.seed = uint64_t(f["seed"].integer());
+  const std::array<double, 2> r = f["range"].numbers<2>();
+  if (!(r[0] <= r[1])) f["range"].fail("expected [lo, hi] with lo <= hi");
+  c.lo = r[0];
+  c.hi = r[1];
+  if (f.has("cases")) {
+    const Field cs = f["cases"];
+    if (!cs.node.IsSequence()) cs.fail("expected a list of {name, loads}");
+    for (std::size_t i = 0; i < cs.node.size(); ++i) {
+      const Field one = cs.at(i);
+      one.only_keys({"name", "loads"});
+      CcBaselineDef::Case k;
+      k.name = one.has("name") ? one["name"].text() : "case " + std::to_string(i);
+      if (one.has("loads")) k.loads = parse_load_list(one["loads"]);
+      c.cases.push_back(k);
+    }
+  }
+  if (c.cases.empty()) c.cases.push_back({"free", {}});
+  for (const ActuatorDef& a : s.actuators)
+    if (a.value_type == ValueType::Free) f.fail("the study imposes every actuator's value: actuator '" + a.name + "' needs a valueType");
+}
+
 void parse_sweep(const Field& f, SceneDef& s) {
   f.only_keys({"type", "kind", "sampling", "samples", "seed", "scramble", "chainLength", "coldCheck", "inputs", "load", "target"});
   SweepDef& w = s.sweep;
@@ -990,7 +1035,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
   top.only_keys({"units", "mesh", "transform", "material", "materials", "gravity", "fixed", "loads",
                  "formulation", "method", "solver", "task", "mode", "steps", "name", "description", "effectors",
                  "actuators", "sensors", "epsilon", "epsilonScaling", "barycentricTolerance", "pointMapping", "stepsPerGoal", "freeMotionActuation",
-                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic", "control"});
+                 "lambdaTolerance", "effectorTolerance", "goalTolerance", "sweep", "dynamic", "control", "ccBaseline"});
 
   if (top.has("units")) {
     s.units_name = top["units"].text();
@@ -1117,6 +1162,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
   }
   if (top.has("sweep")) parse_sweep(top["sweep"], s);
   if (top.has("control")) parse_control(top["control"], s);
+  if (top.has("ccBaseline")) parse_cc_baseline(top["ccBaseline"], s);
   {
     std::set<std::string> names;
     auto unique = [&](const std::string& n, const std::string& where) {

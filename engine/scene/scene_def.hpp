@@ -203,6 +203,22 @@ struct ControlDef {
   std::vector<LoadDef> disturbance;
 };
 
+/// `tendril cc-baseline` (docs/control.md): the constant-curvature model against the FEM over
+/// sampled actuation, with and without extra loads.
+struct CcBaselineDef {
+  bool present = false;
+  std::string where;
+  std::vector<std::array<std::string, 3>> sections;  ///< three sensor names per section, base first
+  int samples = 100;
+  uint64_t seed = 1;
+  double lo = 0, hi = 0;  ///< every actuator's value sampled uniformly in [lo, hi] (its valueType)
+  struct Case {
+    std::string name;
+    std::vector<LoadDef> loads;
+  };
+  std::vector<Case> cases;  ///< load cases; "free" (no extra load) when none is given
+};
+
 struct SceneDef {
   std::string path;        ///< the scene file (or the name a scene parsed from text was given)
   std::string base_dir;    ///< the directory relative paths in the scene resolve against
@@ -243,6 +259,7 @@ struct SceneDef {
   bool goal_tolerance_relative = true;
   SweepDef sweep;                     ///< `tendril sweep`
   ControlDef control;                 ///< `tendril control`
+  CcBaselineDef cc_baseline;          ///< `tendril cc-baseline`
 
   /// The task and mode to hand to the tasks (the Model does not keep them).
   TaskSpec task_spec() const { return {task, mode}; }
