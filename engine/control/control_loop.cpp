@@ -52,6 +52,9 @@ SceneDef plant_scene(const SceneDef& s, bool disturbed) {
     a.value_type = c.input;
     a.value = 0;
   }
+  if (c.material) p.material = *c.material;
+  if (p.material.mass_density) *p.material.mass_density *= c.mass_scale;
+  if (p.material.total_mass) *p.material.total_mass *= c.mass_scale;
   if (c.young_scale != 1) {
     if (p.material.hyper) throw InputError(c.where + ".plant.youngModulusScale: applies to linear materials only (the scene's base material is hyperelastic)");
     p.material.young *= c.young_scale;

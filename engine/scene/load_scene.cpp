@@ -638,7 +638,7 @@ std::vector<LoadDef> parse_load_list(const Field& f) {
   return out;
 }
 
-void parse_control(const Field& f, SceneDef& s) {
+void parse_control(const Field& f, SceneDef& s, const std::string* units) {
   f.only_keys({"period", "kp", "ki", "maxVariation", "targets", "periodsPerTarget", "input", "plant", "disturbance"});
   ControlDef& c = s.control;
   c.present = true;
@@ -671,8 +671,14 @@ void parse_control(const Field& f, SceneDef& s) {
   }
   if (f.has("plant")) {
     const Field p = f["plant"];
-    p.only_keys({"youngModulusScale", "gravityScale", "payload", "sensorResolution", "sensorNoise", "seed", "deadZone",
-                 "lag"});
+    p.only_keys({"material", "massScale", "youngModulusScale", "gravityScale", "payload", "sensorResolution", "sensorNoise",
+                 "seed", "deadZone", "lag"});
+    if (p.has("material")) {
+      MaterialDef m;
+      parse_material(p["material"], m, units);
+      c.material = m;
+    }
+    if (p.has("massScale")) c.mass_scale = p["massScale"].positive();
     if (p.has("youngModulusScale")) c.young_scale = p["youngModulusScale"].positive();
     if (p.has("gravityScale")) {
       c.gravity_scale = p["gravityScale"].number();
@@ -1161,7 +1167,7 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
     }
   }
   if (top.has("sweep")) parse_sweep(top["sweep"], s);
-  if (top.has("control")) parse_control(top["control"], s);
+  if (top.has("control")) parse_control(top["control"], s, top.has("units") ? &s.units_name : nullptr);
   if (top.has("ccBaseline")) parse_cc_baseline(top["ccBaseline"], s);
   {
     std::set<std::string> names;

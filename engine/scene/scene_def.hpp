@@ -191,6 +191,8 @@ struct ControlDef {
   int periods_per_target = 50;
   ValueType input = ValueType::Force;  ///< what the plant's actuators take: force/pressure or displacement/volume growth
   // the plant
+  std::optional<MaterialDef> material;  ///< the plant's base material instead of the model's (another law, say)
+  double mass_scale = 1;              ///< the plant's mass (density or total) times this
   double young_scale = 1;             ///< every Young's modulus times this
   double gravity_scale = 1;
   std::vector<LoadDef> payload;        ///< loads the model does not know

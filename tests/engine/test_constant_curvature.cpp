@@ -167,7 +167,8 @@ TEST(ConstantCurvature, CbhaBaselineErrorGrowsUnderASideLoad) {
   ASSERT_EQ(o.cases.size(), 3u);
   for (const CcCaseSummary& c : o.cases) EXPECT_EQ(c.converged, c.samples) << c.name;
   EXPECT_LT(o.cases[0].rms, 0.002 * o.length);              // free: well under 1% of the length
-  EXPECT_GT(o.cases[2].rms, 10 * o.cases[0].rms);           // side load: an order of magnitude more
+  EXPECT_GT(o.cases[1].rms, 1.3 * o.cases[0].rms);          // payload: more (measured 1.9x)
+  EXPECT_GT(o.cases[2].rms, 10 * o.cases[0].rms);           // side load: an order of magnitude more (46x)
   EXPECT_NEAR(o.length, 206, 0.5);
 }
 

@@ -125,6 +125,28 @@ TEST(Control, StaysStableWithLagDeadZoneAndNoise) {
   RecordProperty("steady_sensor_error", std::to_string(o.cl_summary.steady_sensor_error));
 }
 
+// A plant of another material law (Neo-Hooke, 20% softer at small strain) and 20% more mass than
+// the model (linear corotational): the closed loop still ends each target within the resolution.
+TEST(Control, PlantOfAnotherMaterialLaw) {
+  std::ifstream in(test::source_path("scenes/finger/control.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::string from = "    youngModulusScale: 0.8\n";
+  text.replace(text.find(from), from.size(),
+               "    material: {model: neoHookean, youngModulus: 480, poissonRatio: 0.45, totalMass: 0.075}\n    massScale: 1.2\n");
+  const std::string dir = test::temp_dir("control-hyper").string();
+  std::filesystem::copy_file(test::source_path("scenes/finger/finger.vtk"), dir + "/finger.vtk",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir + "/scene.yaml") << text;
+  SceneDef s = load_scene(dir + "/scene.yaml");
+  ASSERT_TRUE(s.control.material && s.control.material->hyper);
+  EXPECT_EQ(s.control.mass_scale, 1.2);
+  const ControlOutcome o = run_control(s);
+  EXPECT_EQ(o.cl_summary.plant_failures, 0);
+  EXPECT_LE(o.cl_summary.steady_sensor_error, s.control.sensor_resolution);
+  EXPECT_GE(o.ff_summary.steady_sensor_error, 5 * s.control.sensor_resolution);
+  RecordProperty("ff_sensor_error", std::to_string(o.ff_summary.steady_sensor_error));
+}
+
 // When the plant is the model (no mismatch, payload, quantization or noise), the estimator's
 // effector is the plant's: the estimator's forward kinematics (no energy term: one sensor for one
 // actuator) inverts the measured length exactly (measured 2e-10 mm), and both controllers sit
