@@ -15,6 +15,7 @@
 #include "engine/model.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "engine/tasks/dynamic_task.hpp"
 #include "solvers/qp.hpp"
 #include "solvers/robustness.hpp"
 
@@ -67,6 +68,11 @@ SceneDef plant_scene(const SceneDef& s, bool disturbed) {
   p.loads.insert(p.loads.end(), c.payload.begin(), c.payload.end());
   if (disturbed) p.loads.insert(p.loads.end(), c.disturbance.begin(), c.disturbance.end());
   p.task = TaskKind::Forward;
+  if (c.plant_dynamic) {
+    p.task = TaskKind::Dynamic;
+    p.dynamic = c.plant_motion;
+    p.dynamic.steps = std::max(1, int(std::lround(c.period / c.plant_motion.dt)));
+  }
   return p;
 }
 
@@ -124,6 +130,12 @@ class Plant {
       applied_[i] = keep * applied_[i] + (1 - keep) * target;
       st_.imposed_override[i] = applied_[i];
     }
+    if (c_.plant_dynamic) {  // one control period of motion, continuing from the last one's velocity
+      const DynamicResult r = solve_dynamic(m, st_, {}, {}, &velocity_);
+      last_.r = static_cast<const ConstrainedResult&>(r);
+      last_.ok = !r.diverged && !r.samples.empty();
+      return last_.ok;
+    }
     last_ = solve_single(m, st_, TaskKind::Forward);
     return last_.ok;
   }
@@ -145,7 +157,7 @@ class Plant {
   std::shared_ptr<const Model> calm_, disturbed_;
   State st_;
   std::mt19937_64 rng_;
-  std::vector<double> applied_, held_;
+  std::vector<double> applied_, held_, velocity_;
   Solved last_;
   bool switched_ = false;
 };

@@ -644,6 +644,9 @@ void parse_control(const Field& f, SceneDef& s, const std::string* units) {
   c.present = true;
   c.where = f.where();
   if (f.has("period")) c.period = f["period"].positive();
+  if (!s.material.mass_density && !s.material.total_mass && f.has("plant") && f["plant"].has("dynamic") &&
+      !(f["plant"].has("material")))
+    f["plant"]["dynamic"].fail("a plant that moves in time needs mass: give material.massDensity or material.totalMass");
   if (f.has("kp")) c.kp = f["kp"].positive();
   if (f.has("ki")) c.ki = f["ki"].positive();
   if (s.effectors.empty()) f.fail("a control scenario needs an effector (its targets are effector positions)");
@@ -672,7 +675,18 @@ void parse_control(const Field& f, SceneDef& s, const std::string* units) {
   if (f.has("plant")) {
     const Field p = f["plant"];
     p.only_keys({"material", "massScale", "youngModulusScale", "gravityScale", "payload", "sensorResolution", "sensorNoise",
-                 "seed", "deadZone", "lag"});
+                 "seed", "deadZone", "lag", "dynamic"});
+    if (p.has("dynamic")) {
+      const Field d = p["dynamic"];
+      d.only_keys({"dt", "rayleighStiffness", "rayleighMass"});
+      if (!d.has("dt")) d.fail("dt (the plant's time step) is required");
+      c.plant_dynamic = true;
+      c.plant_motion.dt = d["dt"].positive();
+      for (const char* k : {"rayleighStiffness", "rayleighMass"})
+        if (d.has(k) && d[k].number() < 0) d[k].fail("must not be negative");
+      if (d.has("rayleighStiffness")) c.plant_motion.rayleigh_stiffness = d["rayleighStiffness"].number();
+      if (d.has("rayleighMass")) c.plant_motion.rayleigh_mass = d["rayleighMass"].number();
+    }
     if (p.has("material")) {
       MaterialDef m;
       parse_material(p["material"], m, units);

@@ -193,6 +193,10 @@ struct ControlDef {
   // the plant
   std::optional<MaterialDef> material;  ///< the plant's base material instead of the model's (another law, say)
   double mass_scale = 1;              ///< the plant's mass (density or total) times this
+  /// the plant moves in time (task dynamic, SOFA's implicit Euler) instead of settling each
+  /// period: `plant.dynamic: {dt, rayleighStiffness, rayleighMass}`, period / dt steps a period
+  bool plant_dynamic = false;
+  DynamicOptions plant_motion;
   double young_scale = 1;             ///< every Young's modulus times this
   double gravity_scale = 1;
   std::vector<LoadDef> payload;        ///< loads the model does not know

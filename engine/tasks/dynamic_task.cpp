@@ -115,7 +115,8 @@ void add_energies(const Model& m, const State& st, const std::vector<double>& v,
 
 }  // namespace
 
-DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer, const SampleObserver& on_sample) {
+DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer, const SampleObserver& on_sample,
+                            std::vector<double>* velocity) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "the dynamic task needs the Cholesky factor");
   const DynamicOptions& d = m.options.dynamic;
@@ -138,6 +139,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   const bool keep = m.options.free_motion_keeps_actuation;
   const bool iterate = d.scheme == DynamicScheme::BackwardEuler;
   std::vector<double> v(std::size_t(3) * m.n_nodes, 0.0);
+  if (velocity && velocity->size() == v.size()) v = *velocity;
   std::vector<std::array<double, 3>> before, after;
   GoodState good;
   r.completed = true;
@@ -232,6 +234,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
     }
   }
   r.load_fraction = double(r.steps_taken) / d.steps;
+  if (velocity) *velocity = v;
   // the static balance of the final state (no inertia)
   TaskSpec statics = spec;
   statics.time_step = false;

@@ -53,8 +53,11 @@ struct SettleOutcome {
 SettleOutcome settle(const Model& m, State& st, const TaskSpec& task, const DynamicOptions& d, int max_steps,
                      double motion_tolerance);
 
-/// Runs the dynamic task (Model::options.dynamic; InputError without dt, steps or mass) from the State's displacement, at rest (zero velocity).
+/// Runs the dynamic task (Model::options.dynamic; InputError without dt, steps or mass) from the
+/// State's displacement, at rest (zero velocity), or, given `velocity` (3 n_nodes, or empty: at
+/// rest), from that velocity, which it leaves at the end's: a motion continued call by call
+/// (the control plant advances one control period a call).
 DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& observer = {},
-                            const SampleObserver& on_sample = {});
+                            const SampleObserver& on_sample = {}, std::vector<double>* velocity = nullptr);
 
 }  // namespace tendril

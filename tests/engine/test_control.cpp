@@ -147,6 +147,26 @@ TEST(Control, PlantOfAnotherMaterialLaw) {
   RecordProperty("ff_sensor_error", std::to_string(o.ff_summary.steady_sensor_error));
 }
 
+// A plant that moves in time (plant.dynamic: SOFA's implicit Euler, dt 0.01, Rayleigh 0.1 / 0.1,
+// ten steps a period) instead of settling each period: in the first period it is still falling
+// (its sensor differs from the settled plant's), by the end of a held target it has settled on
+// the settled plant's answer, and the closed loop still ends each target within the resolution.
+TEST(Control, DynamicPlant) {
+  SceneDef s = finger();
+  const ControlOutcome settled = finger_outcome();
+  s.control.plant_dynamic = true;
+  s.control.plant_motion.dt = 0.01;
+  s.control.plant_motion.rayleigh_stiffness = 0.1;
+  s.control.plant_motion.rayleigh_mass = 0.1;
+  const ControlOutcome o = run_control(s);
+  EXPECT_EQ(o.cl_summary.plant_failures, 0);
+  EXPECT_EQ(o.ff_summary.plant_failures, 0);
+  EXPECT_GT(std::abs(o.feedforward[0].measured[0] - settled.feedforward[0].measured[0]), 0.1);  // mm: still moving
+  const int n = s.control.periods_per_target;
+  EXPECT_NEAR(o.feedforward[n - 1].measured[0], settled.feedforward[n - 1].measured[0], 0.011);  // settled by then
+  EXPECT_LE(o.cl_summary.steady_sensor_error, s.control.sensor_resolution);
+}
+
 // When the plant is the model (no mismatch, payload, quantization or noise), the estimator's
 // effector is the plant's: the estimator's forward kinematics (no energy term: one sensor for one
 // actuator) inverts the measured length exactly (measured 2e-10 mm), and both controllers sit
