@@ -44,9 +44,13 @@ add_executable(tendril_server_client ${PROJECT_SOURCE_DIR}/examples/server/clien
 target_include_directories(tendril_server_client PRIVATE ${TENDRIL_CPPZMQ_INCLUDE})
 target_link_libraries(tendril_server_client PRIVATE PkgConfig::ZMQ nlohmann_json::nlohmann_json tendril_warnings)
 
-# The command-line tool.
+# The command-line tool. `tendril control` carries scripts/plot_control.py to write beside its outputs.
+file(READ ${PROJECT_SOURCE_DIR}/scripts/plot_control.py TENDRIL_PLOT_CONTROL_PY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/plot_control.py)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/cli/plot_script.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/plot_script.hpp @ONLY)
 file(GLOB TENDRIL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(tendril_cli ${TENDRIL_CLI_SOURCES})
+target_include_directories(tendril_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set_target_properties(tendril_cli PROPERTIES OUTPUT_NAME tendril RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(tendril_cli PRIVATE tendril_engine tendril_server tendril_warnings fmt::fmt spdlog::spdlog
                       nlohmann_json::nlohmann_json)

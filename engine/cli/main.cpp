@@ -30,6 +30,7 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/server/serve.hpp"
 #include "engine/server/session.hpp"
+#include "plot_script.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
 #include "engine/mesh_gen/generate.hpp"
@@ -113,7 +114,31 @@ int serve_command(const std::string& scene, const std::string& bind) {
   return kOk;
 }
 
-int control_command(const std::string& scene_path, const std::string& out, bool progress) {
+// Writes the plotting script beside a control run's outputs and runs it with the first python3
+// that has matplotlib; says how to plot by hand otherwise.
+void plot_control(const std::string& out) {
+  const std::string script = out + "/plot_control.py";
+  if (std::FILE* f = std::fopen(script.c_str(), "w")) {
+    std::fputs(tendril::cli::kPlotControlScript, f);
+    std::fclose(f);
+  } else {
+    std::fprintf(stderr, "note: cannot write %s: no plot\n", script.c_str());
+    return;
+  }
+  for (const char* py : {"python3", "/usr/bin/python3"}) {
+    const std::string probe = std::string(py) + " -c 'import matplotlib' > /dev/null 2>&1";
+    if (std::system(probe.c_str()) != 0) continue;
+    const std::string cmd = "MPLBACKEND=Agg " + std::string(py) + " '" + script + "' '" + out + "' > /dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) {
+      std::printf("  plot: %s/control.png\n", out.c_str());
+      return;
+    }
+  }
+  std::fprintf(stderr, "note: no python3 with matplotlib found: no control.png (plot with: python3 %s %s)\n", script.c_str(),
+               out.c_str());
+}
+
+int control_command(const std::string& scene_path, const std::string& out, bool progress, bool plot) {
   const tendril::SceneDef scene = tendril::load_scene(scene_path);
   int last = -1;
   const tendril::ControlOutcome o = tendril::run_control(scene, [&](int done, int total) {
@@ -130,6 +155,7 @@ int control_command(const std::string& scene_path, const std::string& out, bool 
   std::printf("  closed loop: max error %.4g, RMS %.4g, steady state %.4g (sensors %.4g), settling %.3g s\n",
               o.cl_summary.max_error, o.cl_summary.rms_error, o.cl_summary.steady_state_error,
               o.cl_summary.steady_sensor_error, o.cl_summary.settling_time);
+  if (plot) plot_control(out);
   return kOk;
 }
 
@@ -198,6 +224,8 @@ int main(int argc, char** argv) {
   control->add_option("scene", control_scene, "scene file with a control: section (docs/control.md)")->required();
   control->add_option("-o,--out", control_out, "output folder")->required();
   control->add_flag("-q,--quiet", control_quiet, "no progress line");
+  bool control_no_plot = false;
+  control->add_flag("--no-plot", control_no_plot, "do not draw control.png (it needs python3 with matplotlib)");
 
   CLI::App* ccb = app.add_subcommand(
       "cc-baseline", "Compare the constant-curvature model with the FEM over the scene's ccBaseline: samples (RMS and largest tip distance per load case)");
@@ -280,7 +308,7 @@ int main(int argc, char** argv) {
     }
     if (*box) return mesh_box_command(size, cells, origin, mesh_out);
     if (*bellows) return mesh_bellows_command(bellows_sets, mesh_out);
-    if (*control) return control_command(control_scene, control_out, !control_quiet);
+    if (*control) return control_command(control_scene, control_out, !control_quiet, !control_no_plot);
     if (*serve) return serve_command(serve_scene, serve_bind);
     if (*ccb) {
       const tendril::SceneDef scene = tendril::load_scene(ccb_scene);
