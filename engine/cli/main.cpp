@@ -125,10 +125,15 @@ void plot_control(const std::string& out) {
     std::fprintf(stderr, "note: cannot write %s: no plot\n", script.c_str());
     return;
   }
+  auto quoted = [](const std::string& x) {  // for the shell: '...' with any ' inside escaped
+    std::string q = "'";
+    for (char ch : x) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+    return q + "'";
+  };
   for (const char* py : {"python3", "/usr/bin/python3"}) {
     const std::string probe = std::string(py) + " -c 'import matplotlib' > /dev/null 2>&1";
     if (std::system(probe.c_str()) != 0) continue;
-    const std::string cmd = "MPLBACKEND=Agg " + std::string(py) + " '" + script + "' '" + out + "' > /dev/null 2>&1";
+    const std::string cmd = "MPLBACKEND=Agg " + std::string(py) + " " + quoted(script) + " " + quoted(out) + " > /dev/null 2>&1";
     if (std::system(cmd.c_str()) == 0) {
       std::printf("  plot: %s/control.png\n", out.c_str());
       return;

@@ -51,6 +51,16 @@ std::vector<CcSection> cc_sections(const SceneDef& s, std::array<double, 3>& bas
       len += polyline_length(z.points) / 3;
       if (i == 0 && k == 0) base = {0, 0, p0[2]};
     }
+    // the model's formulas hold for three lines equally spaced (120 degrees) at one distance
+    for (int k = 0; k < 3; ++k) {
+      const double r = std::hypot(s.sensors[sensor_index(s, c.sections[i][k])].points.front()[0],
+                                  s.sensors[sensor_index(s, c.sections[i][k])].points.front()[1]);
+      if (std::abs(r - d) > 0.02 * d)
+        throw InputError(c.where + ".sections[" + std::to_string(i) + "]: the three sensors must start at one distance from the backbone (within 2%)");
+      double gap = std::remainder(sec.sigma[(k + 1) % 3] - sec.sigma[k], 2 * M_PI);
+      if (std::abs(std::abs(gap) - 2 * M_PI / 3) > 2 * M_PI / 180)
+        throw InputError(c.where + ".sections[" + std::to_string(i) + "]: the three sensors must be 120 degrees apart about the backbone (within 2 degrees)");
+    }
     sec.d = d;
     length += len;
     out.push_back(sec);

@@ -132,12 +132,15 @@ class Plant {
     }
     if (c_.plant_dynamic) {  // one control period of motion, continuing from the last one's velocity
       const DynamicResult r = solve_dynamic(m, st_, {}, {}, &velocity_);
-      last_.r = static_cast<const ConstrainedResult&>(r);
-      last_.ok = !r.diverged && !r.samples.empty();
-      return last_.ok;
+      const bool ok = !r.diverged && !r.samples.empty();
+      if (!r.samples.empty() || last_.r.samples.empty()) last_.r = static_cast<const ConstrainedResult&>(r);
+      last_.ok = ok;
+      return ok;
     }
-    last_ = solve_single(m, st_, TaskKind::Forward);
-    return last_.ok;
+    Solved next = solve_single(m, st_, TaskKind::Forward);
+    const bool ok = next.ok;
+    if (!next.r.samples.empty() || last_.r.samples.empty()) last_ = std::move(next);  // else keep the last answer
+    return ok;
   }
   std::vector<double> measure() {
     std::vector<double> s = last_.r.samples.back().sensor;
@@ -163,7 +166,7 @@ class Plant {
 };
 
 ControllerSummary summarize(const std::string& name, const std::vector<ControlRow>& rows, const ControlDef& c,
-                            const std::array<bool, 3>& use, double gamma) {
+                            const std::array<bool, 3>& use, const std::array<double, 3>& rest, double gamma) {
   ControllerSummary s;
   s.name = name;
   double sum2 = 0;
@@ -186,7 +189,8 @@ ControllerSummary summarize(const std::string& name, const std::vector<ControlRo
     for (std::size_t k = 0; k < last.measured.size(); ++k)
       s.steady_sensor_error = std::max(s.steady_sensor_error, std::abs(last.measured[k] - last.desired[k]));
     // the step from where the segment started to its target
-    const std::array<double, 3> from = b == 0 ? rows[b].effector : rows[b - 1].effector, to = c.targets[t];
+    // the step from where the segment started (the rest position for the first) to its target
+    const std::array<double, 3> from = b == 0 ? rest : rows[b - 1].effector, to = c.targets[t];
     const double step = controlled_dist(from, to, use);
     const double band = std::max(0.05 * step, last.error + std::max(c.sensor_resolution, 1e-12));
     std::size_t settled = b;
@@ -320,8 +324,8 @@ ControlOutcome run_control(const SceneDef& scene, const std::function<void(int, 
       if (progress) progress(total + k + 1, 2 * total);
     }
   }
-  o.ff_summary = summarize("feedforward", o.feedforward, c, scene.effectors[0].use, bound.max_gamma);
-  o.cl_summary = summarize("closed_loop", o.closed_loop, c, scene.effectors[0].use, bound.max_gamma);
+  o.ff_summary = summarize("feedforward", o.feedforward, c, scene.effectors[0].use, scene.effectors[0].point, bound.max_gamma);
+  o.cl_summary = summarize("closed_loop", o.closed_loop, c, scene.effectors[0].use, scene.effectors[0].point, bound.max_gamma);
   char buf[300];
   std::snprintf(buf, sizeof buf, "%d periods; final effector error feedforward %.4g, closed loop %.4g", total,
                 o.ff_summary.final_error, o.cl_summary.final_error);

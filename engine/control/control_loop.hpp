@@ -42,7 +42,7 @@ struct ControllerSummary {
   double final_error = 0;                  ///< at the last period
   double steady_state_error = 0;           ///< the largest error at the end of a target's periods
   double steady_sensor_error = 0;          ///< the largest |measured - desired| at the end of a target's periods
-  double settling_time = NAN;              ///< s: the longest time for the error to stay within 5% of its step (or the steady state + resolution)
+  double settling_time = 0;                ///< s: the longest time for the error to stay within 5% of its step (or the steady state + resolution); the first step starts at rest
   double overshoot = 0;                    ///< the largest overshoot past a target along the step, relative to the step
   int saturated_periods = 0;
   int ratio_above_gamma = 0;               ///< periods whose inversion ratio exceeds the certified gamma

@@ -78,6 +78,12 @@ SensorSpaceController::Step SensorSpaceController::step(const std::vector<double
             ? wsa
             : Eigen::MatrixXd(wsa * w.block(k3, k3, na, na).completeOrthogonalDecomposition().pseudoInverse());
   }
+  if (!out.estimator_converged || j.isZero(0.0)) {  // no Jacobian to allocate with: hold everything
+    out.held = true;
+    out.predicted = Eigen::VectorXd::Zero(ns);
+    out.command = u_;
+    return out;
+  }
   // PI in sensor space (4.8-4.12)
   Eigen::VectorXd err(ns);
   for (int i = 0; i < ns; ++i) err[i] = measured[i] - ref_.desired[i];

@@ -54,10 +54,18 @@ class SensorSpaceController {
     std::array<double, 3> estimate{};  ///< the estimator's effector 0
     bool estimator_converged = false;
     bool saturated = false;           ///< a limit or variation bound was active (integration held)
+    bool held = false;                ///< no usable J_sa (the estimator failed): command and integral held
     Eigen::VectorXd predicted;        ///< J_sa du: the sensor change the model predicts for the new command
   };
   /// One period: the measured lengths (one per sensor) in, the next command out.
   Step step(const std::vector<double>& measured);
+
+  /// New gains; the command, the target and the estimator's state stay, the integral restarts.
+  void set_gains(double kp, double ki) {
+    s_.kp = kp;
+    s_.ki = ki;
+    h_.setZero();
+  }
 
   const std::vector<double>& command() const { return u_; }
   const Reference& current() const { return ref_; }

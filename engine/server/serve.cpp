@@ -13,7 +13,7 @@ ServeOutcome serve(const std::string& scene_path, const ServeOptions& options, c
   Session session(scene_path, options.max_message);
   zmq::context_t context(1);
   zmq::socket_t socket(context, zmq::socket_type::rep);
-  socket.set(zmq::sockopt::linger, 0);
+  socket.set(zmq::sockopt::linger, 500);  // ms: the last reply (shutdown's) is delivered before the socket closes
   // a hard cap far above the soft limit: ZeroMQ drops larger messages (and the peer) unread; the
   // session answers anything between the two with a too_large error
   socket.set(zmq::sockopt::maxmsgsize, int64_t(16 * options.max_message + 4096));
@@ -44,7 +44,8 @@ ServeOutcome serve(const std::string& scene_path, const ServeOptions& options, c
       if (!socket.recv(part)) break;
       more = part.more();
     }
-    const std::string reply = session.handle(multipart ? std::string("\x01multipart") : text);
+    const std::string reply = multipart ? session.reject("bad_message", "a request is one message, not a multipart one")
+                                        : session.handle(text);
     socket.send(zmq::buffer(reply), zmq::send_flags::none);
     if (session.shutdown_requested()) {
       out.by_request = true;

@@ -113,6 +113,16 @@ Session::Session(const std::string& scene_path, std::size_t max_message)
 
 Session::~Session() = default;
 
+std::string Session::reject(const std::string& code, const std::string& message) {
+  ++requests_;
+  ++errors_;
+  json reply;
+  reply["v"] = kProtocolVersion;
+  reply["ok"] = false;
+  reply["error"] = {{"code", code}, {"message", message}};
+  return reply.dump();
+}
+
 std::string Session::handle(const std::string& text) {
   ++requests_;
   json reply;
@@ -125,7 +135,7 @@ std::string Session::handle(const std::string& text) {
     json req;
     try {
       req = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // a syntax error, or a number out of range (1e999)
       refuse("bad_json", std::string("not JSON: ") + e.what());
     }
     if (!req.is_object()) refuse("bad_message", "a request is a JSON object with 'v' and 'type'");
@@ -192,12 +202,7 @@ std::string Session::handle(const std::string& text) {
     } else if (type == "set_gains") {
       s.need_scene();
       const double kp = positive(req, "kp"), ki = positive(req, "ki");
-      ControllerSettings cs = s.controller->settings();
-      cs.kp = kp;
-      cs.ki = ki;
-      auto c = std::make_unique<SensorSpaceController>(s.models->model, s.models->estimator, cs);
-      if (s.controller->has_reference()) c->set_reference(s.controller->current());
-      s.controller = std::move(c);
+      s.controller->set_gains(kp, ki);  // the command and the target stay, the integral restarts
       reply["kp"] = kp;
       reply["ki"] = ki;
     } else if (type == "shutdown") {

@@ -24,6 +24,8 @@ class Session {
 
   /// One request's text to its reply's text. Never throws.
   std::string handle(const std::string& request);
+  /// The error reply for a request refused before it could be read (a multipart message).
+  std::string reject(const std::string& code, const std::string& message);
   /// Whether a shutdown request was answered.
   bool shutdown_requested() const { return shutdown_; }
   long requests() const { return requests_; }

@@ -189,6 +189,20 @@ TEST(ConstantCurvature, BadStudiesAreClearErrors) {
   std::string free_actuator = text;
   free_actuator.replace(free_actuator.find(", valueType: displacement, value: 2"), 35, "");
   expect_error(free_actuator, "needs a valueType");
+  // three lines not 120 degrees apart: the model's formulas do not apply (refused when run)
+  {
+    std::string uneven = text;
+    uneven.replace(uneven.find("[[s90, s210, s330]]"), 19, "[[s90, s210, s210]]");
+    const SceneDef s = parse_scene(uneven, "<beam>", ".", true);
+    std::array<double, 3> base;
+    double length;
+    try {
+      cc_sections(s, base, length);
+      ADD_FAILURE() << "accepted uneven sensors";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("120 degrees apart"), std::string::npos) << e.what();
+    }
+  }
   std::string bad_range = text;
   bad_range.replace(bad_range.find("range: [2, 2]"), 13, "range: [3, 2]");
   expect_error(bad_range, "ccBaseline.range");

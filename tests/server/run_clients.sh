@@ -39,7 +39,7 @@ for m in bad:
     r = json.loads(s.recv())
     assert r["ok"] is False and r["error"]["code"], r
 s.send_multipart([b'{"v": 1, "type": "hello"}', b"second part"])
-r = json.loads(s.recv()); assert r["ok"] is False, r
+r = json.loads(s.recv()); assert r["ok"] is False and r["error"]["code"] == "bad_message", r
 gone = client(); gone.send(b'{"v": 1, "type": "get_state"}'); gone.close()   # never reads its reply
 s.send(b'{"v": 1, "type": "get_state"}')
 r = json.loads(s.recv()); assert r["ok"] and r["periods"] > 0, r
@@ -51,6 +51,21 @@ if "$cli" serve "$scene" --bind "$address" > "$tmp/second.log" 2>&1; then echo "
 grep -q "in use" "$tmp/second.log" || { echo "unclear message:"; cat "$tmp/second.log"; exit 1; }
 if "$cli" serve "$scene" --bind "nonsense://here" > "$tmp/bad.log" 2>&1; then echo "a malformed address was accepted"; exit 1; fi
 grep -q "\-\-bind nonsense://here: cannot bind" "$tmp/bad.log" || { cat "$tmp/bad.log"; exit 1; }
+
+# a shutdown request: its reply arrives, then the server exits 0
+"$cli" serve "$scene" --bind 'tcp://127.0.0.1:*' > "$tmp/second_server.log" 2>&1 &
+second=$!
+for _ in $(seq 100); do grep -q " on tcp://" "$tmp/second_server.log" && break; sleep 0.1; done
+second_address=$(grep -o "tcp://127.0.0.1:[0-9]*" "$tmp/second_server.log" | head -1)
+"$python" - "$second_address" <<'PY'
+import json, sys, zmq
+s = zmq.Context().socket(zmq.REQ); s.setsockopt(zmq.RCVTIMEO, 10000); s.setsockopt(zmq.LINGER, 0); s.connect(sys.argv[1])
+s.send(b'{"v": 1, "type": "shutdown"}')
+r = json.loads(s.recv()); assert r["ok"] is True and r["type"] == "shutdown", r
+print("shutdown request answered")
+PY
+wait "$second" || { echo "the server exited non-zero after a shutdown request"; cat "$tmp/second_server.log"; exit 1; }
+grep -q "stopped (shutdown request)" "$tmp/second_server.log" || { cat "$tmp/second_server.log"; exit 1; }
 
 kill -TERM "$server_pid"
 wait "$server_pid"; rc=$?

@@ -60,6 +60,12 @@ TEST(ServerSession, EveryRequestTypeRoundTrips) {
   const json gains = ask(s, {{"v", 1}, {"type", "set_gains"}, {"kp", 0.2}, {"ki", 0.001}});
   ASSERT_TRUE(gains["ok"]) << gains;
   EXPECT_EQ(ask(s, {{"v", 1}, {"type", "hello"}})["kp"], 0.2);
+  // new gains keep the command and the target; the integral restarts
+  const json after = ask(s, {{"v", 1}, {"type", "get_state"}});
+  EXPECT_EQ(after["command"][0].get<double>(), direct.command()[0]);
+  EXPECT_EQ(after["integral"][0].get<double>(), 0.0);
+  EXPECT_TRUE(after["has_target"]);
+  EXPECT_EQ(s.reject("bad_message", "multipart"), R"({"error":{"code":"bad_message","message":"multipart"},"ok":false,"v":1})");
   const json bye = ask(s, {{"v", 1}, {"type", "shutdown"}});
   EXPECT_TRUE(bye["ok"]);
   EXPECT_TRUE(s.shutdown_requested());
@@ -92,6 +98,7 @@ TEST(ServerSession, MalformedRequestsGetErrorRepliesAndTheSessionGoesOn) {
       {"{\"v\": 1, \"type\": \"load\", \"scene\": 3}", "bad_field"},
       {std::string(5000, ' ') + "{}", "too_large"},
       {std::string(2000, '[') + std::string(2000, ']'), "bad_message"},  // deep but within the limit
+      {"{\"v\": 1, \"type\": \"hello\", \"x\": 1e999}", "bad_json"},  // a number out of range
   };
   for (const auto& [text, code] : cases) {
     const json r = ask_text(s, text);
