@@ -24,6 +24,9 @@ int sensor_index(const SceneDef& s, const std::string& name) {
   throw InputError(s.cc_baseline.where + ": no sensor is named '" + name + "'");
 }
 
+
+}  // namespace
+
 double polyline_length(const std::vector<std::array<double, 3>>& p) {
   double len = 0;
   for (std::size_t k = 1; k < p.size(); ++k)
@@ -31,8 +34,6 @@ double polyline_length(const std::vector<std::array<double, 3>>& p) {
                      (p[k][2] - p[k - 1][2]) * (p[k][2] - p[k - 1][2]));
   return len;
 }
-
-}  // namespace
 
 std::vector<CcSection> cc_sections(const SceneDef& s, std::array<double, 3>& base, double& length) {
   const CcBaselineDef& c = s.cc_baseline;

@@ -38,6 +38,9 @@ struct CcBaselineOutcome {
   std::vector<CcCaseSummary> cases;
 };
 
+/// The length of a sensor's polyline (its rest length, given the scene's points).
+double polyline_length(const std::vector<std::array<double, 3>>& points);
+
 /// The sections of the scene's ccBaseline from its sensors' rest points.
 std::vector<CcSection> cc_sections(const SceneDef& scene, std::array<double, 3>& base, double& length);
 

@@ -82,10 +82,8 @@ struct Solved {
 };
 
 Solved solve_single(const Model& m, State& st, TaskKind task) {
-  TaskSpec spec{task, StaticMode::Converged};
-  spec.single_goal = true;
   Solved s;
-  s.r = solve_constrained(m, st, spec);
+  s.r = solve_single_goal(m, st, task);
   s.ok = s.r.converged && !s.r.samples.empty();
   return s;
 }

@@ -10,15 +10,11 @@
 
 namespace tendril {
 
-namespace {
-
-ConstrainedResult solve_single(const Model& m, State& st, TaskKind task) {
+ConstrainedResult solve_single_goal(const Model& m, State& st, TaskKind task) {
   TaskSpec spec{task, StaticMode::Converged};
   spec.single_goal = true;
   return solve_constrained(m, st, spec);
 }
-
-}  // namespace
 
 SensorSpaceController::SensorSpaceController(std::shared_ptr<const Model> model, std::shared_ptr<const Model> estimator,
                                              ControllerSettings settings)
@@ -36,7 +32,7 @@ SensorSpaceController::SensorSpaceController(std::shared_ptr<const Model> model,
 
 Reference SensorSpaceController::reference(const std::array<double, 3>& target) {
   ref_state_.goal_override[0] = target;
-  const ConstrainedResult r = solve_single(*model_, ref_state_, TaskKind::Inverse);
+  const ConstrainedResult r = solve_single_goal(*model_, ref_state_, TaskKind::Inverse);
   if (r.samples.empty()) throw SolveError("the inverse model failed for a target: " + r.status);
   const ConstraintSample& smp = r.samples.back();
   Reference ref;
@@ -65,7 +61,7 @@ SensorSpaceController::Step SensorSpaceController::step(const std::vector<double
   Step out;
   // the estimator: the model put into the measured lengths
   for (int i = 0; i < ns; ++i) est_state_.sensor_override[i] = measured[i];
-  const ConstrainedResult e = solve_single(*estimator_, est_state_, TaskKind::ForwardKinematics);
+  const ConstrainedResult e = solve_single_goal(*estimator_, est_state_, TaskKind::ForwardKinematics);
   out.estimator_converged = e.converged && !e.samples.empty();
   out.estimate = e.samples.empty() ? std::array<double, 3>{NAN, NAN, NAN} : e.samples.back().effector[0];
   // J_sa at the estimator's state: sensor motion per unit of the input

@@ -19,6 +19,11 @@
 
 namespace tendril {
 
+struct ConstrainedResult;
+/// One goal of a constrained task (converged mode) with the State's overrides: the controller's
+/// and the simulated plant's unit of work.
+ConstrainedResult solve_single_goal(const Model& m, State& st, TaskKind task);
+
 struct ControllerSettings {
   double kp = 0.14, ki = 0.0003;         ///< per period
   ValueType input = ValueType::Force;     ///< what the commands are: force/pressure or displacement/volume growth

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/control/cc_baseline.hpp"
 #include "engine/control/control_loop.hpp"
 #include "engine/control/controller.hpp"
 #include "engine/error.hpp"
@@ -70,15 +71,7 @@ struct Session::Impl {
     auto m = std::make_unique<ControlModels>(control_models(s));
     auto c = std::make_unique<SensorSpaceController>(m->model, m->estimator, m->settings);
     rest_length.clear();
-    for (const SensorDef& z : s.sensors) {
-      double len = 0;
-      for (std::size_t k = 1; k < z.points.size(); ++k) {
-        double d = 0;
-        for (int a = 0; a < 3; ++a) d += (z.points[k][a] - z.points[k - 1][a]) * (z.points[k][a] - z.points[k - 1][a]);
-        len += std::sqrt(d);
-      }
-      rest_length.push_back(len);
-    }
+    for (const SensorDef& z : s.sensors) rest_length.push_back(polyline_length(z.points));
     scene = std::move(s);
     models = std::move(m);
     controller = std::move(c);
