@@ -269,9 +269,13 @@ void build_dofs(Model& m, const SceneDef& s) {
     if (g.has_rotation || g.displacement != std::array<double, 3>{}) m.has_nonzero_prescribed = true;
     m.prescribed.push_back(std::move(g));
   }
-  if (std::none_of(fixed.begin(), fixed.end(), [](char c) { return c != 0; }))
+  // a dynamic step's matrix holds the mass (K + M / dt^2 + damping): a free body is fine there (a
+  // block sliding on a floor); every other task needs a support (a scene without mass is refused
+  // for task: dynamic elsewhere)
+  if (s.task != TaskKind::Dynamic && std::none_of(fixed.begin(), fixed.end(), [](char c) { return c != 0; }))
     throw InputError(s.path + ": fixed: no node is fixed, so the body is free to move and the static "
-                     "problem is singular (an unfixed body); add a `fixed:` entry");
+                     "problem is singular (an unfixed body); add a `fixed:` entry (task: dynamic alone "
+                     "may leave a body free: its mass holds the step's matrix)");
   // nodes that no tetrahedron uses (meshers leave them) carry no stiffness: held at rest, with a note
   std::vector<char> used(m.n_nodes, 0);
   for (int32_t t : m.tets) used[t] = 1;
@@ -281,7 +285,7 @@ void build_dofs(Model& m, const SceneDef& s) {
       if (!used[n]) fixed[3 * n] = fixed[3 * n + 1] = fixed[3 * n + 2] = 1;
     spdlog::warn("{}: {} mesh node(s) are used by no tetrahedron: ignored (held at rest, no mass)", s.path, unused);
   }
-  check_rigid_modes(m, s, fixed, used);
+  if (s.task != TaskKind::Dynamic) check_rigid_modes(m, s, fixed, used);
   m.free_index.assign(fixed.size(), -1);
   for (std::size_t d = 0; d < fixed.size(); ++d)
     if (!fixed[d]) {

@@ -122,9 +122,15 @@ struct State {
   std::vector<double> sensor_override;   ///< n_sensors, measured lengths given by an embedder (NaN: the scene's)
   struct QpBuffers {
     std::vector<double> q, c, lb, ub, a, a_lo, a_hi, x;
-    std::vector<int> vars;          ///< actuator index of each QP variable
+    /// each QP variable: an actuator index (< n_actuators), or n_actuators + a contact row's
+    /// offset from ConstraintSet::n_base_rows
+    std::vector<int> vars;
     std::vector<int> free;          ///< exact forward multipliers: the variables off their bounds
     std::vector<double> lu, rhs;    ///< exact forward multipliers: the elimination
+    /// friction (constraint_stages.cpp, friction_passes): per frictional contact its variables
+    /// (normal, t1, t2) and its bound mu lambda_n^k; the polygon's rows
+    std::vector<int> fvars;
+    std::vector<double> fbound, cut_a, cut_lo, cut_hi;
     std::vector<uint8_t> tight;     ///< per variable: a per-step variation limit is the tighter one
                                     ///< (1, 2: force; 4, 8: delta), or the trust region (16, 32)
                                     ///< (1 force low, 2 force high, 4 delta low, 8 delta high)
@@ -135,11 +141,18 @@ struct State {
   struct Contact {
     std::vector<int32_t> node, obstacle;   ///< per slot (-1: empty)
     int n_assigned = 0;
-    std::vector<double> lambda, lambda_base;  ///< per slot
+    /// per contact row (ContactModel::rows_per_slot per slot: the normal force, then with
+    /// friction the tangential forces along t1 and t2)
+    std::vector<double> lambda, lambda_base;
+    /// friction: the displacement (n_nodes x 3) and the obstacles' translations at the last
+    /// balanced state; a node's slip is its motion since then relative to the obstacle's
+    std::vector<double> u_anchor;
+    std::vector<std::array<double, 3>> offset_anchor;
     std::vector<std::array<double, 3>> offset;       ///< per obstacle, its translation now
     std::vector<std::array<double, 3>> offset_solved;  ///< per obstacle, where it was when u last balanced (ramps start there)
     bool changed = false;   ///< the last assignment changed the pairs
     int overflow = 0;       ///< pairs within the distance that found no slot at the last assignment
+    int64_t friction_unsettled = 0;  ///< QP solves whose friction passes hit kFrictionPasses
     // scratch
     std::vector<uint32_t> mark;                    ///< n_nodes: obstacles bitmask of the kept pairs
     std::vector<std::array<double, 3>> pending;    ///< (distance, node, obstacle) of new pairs

@@ -65,6 +65,7 @@ struct CoreProblem {
   const double* a = nullptr;  // nr x nv col-major
   const double* lo = nullptr;
   const double* hi = nullptr;
+  bool least_norm = true;
 };
 
 enum class CoreStatus { Optimal, Unbounded, MaxIterations, NeedStart };
@@ -503,7 +504,7 @@ class Core {
       }
       if (std::abs(mu_[l]) <= gtol) weak = true;
     }
-    if (drop >= 0 || !weak) return drop;
+    if (drop >= 0 || !weak || !pr_.least_norm) return drop;
     if (eta_drops_ >= nc_) {  // capped: optimal at order 1, least norm not certified
       eta_capped_ = true;
       return drop;
@@ -685,7 +686,7 @@ QpResult QpSolver::solve(const QpProblem& p, double* x, bool warm_start) {
   for (int i = 0; i < m; ++i) s.init[n + i] = warm ? s.rstate[i] : kQpFree;
   const int max_iter = 10 * (2 * n + 2 * m) + 50;
 
-  CoreProblem prob{n, m, p.q, p.c, s.lb.data(), s.ub.data(), p.a, s.lo.data(), s.hi.data()};
+  CoreProblem prob{n, m, p.q, p.c, s.lb.data(), s.ub.data(), p.a, s.lo.data(), s.hi.data(), p.least_norm};
   Core& core = s.core;
   core.prepare(prob, ftol);
   QpResult res;

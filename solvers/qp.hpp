@@ -41,6 +41,10 @@ struct QpProblem {
   const double* a = nullptr;     ///< m x n col-major
   const double* a_lo = nullptr;  ///< m
   const double* a_hi = nullptr;  ///< m
+  /// false: skip the least-norm refinement (order-eps drops) where the caller knows Q to be
+  /// positive definite on the feasible set, so that the minimizer is unique anyway (it then
+  /// costs drops and re-adds of weakly active constraints, and no change of x)
+  bool least_norm = true;
 };
 
 enum class QpStatus {

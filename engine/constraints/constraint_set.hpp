@@ -112,19 +112,29 @@ struct ObstacleModel {
   std::string type;                               ///< plane | sphere | box | cylinder
   kernels::ObstacleGeometry geometry;
   std::vector<std::array<double, 3>> trajectory;  ///< translation per goal (empty: it stays)
+  double friction = 0;                            ///< Coulomb coefficient mu (0: frictionless)
 };
 
-/// Frictionless unilateral contact of the body's surface nodes with rigid obstacles
-/// (engine/constraints/contact.hpp): a fixed number of rows (slots), each holding one (node,
-/// obstacle) pair chosen as the solve goes (State::contact), gap g = signed distance >= 0,
-/// lambda >= 0, g lambda = 0; H = dg/dx (the obstacle's outward normal at the node).
+/// Unilateral contact of the body's surface nodes with rigid obstacles
+/// (engine/constraints/contact.hpp): a fixed number of slots, each holding one (node, obstacle)
+/// pair chosen as the solve goes (State::contact). A slot's first row is the normal one: gap g =
+/// signed distance >= 0, lambda >= 0, g lambda = 0; H = dg/dx (the obstacle's outward normal at
+/// the node). With friction on any obstacle every slot has two more rows, the node's slip along
+/// two tangents t1, t2 of the obstacle since the last balanced state, H = t_k (Coulomb:
+/// |lambda_t| <= mu lambda_n, stick or slip against the force); a frictionless pair leaves them
+/// unused (lambda_t = 0).
 struct ContactModel {
   std::vector<ObstacleModel> obstacles;
   std::vector<int32_t> candidates;  ///< boundary nodes with a free DOF, ascending
   int slots = 0;                    ///< contact rows
   double distance = 0;              ///< a pair closer than this (at x or x_free) gets a row
   double tolerance = 0;             ///< penetration accepted at convergence
+  int rows_per_slot = 1;            ///< 1 (frictionless) or 3 (normal, t1, t2)
+  /// sides of the polygon circumscribed to the friction disc (4, 8 or 16): the effective
+  /// coefficient lies between mu and mu / cos(pi / friction_facets)
+  int friction_facets = 8;
   bool any() const { return !obstacles.empty(); }
+  bool friction() const { return rows_per_slot == 3; }
 };
 
 struct ConstraintSet {
@@ -139,8 +149,11 @@ struct ConstraintSet {
   int sensor_row(int i) const { return n_effector_rows() + n_actuators() + i; }
   /// Rows of the effectors, actuators and sensors; the contact rows follow them.
   int n_base_rows() const { return n_effector_rows() + n_actuators() + int(sensors.size()); }
-  int contact_row(int slot) const { return n_base_rows() + slot; }
-  int n_rows() const { return n_base_rows() + contact.slots; }
+  /// Row k (0 normal, 1 and 2 the tangents with friction) of a contact slot.
+  int contact_row(int slot, int k = 0) const { return n_base_rows() + contact.rows_per_slot * slot + k; }
+  /// The contact rows of the first `slots` slots.
+  int n_contact_rows(int slots) const { return contact.rows_per_slot * slots; }
+  int n_rows() const { return n_base_rows() + n_contact_rows(contact.slots); }
   bool empty() const { return n_rows() == 0; }
 };
 

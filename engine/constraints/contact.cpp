@@ -106,6 +106,7 @@ ContactModel build(const Model& m, const SceneDef& s) {
   c.candidates = boundary_nodes(m);
   c.distance = std::isnan(s.contact.distance) ? 0.02 * m.length_scale : s.contact.distance;
   c.tolerance = std::isnan(s.contact.tolerance) ? 1e-6 * m.length_scale : s.contact.tolerance;
+  c.friction_facets = s.contact.friction_facets;
   const std::size_t pairs = c.candidates.size() * s.obstacles.size();
   c.slots = s.contact.max_contacts > 0 ? s.contact.max_contacts : int(std::min<std::size_t>(pairs, kDefaultSlots));
   std::vector<double> zero(m.rest.size(), 0.0);
@@ -115,6 +116,8 @@ ContactModel build(const Model& m, const SceneDef& s) {
     o.type = d.type;
     o.geometry = compile(d);
     o.trajectory = d.trajectory;
+    o.friction = d.friction;
+    if (d.friction > 0) c.rows_per_slot = 3;
     // the body must start outside the obstacle (where the scene puts it, before any translation)
     const kernels::ObstacleGeometry g = o.geometry;
     double worst = INFINITY;
@@ -145,17 +148,20 @@ void size_state(const Model& m, State& st) {
   ct.obstacle.assign(c.slots, -1);
   ct.old_node.assign(c.slots, -1);
   ct.old_obstacle.assign(c.slots, -1);
-  ct.lambda.assign(c.slots, 0.0);
-  ct.lambda_base.assign(c.slots, 0.0);
+  const std::size_t rows = std::size_t(c.rows_per_slot) * std::size_t(c.slots);
+  ct.lambda.assign(rows, 0.0);
+  ct.lambda_base.assign(rows, 0.0);
   ct.prev_node.assign(c.slots, -1);
   ct.prev_obstacle.assign(c.slots, -1);
-  ct.prev_lambda.assign(c.slots, 0.0);
+  ct.prev_lambda.assign(rows, 0.0);
+  ct.u_anchor.assign(c.friction() ? m.rest.size() : 0, 0.0);
   ct.u_before.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.predicted.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.use_predicted = false;
   // the obstacles start where the scene puts them; a trajectory moves them goal by goal
   ct.offset.assign(c.obstacles.size(), {0, 0, 0});
   ct.offset_solved = ct.offset;
+  ct.offset_anchor = ct.offset;
   ct.mark.assign(c.any() ? std::size_t(m.n_nodes) : 0, 0u);
   ct.pending.clear();
   ct.pending.reserve(c.candidates.size() * c.obstacles.size());
@@ -193,10 +199,22 @@ int motion_increments(const Model& m, const State& st) {
   return int(std::min(256.0, std::max(1.0, std::ceil(worst))));
 }
 
+void anchor(const Model& m, State& st) {
+  if (!m.constraints.contact.friction()) return;
+  std::copy(st.u.begin(), st.u.end(), st.contact.u_anchor.begin());
+  st.contact.offset_anchor = st.contact.offset_solved;
+}
+
+void balanced(const Model& m, State& st) {
+  st.contact.offset_solved = st.contact.offset;
+  anchor(m, st);
+}
+
 void assign(const Model& m, State& st, const double* u, const double* u_free) {
   const ContactModel& c = m.constraints.contact;
   auto& ct = st.contact;
   if (!c.any()) return;
+  const int rps = c.rows_per_slot;
   const int n_old = ct.n_assigned;
   std::copy(ct.node.begin(), ct.node.end(), ct.old_node.begin());
   std::copy(ct.obstacle.begin(), ct.obstacle.end(), ct.old_obstacle.begin());
@@ -214,11 +232,13 @@ void assign(const Model& m, State& st, const double* u, const double* u_free) {
     const int32_t n = ct.node[j];
     const int o = ct.obstacle[j];
     // (a slot whose force is already applied in the step, lambda_base, stays until the QP removes it)
-    if (!(ct.lambda[j] > 0) && ct.lambda_base[j] == 0 && !(near(n, o) < c.distance)) continue;
+    if (!(ct.lambda[rps * j] > 0) && ct.lambda_base[rps * j] == 0 && !(near(n, o) < c.distance)) continue;
     ct.node[kept] = n;
     ct.obstacle[kept] = o;
-    ct.lambda[kept] = ct.lambda[j];
-    ct.lambda_base[kept] = ct.lambda_base[j];
+    for (int k = 0; k < rps; ++k) {
+      ct.lambda[rps * kept + k] = ct.lambda[rps * j + k];
+      ct.lambda_base[rps * kept + k] = ct.lambda_base[rps * j + k];
+    }
     ct.mark[n] |= 1u << o;
     ++kept;
   }
@@ -234,12 +254,12 @@ void assign(const Model& m, State& st, const double* u, const double* u_free) {
   for (; used < ct.pending.size() && kept < c.slots; ++used, ++kept) {
     ct.node[kept] = int32_t(ct.pending[used][1]);
     ct.obstacle[kept] = int(ct.pending[used][2]);
-    ct.lambda[kept] = ct.lambda_base[kept] = 0;
+    for (int k = 0; k < rps; ++k) ct.lambda[rps * kept + k] = ct.lambda_base[rps * kept + k] = 0;
   }
   ct.overflow = int(ct.pending.size() - used);
   for (int j = kept; j < c.slots; ++j) {
     ct.node[j] = ct.obstacle[j] = -1;
-    ct.lambda[j] = ct.lambda_base[j] = 0;
+    for (int k = 0; k < rps; ++k) ct.lambda[rps * j + k] = ct.lambda_base[rps * j + k] = 0;
   }
   ct.n_assigned = kept;
   for (int j = 0; j < kept; ++j) ct.mark[ct.node[j]] = 0;
@@ -253,24 +273,55 @@ void evaluate(const Model& m, const State& st, const double* u, double* delta, d
   if (!c.any()) return;
   const auto& ct = st.contact;
   const std::size_t nf = std::size_t(m.n_free);
-  for (int j = 0; j < c.slots; ++j) {
-    const int row = m.constraints.contact_row(j);
-    if (j >= ct.n_assigned) {
-      delta[row] = measure[row] = 0;
-      continue;
-    }
-    const int32_t n = ct.node[j];
-    double grad[3];
-    const kernels::ObstacleGeometry g = moved(m, st, ct.obstacle[j]);
-    const double phi = gap_at(m, g, u, n, grad);
-    delta[row] = measure[row] = phi;
+  auto put = [&](int row, int32_t n, const double* dir, double value) {
+    delta[row] = measure[row] = value;
     double* col = ht + nf * std::size_t(row);
     std::fill(col, col + nf, 0.0);  // the slot's earlier pair may have been another node
     for (int a = 0; a < 3; ++a) {
       const int32_t fi = m.free_index[3 * std::size_t(n) + a];
-      if (fi >= 0) col[fi] = grad[a];
+      if (fi >= 0) col[fi] = dir[a];
+    }
+  };
+  for (int j = 0; j < c.slots; ++j) {
+    if (j >= ct.n_assigned) {
+      for (int k = 0; k < c.rows_per_slot; ++k) {
+        const int row = m.constraints.contact_row(j, k);
+        delta[row] = measure[row] = 0;
+      }
+      continue;
+    }
+    const int32_t n = ct.node[j];
+    const int o = ct.obstacle[j];
+    double grad[3];
+    const kernels::ObstacleGeometry g = moved(m, st, o);
+    const double phi = gap_at(m, g, u, n, grad);
+    put(m.constraints.contact_row(j), n, grad, phi);
+    if (!c.friction()) continue;
+    // the slip rows: the node's motion since the anchor relative to the obstacle's, along the two
+    // tangents of the normal (zero rows for a frictionless obstacle: its tangential forces stay 0)
+    double t[9];
+    tangent_frame(grad, t);
+    const std::size_t b = 3 * std::size_t(n);
+    double slip[3];
+    for (int a = 0; a < 3; ++a)
+      slip[a] = (u[b + a] - ct.u_anchor[b + a]) - (ct.offset[o][a] - ct.offset_anchor[o][a]);
+    for (int k = 1; k <= 2; ++k) {
+      const double* tk = t + 3 * (k - 1);
+      const int row = m.constraints.contact_row(j, k);
+      if (c.obstacles[o].friction > 0) {
+        put(row, n, tk, tk[0] * slip[0] + tk[1] * slip[1] + tk[2] * slip[2]);
+      } else {
+        const double zero[3] = {0, 0, 0};
+        put(row, n, zero, 0);
+      }
     }
   }
+}
+
+void tangent_frame(const double* normal, double* t) {
+  double r[9];
+  frame_from_axis({normal[0], normal[1], normal[2]}, r);
+  std::copy(r, r + 6, t);
 }
 
 namespace {
@@ -311,16 +362,33 @@ Summary summarize(const Model& m, const State& st, const double* u) {
     s.body_force.assign(m.body_names.size() * no, {0, 0, 0});
     s.body_touching.assign(m.body_names.size() * no, 0);
   }
+  s.tangential.assign(c.obstacles.size(), {0, 0, 0});
+  s.sliding.assign(c.obstacles.size(), 0);
+  const int rps = c.rows_per_slot;
   for (int j = 0; j < ct.n_assigned; ++j) {
-    if (!(ct.lambda[j] > 0)) continue;
-    double grad[3];
+    const double ln = ct.lambda[rps * std::size_t(j)];
+    if (!(ln > 0)) continue;
+    double grad[3], f[3];
     const int o = ct.obstacle[j];
     gap_at(m, moved(m, st, o), u, ct.node[j], grad);
-    for (int k = 0; k < 3; ++k) s.force[o][k] += ct.lambda[j] * grad[k];
+    for (int k = 0; k < 3; ++k) f[k] = ln * grad[k];
+    if (c.friction()) {
+      double t[6];
+      tangent_frame(grad, t);
+      const double l1 = ct.lambda[rps * std::size_t(j) + 1], l2 = ct.lambda[rps * std::size_t(j) + 2];
+      for (int k = 0; k < 3; ++k) {
+        const double ft = l1 * t[k] + l2 * t[3 + k];
+        f[k] += ft;
+        s.tangential[o][k] += ft;
+      }
+      // on the cone's bound (to 1e-6 of it): the node slides
+      if (c.obstacles[o].friction > 0 && std::hypot(l1, l2) >= (1 - 1e-6) * c.obstacles[o].friction * ln) ++s.sliding[o];
+    }
+    for (int k = 0; k < 3; ++k) s.force[o][k] += f[k];
     ++s.touching[o];
     if (!s.body_force.empty()) {
       const std::size_t i = std::size_t(m.node_body[ct.node[j]]) * no + std::size_t(o);
-      for (int k = 0; k < 3; ++k) s.body_force[i][k] += ct.lambda[j] * grad[k];
+      for (int k = 0; k < 3; ++k) s.body_force[i][k] += f[k];
       ++s.body_touching[i];
     }
   }

@@ -1,10 +1,12 @@
 #pragma once
-// Frictionless unilateral contact of the body's surface nodes with rigid obstacles (issue 13):
-// one constraint row per (node, obstacle) pair near contact, in the same constraint space as the
+// Unilateral contact of the body's surface nodes with rigid obstacles (issue 13), with Coulomb
+// friction where an obstacle has a coefficient: one slot per (node, obstacle) pair near contact, in the same constraint space as the
 // effectors and actuators (constraint_set.hpp, ContactModel). Row of the pair (n, o):
 //   delta = g = phi_o(x_n), the obstacle's signed distance at the node (kernels/signed_distance.hpp)
 //   H     = dg/dx = grad phi_o(x_n)^T on node n's free DOFs (the outward normal)
-// and its multiplier lambda >= 0 is the normal force the obstacle exerts, H^T lambda. The QP
+// and its multiplier lambda >= 0 is the normal force the obstacle exerts, H^T lambda. With
+// friction, two more rows: the slip along the tangents t1, t2 (delta = t_k . (the node's motion
+// since the anchor - the obstacle's), H = t_k), with |lambda_t| <= mu lambda_n. The QP
 // (step::qp) solves g >= 0, lambda >= 0, g lambda = 0 with the actuators: an LCP in W for the
 // forward task, complementarity rows for the inverse one. The obstacle's curvature term
 // lambda d2 phi / dx2 is not in the tangent (zero for planes and box faces).
@@ -28,6 +30,17 @@ ContactModel build(const Model& m, const SceneDef& s);
 
 /// Sizes the State's contact data (make_state).
 void size_state(const Model& m, State& st);
+
+/// Friction: slip is measured from the state now (u, and the obstacles where u balances). Called
+/// where a goal or step starts from a balanced state.
+void anchor(const Model& m, State& st);
+
+/// u balances the obstacles where they are now: State::Contact::offset_solved = offset, and the
+/// slip is measured from here (anchor).
+void balanced(const Model& m, State& st);
+
+/// The two unit tangents (t, 2 x 3) of a unit normal, as the slip rows use them.
+void tangent_frame(const double* normal, double* t);
 
 /// Moves the obstacles to goal g's translations (their trajectories hold their last entry).
 void set_pose(const Model& m, State& st, int goal);
@@ -65,7 +78,9 @@ Gap smallest_unheld_gap(const Model& m, const State& st, const double* u);
 /// What the contacts do at u with the current multipliers: per obstacle the total force on the
 /// body and the number of touching nodes (lambda > 0), and the smallest gap.
 struct Summary {
-  std::vector<std::array<double, 3>> force;  ///< per obstacle, sum of lambda n
+  std::vector<std::array<double, 3>> force;  ///< per obstacle, sum of lambda_n n + lambda_t t
+  std::vector<std::array<double, 3>> tangential;  ///< per obstacle, the friction part of force
+  std::vector<int> sliding;                  ///< per obstacle, touching nodes on the friction bound
   std::vector<int> touching;                 ///< per obstacle
   /// several bodies: per body and obstacle (index body * n_obstacles + obstacle), the force and
   /// the touching nodes (empty with one body)

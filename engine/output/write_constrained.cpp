@@ -130,6 +130,12 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                     {"force_norm", std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])},
                     {"touching_nodes", o < s.contact_touching.size() ? s.contact_touching[o] : 0},
                     {"translation", st.contact.offset[o]}};
+      if (c.contact.friction()) {
+        const std::array<double, 3> t = o < s.contact_tangential.size() ? s.contact_tangential[o] : std::array<double, 3>{NAN, NAN, NAN};
+        entry["friction"] = om.friction;
+        entry["tangential_force"] = t;
+        entry["sliding_nodes"] = o < s.contact_sliding.size() ? s.contact_sliding[o] : 0;
+      }
       if (!m.body_names.empty()) {  // each body's share
         json per = json::array();
         for (std::size_t b = 0; b < m.body_names.size(); ++b) {
@@ -153,9 +159,12 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                     {"smallest_gap_node", s.contact_gap_node},
                     {"penetrates", s.contact_penetrates},
                     {"pairs_without_row", s.contact_overflow},
-                    {"definition", "frictionless unilateral contact of the surface nodes (docs/contact.md): force is "
-                                   "the sum of the normal forces lambda n the obstacle exerts on the body at the "
-                                   "final state; smallest_gap the least signed distance of any surface node to any "
+                    {"friction_unsettled", st.contact.friction_unsettled},
+                    {"definition", "unilateral contact of the surface nodes (docs/contact.md): force is the sum of "
+                                   "the forces the obstacle exerts on the body at the final state, normal (lambda n) "
+                                   "and, with friction, tangential (tangential_force; sliding_nodes: touching nodes "
+                                   "whose tangential force is on the Coulomb bound mu lambda_n; friction_unsettled: "
+                                   "QP solves whose friction passes did not settle); smallest_gap the least signed distance of any surface node to any "
                                    "obstacle (negative: inside); penetrates: that gap is below -tolerance; "
                                    "pairs_without_row: node-obstacle pairs within distance that found no contact row "
                                    "(raise contact.maxContacts)"}};

@@ -724,14 +724,15 @@ void parse_obstacles(const Field& list, SceneDef& s) {
   if (!list.node.IsSequence()) list.fail("expected a list of obstacles");
   for (std::size_t i = 0; i < list.node.size(); ++i) {
     const Field f = list.at(i);
-    f.only_keys({"name", "type", "point", "normal", "center", "size", "rotation", "radius", "axis", "height", "trajectory"});
+    f.only_keys({"name", "type", "point", "normal", "center", "size", "rotation", "radius", "axis", "height", "trajectory",
+                 "friction"});
     ObstacleDef d;
     d.name = unique_name(f, "obstacle", i, s.obstacles);  // it names CSV columns, as a constraint's does
     d.where = f.where() + " (obstacle '" + d.name + "')";
     if (!f.has("type")) f.fail("type is required: plane, sphere, box or cylinder");
     d.type = f["type"].choice({"plane", "sphere", "box", "cylinder"});
     // the keys each shape takes (any other is refused, naming it)
-    std::set<std::string> keys{"name", "type", "trajectory"};
+    std::set<std::string> keys{"name", "type", "trajectory", "friction"};
     if (d.type == "plane") keys.insert({"point", "normal"});
     if (d.type == "sphere") keys.insert({"center", "radius"});
     if (d.type == "box") keys.insert({"center", "size", "rotation"});
@@ -767,10 +768,18 @@ void parse_obstacles(const Field& list, SceneDef& s) {
       d.height = need("height").positive();
       if (f.has("axis")) d.axis = unit(f["axis"]);
     }
+    if (f.has("friction")) {
+      d.friction = f["friction"].number();
+      if (!(d.friction >= 0) || !std::isfinite(d.friction)) f["friction"].fail("must be a finite number >= 0 (the Coulomb coefficient)");
+    }
     if (f.has("trajectory")) {
       const Field t = f["trajectory"];
       if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of translations [dx, dy, dz]");
       for (std::size_t k = 0; k < t.node.size(); ++k) d.trajectory.push_back(t.at(k).numbers<3>());
+    }
+    if (f.has("friction")) {
+      d.friction = f["friction"].number();
+      if (!(d.friction >= 0) || !std::isfinite(d.friction)) f["friction"].fail("must be a finite number >= 0 (the Coulomb coefficient)");
     }
     s.obstacles.push_back(d);
   }
@@ -778,8 +787,13 @@ void parse_obstacles(const Field& list, SceneDef& s) {
 
 // `contact: {distance, tolerance, maxContacts}`.
 void parse_contact(const Field& f, SceneDef& s) {
-  f.only_keys({"distance", "tolerance", "maxContacts"});
+  f.only_keys({"distance", "tolerance", "maxContacts", "frictionFacets"});
   s.contact.where = f.where();
+  if (f.has("frictionFacets")) {
+    s.contact.friction_facets = f["frictionFacets"].integer();
+    if (s.contact.friction_facets != 4 && s.contact.friction_facets != 8 && s.contact.friction_facets != 16)
+      f["frictionFacets"].fail("must be 4, 8 or 16 (the sides of the polygon approximating the friction cone)");
+  }
   if (f.has("distance")) s.contact.distance = f["distance"].positive();
   if (f.has("tolerance")) s.contact.tolerance = f["tolerance"].positive();
   if (f.has("maxContacts")) {
@@ -1454,6 +1468,13 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
       top["obstacles"].fail("contact needs solver.linear: cholmod (its compliance uses the factor)");
     if (s.sweep.present) top["obstacles"].fail("contact is not yet available in sweeps");
     if (top.has("control")) top["obstacles"].fail("contact is not yet available in tendril control");
+    // friction is solved in the forward problem's QP (a minimization whose answer is Coulomb's);
+    // in the inverse one the tangential forces would be free to serve the goal
+    if (s.task == TaskKind::Inverse || s.task == TaskKind::ForwardKinematics)
+      for (std::size_t i = 0; i < s.obstacles.size(); ++i)
+        if (s.obstacles[i].friction > 0)
+          top["obstacles"].at(i)["friction"].fail("friction is not yet available in the inverse and forward_kinematics "
+                                                  "tasks (task: static, forward and dynamic take it; docs/contact.md)");
     // a moving obstacle is followed in increments only in converged mode
     if (s.mode == StaticMode::Steps || s.task == TaskKind::Dynamic)
       for (std::size_t i = 0; i < s.obstacles.size(); ++i)

@@ -146,6 +146,7 @@ struct ObstacleDef {
   double radius = 0;                       ///< sphere, cylinder
   double height = 0;                       ///< cylinder (along axis)
   std::vector<std::array<double, 3>> trajectory;  ///< translations in turn, one per goal or step
+  double friction = 0;                     ///< Coulomb coefficient mu of the body on it (0: frictionless)
   std::string where;
 };
 
@@ -154,6 +155,7 @@ struct ContactDef {
   double distance = NAN;   ///< activation distance (NaN: 2% of the body size)
   double tolerance = NAN;  ///< accepted penetration at convergence (NaN: 1e-6 of the body size)
   int max_contacts = 0;    ///< contact rows (0: min(surface nodes x obstacles, 256))
+  int friction_facets = 8; ///< sides of the polygon circumscribed to the friction disc
   std::string where;
 };
 

@@ -15,6 +15,7 @@ namespace tendril::step {
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
 using MatMap = Eigen::Map<Eigen::MatrixXd>;
 using ConstMatMap = Eigen::Map<const Eigen::MatrixXd>;
 
@@ -66,9 +67,9 @@ ConstraintForceNorms add_known_constraint_forces(const Model& m, State& st, cons
   if (c.contact.any()) {
     contact::evaluate(m, st, st.u.data(), st.delta.data(), st.measure.data(), st.ht.data());
     auto& ct = st.contact;
-    for (int j = 0; j < ct.n_assigned; ++j) {
-      if (ct.lambda[j] != 0) unknown += ct.lambda[j] * ht.col(c.contact_row(j));
-      ct.lambda_base[j] = keep_unknown ? ct.lambda[j] : 0.0;
+    for (int r = 0; r < c.n_contact_rows(ct.n_assigned); ++r) {
+      if (ct.lambda[r] != 0) unknown += ct.lambda[r] * ht.col(c.n_base_rows() + r);
+      ct.lambda_base[r] = keep_unknown ? ct.lambda[r] : 0.0;
     }
   }
   r += known;
@@ -174,7 +175,7 @@ void compliance(const Model& m, State& st) {
   ScopedStageTimer t{st.times.compliance, st.times.n_compliance};
   const int k = m.constraints.n_rows();
   // the rows in use: empty contact slots (zero rows) are neither solved nor multiplied
-  const int used = m.constraints.n_base_rows() + st.contact.n_assigned;
+  const int used = m.constraints.n_base_rows() + m.constraints.n_contact_rows(st.contact.n_assigned);
   if (used == 0) return;
   st.factor->solve_forward(st.ht_free.data(), st.y.data(), used);
   ConstMatMap y(st.y.data(), m.n_free, used);
@@ -232,6 +233,85 @@ static void exact_forward_multipliers(const Model& m, State& st, int n, const Ma
   for (int i = 0; i < nf; ++i) b.x[b.free[i]] = st.lambda_base[b.vars[b.free[i]]] + b.rhs[i];
 }
 
+// Coulomb friction in the forward QP (docs/contact.md, "Friction"): a fixed point on the friction
+// bound. With each frictional contact's bound fixed at b_i = mu lambda_n^k, the normal force of
+// the pass before (Tresca), the contact and cable forces minimize 1/2 l^T W l + l^T (delta_free -
+// value) with each tangential force in the polygon of ContactModel::friction_facets sides
+// circumscribed to the disc |lambda_t| <= b_i (sides normal to t1 and t2 are the variables'
+// bounds, the others rows of the QP). The QP is convex and its answer sticks (slip 0) inside the
+// polygon and slides on a side, against the slip along that side's normal (maximal dissipation).
+// Passes update b_i until it settles (kFrictionTolerance, relative; about ten passes). The
+// effective coefficient lies between mu (a side's normal) and mu / cos(pi / facets) (a corner).
+// kFrictionPasses passes at most; a QP left unsettled is counted
+// (State::Contact::friction_unsettled).
+constexpr int kFrictionPasses = 100;
+constexpr double kFrictionTolerance = 1e-10;
+
+template <class Solve>
+solvers::QpResult friction_passes(const Model& m, State& st, solvers::QpProblem& prob, int n, Solve&& solve_all) {
+  const ConstraintSet& c = m.constraints;
+  const int na = c.n_actuators();
+  auto& b = st.qp;
+  auto& ct = st.contact;
+  const int nfr = int(b.fvars.size()) / 3;
+  auto mu_of = [&](int i) { return c.contact.obstacles[ct.obstacle[(b.vars[b.fvars[3 * i]] - na) / 3]].friction; };
+  double scale = 0;
+  for (int p = 0; p < n; ++p) scale = std::max(scale, std::abs(b.x[p]));
+  b.fbound.assign(nfr, 0.0);
+  for (int i = 0; i < nfr; ++i) b.fbound[i] = mu_of(i) * std::max(0.0, b.x[b.fvars[3 * i]]);
+  // the polygon's other sides: facets / 2 - 2 two-sided rows per contact, at angles k pi / (facets / 2)
+  const int half = c.contact.friction_facets / 2, per = half - 2;
+  const int rows = per * nfr;
+  b.cut_a.assign(std::size_t(rows) * n, 0.0);
+  b.cut_lo.assign(rows, 0.0);
+  b.cut_hi.assign(rows, 0.0);
+  {
+    int r = 0;
+    for (int i = 0; i < nfr; ++i)
+      for (int k = 1; k < half; ++k) {
+        if (2 * k == half) continue;  // 90 degrees: the bound on t2
+        const double th = kPi * k / half;
+        b.cut_a[std::size_t(b.fvars[3 * i + 1]) * rows + r] = std::cos(th);
+        b.cut_a[std::size_t(b.fvars[3 * i + 2]) * rows + r] = std::sin(th);
+        ++r;
+      }
+  }
+  const solvers::QpProblem outer = prob;
+  // the forward problem's Q is the compliance of distinct nodes' rows and the displacement-
+  // controlled cables': positive definite, its minimizer unique (no least-norm choice to make)
+  prob.least_norm = false;
+  prob.m = rows;
+  prob.a = rows ? b.cut_a.data() : nullptr;
+  prob.a_lo = rows ? b.cut_lo.data() : nullptr;
+  prob.a_hi = rows ? b.cut_hi.data() : nullptr;
+  double* lb = const_cast<double*>(prob.lb);
+  double* ub = const_cast<double*>(prob.ub);
+  solvers::QpResult res;
+  bool settled = false;
+  for (int pass = 0; pass < kFrictionPasses && !settled; ++pass) {
+    for (int i = 0; i < nfr; ++i) {
+      for (int k = 1; k <= 2; ++k) lb[b.fvars[3 * i + k]] = -b.fbound[i], ub[b.fvars[3 * i + k]] = b.fbound[i];
+      for (int r = per * i; r < per * (i + 1); ++r) b.cut_lo[r] = -b.fbound[i], b.cut_hi[r] = b.fbound[i];
+    }
+    res = solve_all(pass > 0 || (st.qp_warm && outer.m == rows));
+    settled = true;
+    for (int p = 0; p < n; ++p) scale = std::max(scale, std::abs(b.x[p]));
+    const double tiny = 1e-14 * std::max(scale, 1e-300);
+    for (int i = 0; i < nfr; ++i) {
+      const double fb = mu_of(i) * std::max(0.0, b.x[b.fvars[3 * i]]);
+      if (std::abs(fb - b.fbound[i]) > kFrictionTolerance * b.fbound[i] + tiny) settled = false;
+      b.fbound[i] = fb;
+    }
+  }
+  prob.m = outer.m;
+  prob.a = outer.a;
+  prob.a_lo = outer.a_lo;
+  prob.a_hi = outer.a_hi;
+  prob.least_norm = outer.least_norm;
+  if (!settled) ++ct.friction_unsettled;
+  return res;
+}
+
 // The widest gap (relative to the body size) that the inverse QP's complementarity passes may close
 // in one step: 0.5% (a quarter of the default activation distance).
 constexpr double kCloseReach = 0.005;
@@ -245,15 +325,26 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   ConstMatMap w(st.w.data(), k, k);
   auto& b = st.qp;
   auto& ct = st.contact;
-  // the QP's variables: the unknown actuators (index i < na) and then the assigned contact slots
-  // (index na + j), whose multipliers are the normal forces: bounds [0, inf), gap row >= 0
+  // the QP's variables: the unknown actuators (index i < na) and then the contact rows of the
+  // assigned slots (index na + the row's offset from the base rows): each slot's normal force
+  // (bounds [0, inf), gap row >= 0) and, on an obstacle with friction, its two tangential forces
   b.vars.clear();
+  b.fvars.clear();
   for (int i = 0; i < na; ++i)
     if (actuator_is_unknown(m, i, task)) b.vars.push_back(i);
   const int n_act = int(b.vars.size());
-  for (int j = 0; j < ct.n_assigned; ++j) b.vars.push_back(na + j);
+  const int rps = c.contact.rows_per_slot;
+  for (int j = 0; j < ct.n_assigned; ++j) {
+    b.vars.push_back(na + rps * j);
+    if (rps == 3 && c.contact.obstacles[ct.obstacle[j]].friction > 0) {
+      b.fvars.push_back(int(b.vars.size()) - 1);
+      for (int k = 1; k <= 2; ++k) b.fvars.push_back(int(b.vars.size())), b.vars.push_back(na + rps * j + k);
+    }
+  }
   const int n = int(b.vars.size());
-  auto row_of = [&](int v) { return v < na ? c.actuator_row(v) : c.contact_row(v - na); };
+  const int n_fric = int(b.fvars.size()) / 3;
+  auto row_of = [&](int v) { return v < na ? c.actuator_row(v) : c.n_base_rows() + (v - na); };
+  auto is_normal = [&](int v) { return v >= na && (v - na) % rps == 0; };
   auto base_of = [&](int v) { return v < na ? st.lambda_base[v] : ct.lambda_base[v - na]; };
   auto lambda_of = [&](int v) -> double& { return v < na ? st.lambda[v] : ct.lambda[v - na]; };
   auto imposed_of = [&](int v) { return v < na ? st.imposed[v] : 0.0; };  // a contact's gap target is 0
@@ -284,10 +375,11 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   for (int p = 0; p < n; ++p) {
     const int rp = row_of(b.vars[p]);
     for (int s = 0; s < n; ++s) a(p, s) = w(rp, row_of(b.vars[s]));
-    if (p >= n_act) {  // a contact: lambda >= 0, gap >= 0
-      b.lb[p] = 0;
+    if (p >= n_act) {  // a contact: lambda >= 0, gap >= 0; a tangential force: set by the friction passes
+      const bool normal = is_normal(b.vars[p]);
+      b.lb[p] = normal ? 0 : -INFINITY;
       b.ub[p] = INFINITY;
-      b.a_lo[p] = -st.delta_free[rp];
+      b.a_lo[p] = normal ? -st.delta_free[rp] : -INFINITY;
       b.a_hi[p] = INFINITY;
       continue;
     }
@@ -397,64 +489,68 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   prob.a_lo = b.a_lo.data();
   prob.a_hi = b.a_hi.data();
   if (!st.qp_solver) st.qp_solver = std::make_unique<solvers::QpSolver>();
-  solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), st.qp_warm);
-  st.qp_warm = true;
-  // Inverse with contacts: the QP above has lambda_c >= 0 and gap >= 0 but not their
-  // complementarity, so it may push on the body through a contact whose gap is open. Each pass
-  // takes the contacts that do and solves the QP twice: with them released (lambda_c = 0) and with
-  // them closed (gap = 0, lambda_c >= 0); the branch with the lower objective stays, and passes
-  // go on until no contact pushes across a gap: a sequence of QPs, at most one pass per contact
-  // (docs/contact.md). A local method, as the problem (a QP with complementarity constraints) is
-  // not convex.
-  if (inverse && n > n_act) {
-    auto& viol = b.free;  // scratch: the violating contacts of this pass
-    auto& start_copy = b.lu;  // scratch: the answer before the pass
-    b.rhs.assign(b.x.begin(), b.x.end());  // scratch: the answer of the pass's first branch
-    for (int pass = 0; pass < n - n_act &&
-                       (res.status == solvers::QpStatus::Optimal || res.status == solvers::QpStatus::NotLeastNorm);
-         ++pass) {
-      double lambda_max = 0;
-      for (int p = n_act; p < n; ++p) lambda_max = std::max(lambda_max, b.x[p]);
-      viol.clear();
-      bool far = false;  // some violator's gap is too wide to close in one linearized step
-      for (int p = n_act; p < n; ++p) {
-        if (!(b.x[p] > 1e-9 * lambda_max) || b.ub[p] == 0 || b.a_hi[p] == b.a_lo[p]) continue;
-        double gap = -b.a_lo[p];  // the gap at y: (A y)_p - a_lo_p
-        for (int s = 0; s < n; ++s) gap += a(p, s) * b.x[s];
-        if (gap > c.contact.tolerance) viol.push_back(p), far |= gap > kCloseReach * m.length_scale;
-      }
-      if (viol.empty()) break;
-      start_copy.assign(b.x.begin(), b.x.end());
-      b.rhs.assign(b.x.begin(), b.x.end());
-      // branch 1: released
-      for (int p : viol) b.ub[p] = 0, b.rhs[p] = 0;
-      const solvers::QpResult released = st.qp_solver->solve(prob, b.rhs.data(), false);
-      for (int p : viol) b.ub[p] = INFINITY;
-      // branch 2: closed (only where every gap is narrow: closing a wide one trusts the
-      // linearization far beyond this step, measured: the Finger's inverse then ran away)
-      for (int p : viol) b.a_hi[p] = b.a_lo[p];
-      solvers::QpResult closed;
-      closed.status = solvers::QpStatus::Infeasible;
-      if (!far) closed = st.qp_solver->solve(prob, b.x.data(), false);
-      // a minimizer is an answer (NotLeastNorm too); neither: the answer before this pass stands
-      auto good = [](const solvers::QpResult& q) {
-        return q.status == solvers::QpStatus::Optimal || q.status == solvers::QpStatus::NotLeastNorm;
-      };
-      const bool take_closed = good(closed) && (!good(released) || closed.objective < released.objective);
-      if (take_closed) {
-        res = closed;
-      } else if (good(released)) {
-        for (int p : viol) b.a_hi[p] = INFINITY, b.ub[p] = 0;
-        std::copy(b.rhs.begin(), b.rhs.end(), b.x.begin());
-        res = st.qp_solver->solve(prob, b.x.data(), true);  // the released branch again: its active set for below
-      } else {
-        for (int p : viol) b.a_hi[p] = INFINITY;
-        std::copy(start_copy.begin(), start_copy.end(), b.x.begin());
-        res = st.qp_solver->solve(prob, b.x.data(), true);
-        break;
+  // One solve, and in the inverse problem the complementarity passes of the contacts' normal rows.
+  auto solve_all = [&](bool warm) {
+    solvers::QpResult res = st.qp_solver->solve(prob, b.x.data(), warm);
+    if (inverse && n > n_act) {
+      auto& viol = b.free;  // scratch: the violating contacts of this pass
+      auto& start_copy = b.lu;  // scratch: the answer before the pass
+      b.rhs.assign(b.x.begin(), b.x.end());  // scratch: the answer of the pass's first branch
+      for (int pass = 0; pass < n - n_act &&
+                         (res.status == solvers::QpStatus::Optimal || res.status == solvers::QpStatus::NotLeastNorm);
+           ++pass) {
+        double lambda_max = 0;
+        for (int p = n_act; p < n; ++p)
+          if (is_normal(b.vars[p])) lambda_max = std::max(lambda_max, b.x[p]);
+        viol.clear();
+        bool far = false;  // some violator's gap is too wide to close in one linearized step
+        for (int p = n_act; p < n; ++p) {
+          if (!is_normal(b.vars[p]) || !(b.x[p] > 1e-9 * lambda_max) || b.ub[p] == 0 || b.a_hi[p] == b.a_lo[p]) continue;
+          double gap = -b.a_lo[p];  // the gap at y: (A y)_p - a_lo_p
+          for (int s = 0; s < n; ++s) gap += a(p, s) * b.x[s];
+          if (gap > c.contact.tolerance) viol.push_back(p), far |= gap > kCloseReach * m.length_scale;
+        }
+        if (viol.empty()) break;
+        start_copy.assign(b.x.begin(), b.x.end());
+        b.rhs.assign(b.x.begin(), b.x.end());
+        // branch 1: released
+        for (int p : viol) b.ub[p] = 0, b.rhs[p] = 0;
+        const solvers::QpResult released = st.qp_solver->solve(prob, b.rhs.data(), false);
+        for (int p : viol) b.ub[p] = INFINITY;
+        // branch 2: closed (only where every gap is narrow: closing a wide one trusts the
+        // linearization far beyond this step, measured: the Finger's inverse then ran away)
+        for (int p : viol) b.a_hi[p] = b.a_lo[p];
+        solvers::QpResult closed;
+        closed.status = solvers::QpStatus::Infeasible;
+        if (!far) closed = st.qp_solver->solve(prob, b.x.data(), false);
+        // a minimizer is an answer (NotLeastNorm too); neither: the answer before this pass stands
+        auto good = [](const solvers::QpResult& q) {
+          return q.status == solvers::QpStatus::Optimal || q.status == solvers::QpStatus::NotLeastNorm;
+        };
+        const bool take_closed = good(closed) && (!good(released) || closed.objective < released.objective);
+        if (take_closed) {
+          res = closed;
+        } else if (good(released)) {
+          for (int p : viol) b.a_hi[p] = INFINITY, b.ub[p] = 0;
+          std::copy(b.rhs.begin(), b.rhs.end(), b.x.begin());
+          res = st.qp_solver->solve(prob, b.x.data(), true);  // the released branch again: its active set for below
+        } else {
+          for (int p : viol) b.a_hi[p] = INFINITY;
+          std::copy(start_copy.begin(), start_copy.end(), b.x.begin());
+          res = st.qp_solver->solve(prob, b.x.data(), true);
+          break;
+        }
       }
     }
+    return res;
+  };
+  solvers::QpResult res;
+  if (n_fric == 0) {
+    res = solve_all(st.qp_warm);
+  } else {
+    res = friction_passes(m, st, prob, n, solve_all);
   }
+  st.qp_warm = true;
   // the exact forward multipliers need the QP's active set: only from an optimal answer
   // (never with contacts: Model::exact_jacobian is off there)
   if (!symmetric_w && !inverse && res.status == solvers::QpStatus::Optimal) exact_forward_multipliers(m, st, n, a, prob);
@@ -509,8 +605,8 @@ void correction(const Model& m, State& st, const TaskSpec& task, Jacobian jac) {
     if (actuator_is_unknown(m, i, task) && st.lambda[i] != st.lambda_base[i])
       v += (st.lambda[i] - st.lambda_base[i]) * y.col(c.actuator_row(i));
   const auto& ct = st.contact;
-  for (int j = 0; j < ct.n_assigned; ++j)
-    if (ct.lambda[j] != ct.lambda_base[j]) v += (ct.lambda[j] - ct.lambda_base[j]) * y.col(c.contact_row(j));
+  for (int r = 0; r < c.n_contact_rows(ct.n_assigned); ++r)
+    if (ct.lambda[r] != ct.lambda_base[r]) v += (ct.lambda[r] - ct.lambda_base[r]) * y.col(c.n_base_rows() + r);
   st.factor->solve_backward(st.correction.data(), st.correction.data(), 1);
   for (int32_t i = 0; i < m.n_free; ++i) st.u[m.free_dofs[i]] += st.dx[i] + st.correction[i];
 }

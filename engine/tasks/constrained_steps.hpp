@@ -90,6 +90,8 @@ struct GoodState {
   std::vector<int32_t> contact_node, contact_obstacle;  ///< the contact pairs and their forces
   std::vector<double> contact_lambda;
   std::vector<std::array<double, 3>> contact_solved;  ///< the obstacles' pose u balances at
+  std::vector<double> contact_u_anchor;               ///< friction: where slip is measured from
+  std::vector<std::array<double, 3>> contact_offset_anchor;
   int contact_assigned = 0;
   void save(const State& st) {
     u = st.u;
@@ -99,6 +101,8 @@ struct GoodState {
     contact_lambda = st.contact.lambda;
     contact_assigned = st.contact.n_assigned;
     contact_solved = st.contact.offset_solved;
+    contact_u_anchor = st.contact.u_anchor;
+    contact_offset_anchor = st.contact.offset_anchor;
   }
   void restore(State& st) const {
     st.u = u;
@@ -108,6 +112,8 @@ struct GoodState {
     st.contact.lambda = contact_lambda;
     st.contact.n_assigned = contact_assigned;
     st.contact.offset_solved = contact_solved;
+    st.contact.u_anchor = contact_u_anchor;
+    st.contact.offset_anchor = contact_offset_anchor;
     st.qp_warm = false;
   }
 };

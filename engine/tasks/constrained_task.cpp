@@ -117,7 +117,7 @@ step::QpOutcome linearized_step(const Model& m, State& st, const TaskSpec& t, bo
     std::copy(ct.u_before.begin(), ct.u_before.end(), st.u.begin());
     // the contact forces start again from those in the free motion (the assignment keeps a pair
     // by its force); the QP solves the actuators' from their base anyway
-    for (int j = 0; j < ct.n_assigned; ++j) ct.lambda[j] = ct.lambda_base[j];
+    std::copy_n(ct.lambda_base.begin(), m.constraints.n_contact_rows(ct.n_assigned), ct.lambda.begin());
     step::constraints(m, st, rows);
     ct.use_predicted = false;
     if (!ct.changed) {  // no new pair: the answer stands (solving again would repeat it)
@@ -177,6 +177,8 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
     const contact::Summary cs = contact::summarize(m, st, st.u.data());
     s.contact_force = cs.force;
     s.contact_touching = cs.touching;
+    s.contact_tangential = cs.tangential;
+    s.contact_sliding = cs.sliding;
     s.contact_body_force = cs.body_force;
     s.contact_body_touching = cs.body_touching;
     s.contact_gap = cs.smallest.gap;
@@ -538,19 +540,24 @@ class Anderson {
 // The squared change of the contact forces over a step, pair by pair: the pairs before it are in
 // State::Contact::old_* (n_before of them), the slots may have been reassigned since. A pair that
 // appears or goes counts with its whole force.
-double contact_force_change(const State& st, int n_before) {
+double contact_force_change(const State& st, int n_before, int rps) {
   const auto& ct = st.contact;
   double d = 0;
+  auto sq = [&](const double* a, const double* b) {
+    double v = 0;
+    for (int k = 0; k < rps; ++k) v += (a[k] - (b ? b[k] : 0.0)) * (a[k] - (b ? b[k] : 0.0));
+    return v;
+  };
   for (int j = 0; j < ct.n_assigned; ++j) {
-    double before = 0;
+    const double* before = nullptr;
     for (int i = 0; i < n_before; ++i)
-      if (ct.prev_node[i] == ct.node[j] && ct.prev_obstacle[i] == ct.obstacle[j]) before = ct.prev_lambda[i];
-    d += (ct.lambda[j] - before) * (ct.lambda[j] - before);
+      if (ct.prev_node[i] == ct.node[j] && ct.prev_obstacle[i] == ct.obstacle[j]) before = &ct.prev_lambda[std::size_t(rps) * i];
+    d += sq(&ct.lambda[std::size_t(rps) * j], before);
   }
   for (int i = 0; i < n_before; ++i) {
     bool kept = false;
     for (int j = 0; j < ct.n_assigned && !kept; ++j) kept = ct.prev_node[i] == ct.node[j] && ct.prev_obstacle[i] == ct.obstacle[j];
-    if (!kept) d += ct.prev_lambda[i] * ct.prev_lambda[i];
+    if (!kept) d += sq(&ct.prev_lambda[std::size_t(rps) * i], nullptr);
   }
   return d;
 }
@@ -717,7 +724,7 @@ Attempt converge(const Model& m, State& st, const TaskSpec& t, int g, Constraine
       effector_positions(m, st, after);
       double dl = 0;
       for (std::size_t i = 0; i < st.lambda.size(); ++i) dl += std::pow(st.lambda[i] - st.lambda_prev[i], 2);
-      if (contacts) dl += contact_force_change(st, n_contacts_before);
+      if (contacts) dl += contact_force_change(st, n_contacts_before, m.constraints.contact.rows_per_slot);
       a.d_lambda = std::sqrt(dl);
       a.d_effector = max_change(before, after);
       ++a.iterations;
@@ -846,6 +853,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
     GoodState good;
     for (int k = 0; k < n_steps; ++k) {
       set_goal(m, st, k / m.options.steps_per_goal);
+      contact::anchor(m, st);  // friction: a step's slip is its own motion
       good.save(st);
       try {
         // the evaluation that closed the previous step assembled this x already
@@ -896,6 +904,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
     for (int32_t d : m.free_dofs) loads_applied |= st.u[d] != 0;
     for (int g = 0; g < goals; ++g) {
       set_goal(m, st, g);
+      contact::anchor(m, st);  // friction: a goal's slip is measured from the state it starts at
       good.save(st);
       int iters = 0;
       // an obstacle that moves is followed in increments (contact::motion_increments): nodes it
@@ -915,14 +924,14 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
             break;
           }
           loads_applied = true;
-          st.contact.offset_solved = st.contact.offset;
+          contact::balanced(m, st);
           good.save(st);
         }
         motion.apply(m, st, 1.0);
       }
       Attempt a = converge(m, st, t, g, r, before, after);
       iters += a.iterations;
-      if (a.ok) st.contact.offset_solved = st.contact.offset;
+      if (a.ok) contact::balanced(m, st);
       if (!a.ok) {
         // Cut back: follow the goal in load increments from the last good state, halving the
         // increment after a failure and doubling it after a success, down to kSmallestIncrement.
@@ -941,7 +950,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
           if (a.ok) {
             loads_applied = true;
             reached += inc;
-            st.contact.offset_solved = st.contact.offset;
+            contact::balanced(m, st);
             good.save(st);
             inc = std::min({2 * inc, 1 - reached, cap});
             continue;
@@ -972,7 +981,7 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
           if (pseudo_transient(m, st, t, g, r, ramp, before, after, a, iters)) {
             reached = 1;
             loads_applied = true;
-            st.contact.offset_solved = st.contact.offset;
+            contact::balanced(m, st);
             r.limit = {};
           } else {
             good.restore(st);

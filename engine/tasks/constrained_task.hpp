@@ -46,6 +46,8 @@ struct ConstraintSample {
   /// beyond contact.tolerance
   std::vector<std::array<double, 3>> contact_force;
   std::vector<int> contact_touching;
+  std::vector<std::array<double, 3>> contact_tangential;  ///< friction: the tangential part of contact_force
+  std::vector<int> contact_sliding;                        ///< friction: touching nodes on the cone's bound
   std::vector<std::array<double, 3>> contact_body_force;  ///< several bodies: [body * n_obstacles + obstacle]
   std::vector<int> contact_body_touching;
   double contact_gap = NAN;

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "engine/constraints/constraints.hpp"
+#include "engine/constraints/contact.hpp"
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
@@ -164,6 +165,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
   for (int k = 0; k < d.steps && !r.diverged; ++k) {
     if (k > 0) imposed_before = st.imposed;
     set_goal(m, st, k / m.options.steps_per_goal);
+    contact::anchor(m, st);  // friction: a step's slip is its own motion (SOFA: velocity times dt)
     const std::vector<double> imposed_step = st.imposed;
     good.save(st);
     const std::vector<double> v_good = v;
