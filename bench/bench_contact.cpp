@@ -19,10 +19,12 @@ namespace {
 
 using namespace tendril;
 
-// The scene at a 12 mm pull, with or without its block, on the coarse or the fine mesh.
-SceneDef scene(bool block, bool fine) {
+// The scene at a 12 mm pull, with or without its block (frictionless, or with friction mu 0.5 on the
+// default polygon of 8 sides), on the coarse or the fine mesh.
+SceneDef scene(bool block, bool fine, bool friction = false) {
   SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/scenes/finger-obstacle/finger-obstacle.yaml");
   if (!block) s.obstacles.clear();
+  if (friction) s.obstacles[0].friction = 0.5;
   if (fine) s.mesh_path = std::string(TENDRIL_SOURCE_DIR) + "/scenes/finger/finger-fine.msh";
   s.actuators[0].trajectory.clear();
   s.actuators[0].value = 12;
@@ -30,8 +32,8 @@ SceneDef scene(bool block, bool fine) {
 }
 
 void BM_FingerEquilibrium(benchmark::State& state) {
-  const bool block = state.range(0) != 0, fine = state.range(1) != 0;
-  const auto m = build_model(scene(block, fine));
+  const bool block = state.range(0) != 0, fine = state.range(1) != 0, friction = state.range(2) != 0;
+  const auto m = build_model(scene(block, fine, friction));
   State st = m->make_state();
   int iterations = 0;
   double force = 0;
@@ -45,9 +47,17 @@ void BM_FingerEquilibrium(benchmark::State& state) {
   state.counters["newton_iterations"] = iterations;
   state.counters["block_force_mN"] = force;
   state.counters["nodes"] = m->n_nodes;
-  state.SetLabel(std::string(block ? "with the block" : "baseline: no obstacle") + (fine ? ", fine mesh" : ", SoftRobots mesh"));
+  state.SetLabel(std::string(block ? (friction ? "with the block, mu 0.5" : "with the block") : "baseline: no obstacle") +
+                 (fine ? ", fine mesh" : ", SoftRobots mesh"));
 }
-BENCHMARK(BM_FingerEquilibrium)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FingerEquilibrium)
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({0, 1, 0})
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_SignedDistance(benchmark::State& state) {
   kernels::ObstacleGeometry o;

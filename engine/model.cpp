@@ -286,6 +286,7 @@ void build_dofs(Model& m, const SceneDef& s) {
     spdlog::warn("{}: {} mesh node(s) are used by no tetrahedron: ignored (held at rest, no mass)", s.path, unused);
   }
   if (s.task != TaskKind::Dynamic) check_rigid_modes(m, s, fixed, used);
+  m.support_unchecked = s.task == TaskKind::Dynamic;
   m.free_index.assign(fixed.size(), -1);
   for (std::size_t d = 0; d < fixed.size(); ++d)
     if (!fixed[d]) {

@@ -87,6 +87,9 @@ struct Model {
   int32_t n_free = 0;
   std::vector<PrescribedGroup> prescribed;
   bool has_nonzero_prescribed = false;
+  /// built for task: dynamic without the support checks (a free body is fine there: the mass is in
+  /// every step's matrix); the quasi-static tasks refuse such a Model
+  bool support_unchecked = false;
 
   // ---- tangent: pattern and scatter map (built once), symbolic factorization ----
   solvers::CscPattern pattern;       ///< upper triangle over the free DOFs

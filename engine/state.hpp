@@ -128,8 +128,8 @@ struct State {
     std::vector<int> free;          ///< exact forward multipliers: the variables off their bounds
     std::vector<double> lu, rhs;    ///< exact forward multipliers: the elimination
     /// friction (constraint_stages.cpp, friction_passes): per frictional contact its variables
-    /// (normal, t1, t2) and its bound mu lambda_n^k; the polygon's rows
-    std::vector<int> fvars;
+    /// (normal, t1, t2), its bound mu lambda_n^k and whether the polygon's rows hold it; the rows
+    std::vector<int> fvars, fwith;
     std::vector<double> fbound, cut_a, cut_lo, cut_hi;
     std::vector<uint8_t> tight;     ///< per variable: a per-step variation limit is the tighter one
                                     ///< (1, 2: force; 4, 8: delta), or the trust region (16, 32)

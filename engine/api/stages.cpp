@@ -3,6 +3,7 @@
 #include "engine/api/guard.hpp"
 #include "engine/api/tracking.hpp"
 #include "engine/api/scene_impl.hpp"
+#include "engine/constraints/contact.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
 #include "engine/step/constraint_stages.hpp"
@@ -58,6 +59,7 @@ double evaluate(State& state) {
     tendril::State& st = state.engine();
     // as steps mode before each step: the goals and imposed values, with the State's inputs now
     constrained_steps::set_goal(m, st, 0);
+    contact::anchor(m, st);  // friction: a step's slip is its own motion
     const constrained_steps::Iterate it = constrained_steps::evaluate(m, st, p.task, m.options.free_motion_keeps_actuation);
     const ConstraintSet& c = m.constraints;
     for (int i = 0; i < c.n_actuators(); ++i) st.delta_prev[i] = st.delta[c.actuator_row(i)];

@@ -155,6 +155,7 @@ void size_state(const Model& m, State& st) {
   ct.prev_obstacle.assign(c.slots, -1);
   ct.prev_lambda.assign(rows, 0.0);
   ct.u_anchor.assign(c.friction() ? m.rest.size() : 0, 0.0);
+  ct.friction_unsettled = 0;
   ct.u_before.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.predicted.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.use_predicted = false;
@@ -232,7 +233,9 @@ void assign(const Model& m, State& st, const double* u, const double* u_free) {
     const int32_t n = ct.node[j];
     const int o = ct.obstacle[j];
     // (a slot whose force is already applied in the step, lambda_base, stays until the QP removes it)
-    if (!(ct.lambda[rps * j] > 0) && ct.lambda_base[rps * j] == 0 && !(near(n, o) < c.distance)) continue;
+    bool applied = false;  // any of its forces (normal or tangential) already applied in the step
+    for (int k = 0; k < rps; ++k) applied |= ct.lambda_base[rps * j + k] != 0;
+    if (!(ct.lambda[rps * j] > 0) && !applied && !(near(n, o) < c.distance)) continue;
     ct.node[kept] = n;
     ct.obstacle[kept] = o;
     for (int k = 0; k < rps; ++k) {
@@ -381,8 +384,17 @@ Summary summarize(const Model& m, const State& st, const double* u) {
         f[k] += ft;
         s.tangential[o][k] += ft;
       }
-      // on the cone's bound (to 1e-6 of it): the node slides
-      if (c.obstacles[o].friction > 0 && std::hypot(l1, l2) >= (1 - 1e-6) * c.obstacles[o].friction * ln) ++s.sliding[o];
+      // on the polygon's boundary (to 1e-6 of its bound: some side's normal n_k has n_k . lambda_t
+      // = mu lambda_n): the node slides
+      if (c.obstacles[o].friction > 0) {
+        const int half = c.friction_facets / 2;
+        double reach = 0;
+        for (int k = 0; k < half; ++k) {
+          const double th = 3.14159265358979323846 * k / half;
+          reach = std::max(reach, std::abs(std::cos(th) * l1 + std::sin(th) * l2));
+        }
+        if (reach >= (1 - 1e-6) * c.obstacles[o].friction * ln) ++s.sliding[o];
+      }
     }
     for (int k = 0; k < 3; ++k) s.force[o][k] += f[k];
     ++s.touching[o];

@@ -768,10 +768,6 @@ void parse_obstacles(const Field& list, SceneDef& s) {
       d.height = need("height").positive();
       if (f.has("axis")) d.axis = unit(f["axis"]);
     }
-    if (f.has("friction")) {
-      d.friction = f["friction"].number();
-      if (!(d.friction >= 0) || !std::isfinite(d.friction)) f["friction"].fail("must be a finite number >= 0 (the Coulomb coefficient)");
-    }
     if (f.has("trajectory")) {
       const Field t = f["trajectory"];
       if (!t.node.IsSequence() || t.node.size() == 0) t.fail("expected a non-empty list of translations [dx, dy, dz]");
@@ -1470,11 +1466,12 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
     if (top.has("control")) top["obstacles"].fail("contact is not yet available in tendril control");
     // friction is solved in the forward problem's QP (a minimization whose answer is Coulomb's);
     // in the inverse one the tangential forces would be free to serve the goal
-    if (s.task == TaskKind::Inverse || s.task == TaskKind::ForwardKinematics)
+    if (s.task == TaskKind::Inverse || s.task == TaskKind::ForwardKinematics || (s.task == TaskKind::Dynamic && s.dynamic.inverse))
       for (std::size_t i = 0; i < s.obstacles.size(); ++i)
         if (s.obstacles[i].friction > 0)
           top["obstacles"].at(i)["friction"].fail("friction is not yet available in the inverse and forward_kinematics "
-                                                  "tasks (task: static, forward and dynamic take it; docs/contact.md)");
+                                                  "tasks nor in inverse dynamics (task: static, forward and dynamic take "
+                                                  "it; docs/contact.md)");
     // a moving obstacle is followed in increments only in converged mode
     if (s.mode == StaticMode::Steps || s.task == TaskKind::Dynamic)
       for (std::size_t i = 0; i < s.obstacles.size(); ++i)

@@ -247,6 +247,20 @@ static void exact_forward_multipliers(const Model& m, State& st, int n, const Ma
 constexpr int kFrictionPasses = 100;
 constexpr double kFrictionTolerance = 1e-10;
 
+// Every assigned slot's node has its three DOFs free and no other slot (so that the contact rows
+// have independent H columns).
+bool unique_contact_nodes(const Model& m, State& st) {
+  const auto& ct = st.contact;
+  for (int j = 0; j < ct.n_assigned; ++j) {
+    const int32_t nd = ct.node[j];
+    for (int a = 0; a < 3; ++a)
+      if (m.free_index[3 * std::size_t(nd) + a] < 0) return false;
+    for (int k = 0; k < j; ++k)
+      if (ct.node[k] == nd) return false;
+  }
+  return true;
+}
+
 template <class Solve>
 solvers::QpResult friction_passes(const Model& m, State& st, solvers::QpProblem& prob, int n, Solve&& solve_all) {
   const ConstraintSet& c = m.constraints;
@@ -261,13 +275,19 @@ solvers::QpResult friction_passes(const Model& m, State& st, solvers::QpProblem&
   for (int i = 0; i < nfr; ++i) b.fbound[i] = mu_of(i) * std::max(0.0, b.x[b.fvars[3 * i]]);
   // the polygon's other sides: facets / 2 - 2 two-sided rows per contact, at angles k pi / (facets / 2)
   const int half = c.contact.friction_facets / 2, per = half - 2;
-  const int rows = per * nfr;
-  b.cut_a.assign(std::size_t(rows) * n, 0.0);
-  b.cut_lo.assign(rows, 0.0);
-  b.cut_hi.assign(rows, 0.0);
-  {
+  // the polygon's rows, for the contacts that press (b_i > 0) only: the others' bounds are 0. They
+  // are rebuilt when that set changes (and the QP then starts cold, its (n, m) changed).
+  b.fwith.assign(nfr, 0);
+  int rows = 0;
+  auto build_rows = [&] {
+    rows = 0;
+    for (int i = 0; i < nfr; ++i) rows += (b.fwith[i] = b.fbound[i] > 0) ? per : 0;
+    b.cut_a.assign(std::size_t(rows) * n, 0.0);
+    b.cut_lo.assign(rows, 0.0);
+    b.cut_hi.assign(rows, 0.0);
     int r = 0;
-    for (int i = 0; i < nfr; ++i)
+    for (int i = 0; i < nfr; ++i) {
+      if (!b.fwith[i]) continue;
       for (int k = 1; k < half; ++k) {
         if (2 * k == half) continue;  // 90 degrees: the bound on t2
         const double th = kPi * k / half;
@@ -275,25 +295,35 @@ solvers::QpResult friction_passes(const Model& m, State& st, solvers::QpProblem&
         b.cut_a[std::size_t(b.fvars[3 * i + 2]) * rows + r] = std::sin(th);
         ++r;
       }
-  }
+    }
+    prob.m = rows;
+    prob.a = rows ? b.cut_a.data() : nullptr;
+    prob.a_lo = rows ? b.cut_lo.data() : nullptr;
+    prob.a_hi = rows ? b.cut_hi.data() : nullptr;
+  };
   const solvers::QpProblem outer = prob;
-  // the forward problem's Q is the compliance of distinct nodes' rows and the displacement-
-  // controlled cables': positive definite, its minimizer unique (no least-norm choice to make)
-  prob.least_norm = false;
-  prob.m = rows;
-  prob.a = rows ? b.cut_a.data() : nullptr;
-  prob.a_lo = rows ? b.cut_lo.data() : nullptr;
-  prob.a_hi = rows ? b.cut_hi.data() : nullptr;
+  // the forward problem's Q is positive definite, its minimizer unique, when every contact's node
+  // has all three DOFs free and one slot only (then the least-norm refinement has no choice to make
+  // and only cycles on weakly active bounds); otherwise the refinement stays on
+  prob.least_norm = !unique_contact_nodes(m, st);
+  build_rows();
   double* lb = const_cast<double*>(prob.lb);
   double* ub = const_cast<double*>(prob.ub);
   solvers::QpResult res;
   bool settled = false;
+  bool warm = st.qp_warm;  // the solver drops its working set itself when (n, m) changed
   for (int pass = 0; pass < kFrictionPasses && !settled; ++pass) {
+    bool changed = false;
+    for (int i = 0; i < nfr; ++i) changed |= (b.fbound[i] > 0) != (b.fwith[i] != 0);
+    if (changed) build_rows(), warm = false;
+    int r = 0;
     for (int i = 0; i < nfr; ++i) {
       for (int k = 1; k <= 2; ++k) lb[b.fvars[3 * i + k]] = -b.fbound[i], ub[b.fvars[3 * i + k]] = b.fbound[i];
-      for (int r = per * i; r < per * (i + 1); ++r) b.cut_lo[r] = -b.fbound[i], b.cut_hi[r] = b.fbound[i];
+      if (b.fwith[i])
+        for (int e = 0; e < per; ++e, ++r) b.cut_lo[r] = -b.fbound[i], b.cut_hi[r] = b.fbound[i];
     }
-    res = solve_all(pass > 0 || (st.qp_warm && outer.m == rows));
+    res = solve_all(warm);
+    warm = true;
     settled = true;
     for (int p = 0; p < n; ++p) scale = std::max(scale, std::abs(b.x[p]));
     const double tiny = 1e-14 * std::max(scale, 1e-300);
@@ -343,6 +373,11 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   }
   const int n = int(b.vars.size());
   const int n_fric = int(b.fvars.size()) / 3;
+  // friction is solved as the forward problem's minimization (friction_passes); the inverse QP's
+  // tangential forces would serve the goal instead (scenes refuse it at load; the C++ API here)
+  if (n_fric > 0 && task.solves_for_free_actuators())
+    throw InputError("friction (an obstacle's friction > 0) is not yet available in an inverse or forward-kinematics "
+                     "solve (docs/contact.md); solve this Model's scene as static, forward or dynamic");
   auto row_of = [&](int v) { return v < na ? c.actuator_row(v) : c.n_base_rows() + (v - na); };
   auto is_normal = [&](int v) { return v >= na && (v - na) % rps == 0; };
   auto base_of = [&](int v) { return v < na ? st.lambda_base[v] : ct.lambda_base[v - na]; };

@@ -828,6 +828,10 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
                                     const SampleObserver& on_sample) {
   st.check_compatible(m);
   TENDRIL_CHECK(st.factor, "constrained tasks need the Cholesky factor");
+  if (m.support_unchecked && t.task != TaskKind::Dynamic)
+    throw InputError(m.options.source + ": this Model was built for task: dynamic, which does not check that the body is "
+                     "held (a free body is fine there); a quasi-static solve needs that check: build it from a scene with "
+                     "a quasi-static task");
   const ConstraintSet& c = m.constraints;
   const SolverOptions& sol = m.options.solver;
   if (!t.steps() && m.options.solver.refactor_drift > 0)

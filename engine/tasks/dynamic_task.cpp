@@ -182,6 +182,7 @@ DynamicResult solve_dynamic(const Model& m, State& st, const StepObserver& obser
               st.imposed[i] = p + 1 == parts ? imposed_step[i] : imposed_before[i] + t * (imposed_step[i] - imposed_before[i]);
             set_coefficients(m, d, st, d.dt / parts);
             begin_step(m, d, st, v, d.dt / parts);
+            if (p > 0) contact::anchor(m, st);  // friction: each substep's slip is its own
             a = converge(m, st, spec, k, r, before, after);
             iterations += a.iterations;
             if (!a.ok) break;

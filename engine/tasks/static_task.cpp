@@ -354,6 +354,10 @@ void solve_converged(const Model& m, State& st, StaticResult& r) {
 
 StaticResult solve_static(const Model& m, State& st, StaticMode mode, const StepObserver& observer) {
   st.check_compatible(m);
+  if (m.support_unchecked)
+    throw InputError(m.options.source + ": this Model was built for task: dynamic, which does not check that the body is "
+                     "held (a free body is fine there); a quasi-static solve needs that check: build it from a scene with "
+                     "a quasi-static task");
   st.residual_reference = 0;
   if (mode != StaticMode::Steps && m.options.solver.refactor_drift > 0)
     throw InputError(m.options.source + ": solver.refactorDrift: the real-time mode runs in steps mode only (the "

@@ -182,11 +182,12 @@ TEST(Friction, FingerOnTheBlockNeedsMoreTensionAsMuGrows) {
   }
 }
 
-// Bad input: the coefficient, the polygon and the tasks that do not take friction, each named.
+// Bad input: the coefficient, the polygon and the tasks that do not take friction, each named in
+// the message (the temporary file's name says nothing of friction).
 TEST(Friction, BadInputNamesTheField) {
   const std::string base = sliding_cube(10, kMu);
   auto error_of = [&](const std::string& text) {
-    const auto dir = test::temp_dir("friction-bad");
+    const auto dir = test::temp_dir("coulomb-bad");
     try {
       load_scene(test::write_text(dir / "s.yaml", text));
     } catch (const InputError& e) {
@@ -200,12 +201,44 @@ TEST(Friction, BadInputNamesTheField) {
     EXPECT_NE(at, std::string::npos) << from;
     return t.replace(at, from.size(), to);
   };
-  EXPECT_NE(error_of(replaced("friction: 0.500000}", "friction: -0.2}")).find("friction"), std::string::npos);
-  EXPECT_NE(error_of(replaced("friction: 0.500000}", "friction: 0.5}\ncontact: {frictionFacets: 6}")).find("frictionFacets"),
-            std::string::npos);
-  const std::string inverse = error_of(replaced("\ntask: dynamic\ndynamic: {dt: 0.005, steps: 40, rayleighStiffness: 0.01, rayleighMass: 0}", "\nfixed:\n  - box: [-1, -1, -1, 0.1, 21, 21]\neffectors:\n"
-                                                                 "  - {name: tip, point: [20, 10, 10], effectorGoal: [20, 12, 10]}\n"
-                                                                 "task: inverse"));
-  EXPECT_NE(inverse.find("friction"), std::string::npos) << inverse;
-  EXPECT_NE(inverse.find("inverse"), std::string::npos) << inverse;
+  const std::string negative = error_of(replaced("friction: 0.500000}", "friction: -0.2}"));
+  EXPECT_NE(negative.find("obstacles[0].friction: must be a finite number >= 0 (the Coulomb coefficient)"), std::string::npos)
+      << negative;
+  const std::string facets = error_of(replaced("friction: 0.500000}", "friction: 0.5}\ncontact: {frictionFacets: 6}"));
+  EXPECT_NE(facets.find("contact.frictionFacets: must be 4, 8 or 16"), std::string::npos) << facets;
+  const std::string dynamic_block = "\ntask: dynamic\ndynamic: {dt: 0.005, steps: 40, rayleighStiffness: 0.01, rayleighMass: 0}";
+  const std::string inverse = error_of(replaced(dynamic_block, "\nfixed:\n  - box: [-1, -1, -1, 0.1, 21, 21]\neffectors:\n"
+                                                               "  - {name: tip, point: [20, 10, 10], effectorGoal: [20, 12, 10]}\n"
+                                                               "task: inverse"));
+  EXPECT_NE(inverse.find("obstacles[0].friction: friction is not yet available in the inverse"), std::string::npos) << inverse;
+  const std::string inverse_dynamics = error_of(replaced(
+      dynamic_block, "\nactuators:\n  - {name: c, type: cable, pullPoint: [30, 10, 10], points: [[20, 10, 10]]}\n"
+                     "effectors:\n  - {name: tip, point: [20, 10, 10]}\ntask: dynamic\n"
+                     "dynamic: {dt: 0.005, steps: 4, inverse: true}"));
+  EXPECT_NE(inverse_dynamics.find("nor in inverse dynamics"), std::string::npos) << inverse_dynamics;
+}
+
+// Steps mode (one linearization per step, the slip of each step its own): the Finger pulled to
+// 6, 12 and 14 mm in 20 steps each into the block with mu 0.5 never lets a node into the block,
+// and ends with more tension than frictionless (the tip's slide along the face is resisted).
+TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
+  double tension[2] = {0, 0};
+  for (int with : {0, 1}) {
+    const std::string text = test::edited_source(
+        "scenes/finger-obstacle/finger-obstacle.yaml",
+        {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
+         {"size: [30, 10, 40]}", std::string("size: [30, 10, 40]") + (with ? ", friction: 0.5}" : "}")},
+         {"mode: converged", "mode: steps\nstepsPerGoal: 20"},
+         {"trajectory: [2, 4, 6, 8, 10, 12, 14]", "trajectory: [6, 12, 14]"}});
+    const auto dir = test::temp_dir("coulomb-steps");
+    const SceneDef s = load_scene(test::write_text(dir / "s.yaml", text));
+    auto m = build_model(s);
+    State st = m->make_state();
+    const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+    ASSERT_TRUE(r.completed) << r.status;
+    ASSERT_EQ(r.samples.size(), 60u);
+    for (const auto& smp : r.samples) EXPECT_GE(smp.contact_gap, -m->constraints.contact.tolerance) << smp.index;
+    tension[with] = st.lambda[0];
+  }
+  EXPECT_GT(tension[1], tension[0] + 20);
 }
