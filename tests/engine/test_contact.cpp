@@ -21,26 +21,18 @@
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/dynamic_task.hpp"
+#include "support/scene_fixture.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
 
 namespace {
 
-struct Solved {
-  std::shared_ptr<const Model> m;
-  State st;
-  ConstrainedResult r;
-};
+using Solved = test::Solved<ConstrainedResult>;
 
 Solved solve(const std::string& tag, const std::string& text) {
-  const auto dir = test::temp_dir(tag);
-  const SceneDef s = load_scene(test::write_text(dir / "s.yaml", text));
-  Solved out;
-  out.m = build_model(s);
-  out.st = out.m->make_state();
-  out.r = solve_constrained(*out.m, out.st, s.task_spec());
-  return out;
+  return test::solve_fixture<ConstrainedResult>(
+      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
 }
 
 // The beam of scenes/beam (100 x 10 x 10 mm, 40 x 4 x 4 cells, SI), clamped at x = 0, stiff enough

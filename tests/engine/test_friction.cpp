@@ -17,6 +17,7 @@
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/dynamic_task.hpp"
+#include "support/scene_fixture.hpp"
 #include "support/test_support.hpp"
 
 using namespace tendril;
@@ -34,20 +35,10 @@ std::string sliding_cube(double push, double mu, const std::string& facets = "")
                               {"friction: 0.5}", "friction: " + std::to_string(mu) + "}" + facets}});
 }
 
-struct DynamicRun {
-  std::shared_ptr<const Model> m;
-  State st;
-  DynamicResult r;
-};
+using DynamicRun = test::Solved<DynamicResult>;
 
 DynamicRun run_dynamic(const std::string& tag, const std::string& text) {
-  const auto dir = test::temp_dir(tag);
-  const SceneDef s = load_scene(test::write_text(dir / "s.yaml", text));
-  DynamicRun out;
-  out.m = build_model(s);
-  out.st = out.m->make_state();
-  out.r = solve_dynamic(*out.m, out.st);
-  return out;
+  return test::solve_fixture<DynamicResult>(tag, text, [](test::SceneFixture& f) { return solve_dynamic(*f.m, f.st); });
 }
 
 double mean_ux(const Model& m, const State& st) {
@@ -164,11 +155,10 @@ TEST(Friction, FingerOnTheBlockNeedsMoreTensionAsMuGrows) {
         "scenes/finger-obstacle/finger-obstacle.yaml",
         {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
          {"size: [30, 10, 40]}", "size: [30, 10, 40], friction: " + std::to_string(mu) + "}"}});
-    const auto dir = test::temp_dir("friction-finger");
-    const SceneDef s = load_scene(test::write_text(dir / "s.yaml", text));
-    auto m = build_model(s);
-    State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+    test::SceneFixture f = test::load_fixture("friction-finger", text);
+    const auto& m = f.m;
+    State& st = f.st;
+    const ConstrainedResult r = solve_constrained(*m, st, f.scene.task_spec());
     ASSERT_TRUE(r.converged) << mu << ": " << r.divergence;
     const double tension = st.lambda[0];
     EXPECT_GT(tension, last + 30) << mu;
@@ -230,11 +220,10 @@ TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
          {"size: [30, 10, 40]}", std::string("size: [30, 10, 40]") + (with ? ", friction: 0.5}" : "}")},
          {"mode: converged", "mode: steps\nstepsPerGoal: 20"},
          {"trajectory: [2, 4, 6, 8, 10, 12, 14]", "trajectory: [6, 12, 14]"}});
-    const auto dir = test::temp_dir("coulomb-steps");
-    const SceneDef s = load_scene(test::write_text(dir / "s.yaml", text));
-    auto m = build_model(s);
-    State st = m->make_state();
-    const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+    test::SceneFixture f = test::load_fixture("coulomb-steps", text);
+    const auto& m = f.m;
+    State& st = f.st;
+    const ConstrainedResult r = solve_constrained(*m, st, f.scene.task_spec());
     ASSERT_TRUE(r.completed) << r.status;
     ASSERT_EQ(r.samples.size(), 60u);
     for (const auto& smp : r.samples) EXPECT_GE(smp.contact_gap, -m->constraints.contact.tolerance) << smp.index;
