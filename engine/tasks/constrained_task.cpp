@@ -277,9 +277,14 @@ std::string describe_outcome(const Model& m, const ConstrainedResult& r) {
       for (std::size_t o = 0; o < obs.size() && o < s.contact_touching.size(); ++o)
         if (s.contact_touching[o] > 0) {
           const auto& f = s.contact_force[o];
-          std::snprintf(buf, sizeof buf, "%s%s (%d nodes, force %.4g)", touching.empty() ? "" : ", ", obs[o].name.c_str(),
+          std::snprintf(buf, sizeof buf, "%s%s (%d nodes, force %.4g", touching.empty() ? "" : ", ", obs[o].name.c_str(),
                         s.contact_touching[o], std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]));
           touching += buf;
+          if (obs[o].friction > 0 && o < s.contact_sliding.size()) {  // and how many of them slide
+            std::snprintf(buf, sizeof buf, ", %d sliding", s.contact_sliding[o]);
+            touching += buf;
+          }
+          touching += ")";
         }
       if (!touching.empty()) out += "; in contact with " + touching;
       if (s.contact_penetrates) {
