@@ -1,5 +1,6 @@
 #include "engine/batch/batch.hpp"
 #include "engine/batch/chain_predictor.hpp"
+#include "engine/constraints/contact.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -62,6 +63,8 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
     std::fill(st.u.begin(), st.u.end(), 0.0);
     std::fill(st.lambda.begin(), st.lambda.end(), 0.0);
     st.factor_valid = false;  // nor a factor kept from another chain (newton: modified)
+    if (m.constraints.contact.any()) contact::size_state(m, st);  // nor its contact pairs and forces
+    st.qp_warm = false;
     st.factor_contraction = INFINITY;
     std::vector<BatchResult>& out = per_chain[c];
     const ConstraintSet& cs = m.constraints;
@@ -85,7 +88,10 @@ std::vector<BatchResult> run_batch(const Model& m, const BatchRequest& req, cons
     };
     for (int s : req.chains[c]) {
       const std::vector<double> in = inputs_of(s);
-      predictor.predict(in, st.u, st.lambda);
+      // (not with contacts: an extrapolated shape can lie deep inside an obstacle, and the contact
+      // forces are not in the prediction; measured on the Finger into its block: 12 -> 14 mm failed
+      // from the prediction, 410 iterations, and converges from the previous sample)
+      if (!m.constraints.contact.any()) predictor.predict(in, st.u, st.lambda);
       if (failed && req.stop_chain_on_failure) {
         BatchResult b;
         b.id = s;

@@ -49,6 +49,8 @@ std::string constraint_columns(const SceneDef& s) {
   for (const auto& a : s.actuators)
     h += "," + a.name + ".lambda," + a.name + ".delta," + a.name + "." + vocabulary(a.type).measure;
   for (const auto& d : s.sensors) h += "," + d.name + ".length";
+  for (const auto& o : s.obstacles) h += "," + o.name + ".force.x," + o.name + ".force.y," + o.name + ".force.z," + o.name + ".touching";
+  if (!s.obstacles.empty()) h += ",contact.smallest_gap";
   return h;
 }
 
@@ -58,6 +60,11 @@ void add_constraint_values(std::string& s, const ConstraintSample& last) {
   for (std::size_t i = 0; i < last.lambda.size(); ++i)
     for (double v : {last.lambda[i], last.delta[i], last.measure[i]}) (s += ',') += fmt_num(v);
   for (double v : last.sensor) (s += ',') += fmt_num(v);
+  for (std::size_t o = 0; o < last.contact_force.size(); ++o) {
+    for (double v : last.contact_force[o]) (s += ',') += fmt_num(v);
+    (s += ',') += std::to_string(o < last.contact_touching.size() ? last.contact_touching[o] : 0);
+  }
+  if (!last.contact_force.empty()) (s += ',') += fmt_num(last.contact_gap);
 }
 
 void add_tail(std::string& s, const BatchResult& r) {

@@ -1462,7 +1462,17 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
     // contact rows join the QP of the converged constrained solve (docs/contact.md)
     if (s.solver.linear != LinearSolverKind::Cholmod)
       top["obstacles"].fail("contact needs solver.linear: cholmod (its compliance uses the factor)");
-    if (s.sweep.present) top["obstacles"].fail("contact is not yet available in sweeps");
+    // workspace and reachability sweeps solve each sample with the contact rows like a forward or
+    // inverse goal; a design sweep rebuilds the body, whose rest shape could enter an obstacle, and
+    // friction would make a sample's answer depend on the sample before it in its chain
+    if (s.sweep.present && s.sweep.kind == SweepKind::Design)
+      top["obstacles"].fail("contact is not yet available in design sweeps");
+    if (s.sweep.present)
+      for (std::size_t i = 0; i < s.obstacles.size(); ++i)
+        if (s.obstacles[i].friction > 0)
+          top["obstacles"].at(i)["friction"].fail("friction is not available in sweeps: a sample starts from the one "
+                                                  "before it in its chain, and friction would make its answer depend on "
+                                                  "that path");
     if (top.has("control")) top["obstacles"].fail("contact is not yet available in tendril control");
     // friction is solved in the forward problem's QP (a minimization whose answer is Coulomb's);
     // in the inverse one the tangential forces would be free to serve the goal

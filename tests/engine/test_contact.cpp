@@ -14,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "engine/batch/sweep.hpp"
 #include "engine/error.hpp"
 #include "engine/run.hpp"
 #include "engine/model.hpp"
@@ -318,4 +319,68 @@ TEST(Contact, FingerObstacleSceneWritesTheContactForces) {
   }
   EXPECT_EQ(rows, 7);
   EXPECT_EQ(pressing, 3);  // 10, 12 and 14 mm
+}
+
+// A workspace sweep of the Finger into the block (cable 0..14 mm, 8 samples of one warm-started
+// chain) solves each sample with the contact rows: at 10, 12 and 14 mm its tension and block force
+// are the forward task's goals' (1e-7 of the tension, 1e-6 of the force), and results.csv carries
+// the contact columns. (With the chain predictor's extrapolated start, 12 -> 14 mm failed in 410
+// iterations: contact scenes start each sample from the one before.) Friction in a sweep is
+// refused.
+TEST(Contact, WorkspaceSweepMatchesTheForwardGoals) {
+  const std::string mesh = "mesh: " + test::source_path("scenes/finger/finger.vtk");
+  Solved f = solve("contact-sweep-forward",
+                   test::edited_source("scenes/finger-obstacle/finger-obstacle.yaml",
+                                       {{"mesh: ../finger/finger.vtk", mesh},
+                                        {"trajectory: [2, 4, 6, 8, 10, 12, 14]", "trajectory: [10, 12, 14]"}}));
+  ASSERT_TRUE(f.r.converged) << f.r.status;
+  const std::string sweep_text = test::edited_source(
+      "scenes/finger-obstacle/finger-obstacle.yaml",
+      {{"mesh: ../finger/finger.vtk", mesh}, {"    trajectory: [2, 4, 6, 8, 10, 12, 14]", "    value: 0"}}) +
+      "sweep:\n  type: workspace\n  sampling: grid\n  chainLength: 100\n  inputs:\n"
+      "    - {actuator: cable, range: [0, 14], count: 8}\n";
+  const auto dir = test::temp_dir("contact-sweep");
+  const std::string scene = test::write_text(dir / "s.yaml", sweep_text);
+  run_sweep(scene, (dir / "out").string(), false);
+  std::ifstream in(dir / "out" / "results.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) head.push_back(c);
+  }
+  auto col = [&](const std::string& name) { return int(std::find(head.begin(), head.end(), name) - head.begin()); };
+  ASSERT_LT(col("block.force.y"), int(head.size()));
+  ASSERT_LT(col("contact.smallest_gap"), int(head.size()));
+  int matched = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) v.push_back(std::atof(c.c_str()));
+    const double pull = v[col("cable.input")];
+    EXPECT_EQ(v[col("converged")], 1) << pull;
+    for (std::size_t g = 0; g < f.r.samples.size(); ++g) {
+      const double goal = 10 + 2 * double(g);
+      if (std::abs(pull - goal) > 1e-9) continue;
+      const auto& smp = f.r.samples[g];
+      EXPECT_NEAR(v[col("cable.lambda")], smp.lambda[0], 1e-7 * smp.lambda[0]) << goal;
+      EXPECT_NEAR(v[col("block.force.y")], smp.contact_force[0][1], 1e-6 * std::abs(smp.contact_force[0][1])) << goal;
+      EXPECT_EQ(int(v[col("block.touching")]), smp.contact_touching[0]) << goal;
+      ++matched;
+    }
+  }
+  EXPECT_EQ(matched, 3);  // 10, 12 and 14 are samples of the grid 0, 2, ..., 14
+  // refusals
+  auto error_of = [&](const std::string& text) {
+    try {
+      load_scene(test::write_text(test::temp_dir("contact-sweep-bad") / "s.yaml", text));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string fric = sweep_text;
+  fric.replace(fric.find("size: [30, 10, 40]}"), 19, "size: [30, 10, 40], friction: 0.3}");
+  EXPECT_NE(error_of(fric).find("friction is not available in sweeps"), std::string::npos) << error_of(fric);
 }
