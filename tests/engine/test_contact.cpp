@@ -383,4 +383,8 @@ TEST(Contact, WorkspaceSweepMatchesTheForwardGoals) {
   std::string fric = sweep_text;
   fric.replace(fric.find("size: [30, 10, 40]}"), 19, "size: [30, 10, 40], friction: 0.3}");
   EXPECT_NE(error_of(fric).find("friction is not available in sweeps"), std::string::npos) << error_of(fric);
+  std::string design = sweep_text.substr(0, sweep_text.find("sweep:\n")) +
+                       "sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, values: [500, 600]}\n"
+                       "  load: {actuator: cable, values: [0, 5]}\n";
+  EXPECT_NE(error_of(design).find("contact is not yet available in design sweeps"), std::string::npos) << error_of(design);
 }
