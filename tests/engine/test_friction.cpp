@@ -61,6 +61,16 @@ double worst_cone_ratio(const Model& m, const State& st, double mu) {
   return worst;
 }
 
+// scenes/finger-obstacle with the block's friction (the key left out for 0) and more edits.
+std::string finger_on_block(double mu, std::initializer_list<std::pair<std::string, std::string>> more = {}) {
+  std::string text = test::edited_source(
+      "scenes/finger-obstacle/finger-obstacle.yaml",
+      {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
+       {"size: [30, 10, 40]}", "size: [30, 10, 40]" + (mu > 0 ? ", friction: " + std::to_string(mu) : std::string()) + "}"}});
+  for (const auto& [from, to] : more) text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
 }  // namespace
 
 // T = 1.5 mu W: the block slides with a = (T - mu W) / m. Every step's friction is mu times the
@@ -151,11 +161,7 @@ TEST(Friction, StickingFloorActsAsPinnedFloorNodes) {
 TEST(Friction, FingerOnTheBlockNeedsMoreTensionAsMuGrows) {
   double last = 0;
   for (double mu : {0.0, 0.3, 0.6, 1.0}) {
-    const std::string text = test::edited_source(
-        "scenes/finger-obstacle/finger-obstacle.yaml",
-        {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
-         {"size: [30, 10, 40]}", "size: [30, 10, 40], friction: " + std::to_string(mu) + "}"}});
-    test::SceneFixture f = test::load_fixture("friction-finger", text);
+    test::SceneFixture f = test::load_fixture("friction-finger", finger_on_block(mu));
     const auto& m = f.m;
     State& st = f.st;
     const ConstrainedResult r = solve_constrained(*m, st, f.scene.task_spec());
@@ -214,13 +220,9 @@ TEST(Friction, BadInputNamesTheField) {
 TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
   double tension[2] = {0, 0};
   for (int with : {0, 1}) {
-    const std::string text = test::edited_source(
-        "scenes/finger-obstacle/finger-obstacle.yaml",
-        {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
-         {"size: [30, 10, 40]}", std::string("size: [30, 10, 40]") + (with ? ", friction: 0.5}" : "}")},
-         {"mode: converged", "mode: steps\nstepsPerGoal: 20"},
-         {"trajectory: [2, 4, 6, 8, 10, 12, 14]", "trajectory: [6, 12, 14]"}});
-    test::SceneFixture f = test::load_fixture("coulomb-steps", text);
+    test::SceneFixture f = test::load_fixture(
+        "coulomb-steps", finger_on_block(with ? 0.5 : 0, {{"mode: converged", "mode: steps\nstepsPerGoal: 20"},
+                                                          {"trajectory: [2, 4, 6, 8, 10, 12, 14]", "trajectory: [6, 12, 14]"}}));
     const auto& m = f.m;
     State& st = f.st;
     const ConstrainedResult r = solve_constrained(*m, st, f.scene.task_spec());
