@@ -1,14 +1,18 @@
 // Contact (docs/contact.md). The baseline in the same run is the same equilibrium without the
 // obstacle: scenes/finger-obstacle at one cable pull of 12 mm (the tip presses on the block),
 // solved from rest to convergence, on the SoftRobots mesh and on the fine one. Also the contact
-// queries: signed distances per second for each shape, and the row assignment (every surface
-// node against every obstacle) per call.
+// queries: signed distances per second for each shape and for triangle meshes (Embree), a mesh
+// obstacle's build, and the row assignment (every surface node against every obstacle) per call.
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <random>
 #include <string>
 
 #include "engine/constraints/contact.hpp"
+#include "engine/constraints/mesh_obstacle.hpp"
+#include "engine/mesh_gen/primitive_surfaces.hpp"
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
@@ -19,12 +23,37 @@ namespace {
 
 using namespace tendril;
 
+// An ASCII STL of the surface (every digit), in the system's temporary folder; returns its path.
+std::string write_stl(const TriSurface& t, const std::string& name) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::fprintf(f, "solid bench\n");
+  for (std::size_t i = 0; i < t.n_triangles(); ++i) {
+    std::fprintf(f, "facet normal 0 0 0\nouter loop\n");
+    for (int c = 0; c < 3; ++c) {
+      const double* v = &t.vertices[3 * std::size_t(t.triangles[3 * i + std::size_t(c)])];
+      std::fprintf(f, "vertex %.17g %.17g %.17g\n", v[0], v[1], v[2]);
+    }
+    std::fprintf(f, "endloop\nendfacet\n");
+  }
+  std::fprintf(f, "endsolid bench\n");
+  std::fclose(f);
+  return path;
+}
+
 // The scene at a 12 mm pull, with or without its block (frictionless, or with friction mu 0.5 on the
-// default polygon of 8 sides), on the coarse or the fine mesh.
-SceneDef scene(bool block, bool fine, bool friction = false) {
+// default polygon of 8 sides), on the coarse or the fine mesh; with `stl`, the block is a mesh
+// obstacle read from its 12 triangles (the same box).
+SceneDef scene(bool block, bool fine, bool friction = false, bool stl = false) {
   SceneDef s = load_scene(std::string(TENDRIL_SOURCE_DIR) + "/scenes/finger-obstacle/finger-obstacle.yaml");
   if (!block) s.obstacles.clear();
   if (friction) s.obstacles[0].friction = 0.5;
+  if (stl) {
+    ObstacleDef& o = s.obstacles[0];
+    o.file = write_stl(box_surface({-15, -5, -20}, {15, 5, 20}), "tendril-bench-block.stl");
+    o.file_where = "bench";
+    o.type = "mesh";  // translation: the box's centre, which `point` already holds
+  }
   if (fine) s.mesh_path = std::string(TENDRIL_SOURCE_DIR) + "/scenes/finger/finger-fine.msh";
   s.actuators[0].trajectory.clear();
   s.actuators[0].value = 12;
@@ -33,7 +62,8 @@ SceneDef scene(bool block, bool fine, bool friction = false) {
 
 void BM_FingerEquilibrium(benchmark::State& state) {
   const bool block = state.range(0) != 0, fine = state.range(1) != 0, friction = state.range(2) != 0;
-  const auto m = build_model(scene(block, fine, friction));
+  const bool stl = state.range(3) != 0;
+  const auto m = build_model(scene(block, fine, friction, stl));
   State st = m->make_state();
   int iterations = 0;
   double force = 0;
@@ -48,15 +78,17 @@ void BM_FingerEquilibrium(benchmark::State& state) {
   state.counters["block_force_mN"] = force;
   state.counters["nodes"] = m->n_nodes;
   state.SetLabel(std::string(block ? (friction ? "with the block, mu 0.5" : "with the block") : "baseline: no obstacle") +
-                 (fine ? ", fine mesh" : ", SoftRobots mesh"));
+                 (stl ? " (STL, Embree)" : "") + (fine ? ", fine mesh" : ", SoftRobots mesh"));
 }
 BENCHMARK(BM_FingerEquilibrium)
-    ->Args({0, 0, 0})
-    ->Args({1, 0, 0})
-    ->Args({1, 0, 1})
-    ->Args({0, 1, 0})
-    ->Args({1, 1, 0})
-    ->Args({1, 1, 1})
+    ->Args({0, 0, 0, 0})
+    ->Args({1, 0, 0, 0})
+    ->Args({1, 0, 0, 1})
+    ->Args({1, 0, 1, 0})
+    ->Args({0, 1, 0, 0})
+    ->Args({1, 1, 0, 0})
+    ->Args({1, 1, 0, 1})
+    ->Args({1, 1, 1, 0})
     ->Unit(benchmark::kMillisecond);
 
 void BM_SignedDistance(benchmark::State& state) {
@@ -81,6 +113,54 @@ void BM_SignedDistance(benchmark::State& state) {
   state.SetLabel(names[state.range(0)]);
 }
 BENCHMARK(BM_SignedDistance)->DenseRange(0, 3);
+
+// Mesh obstacles: the unit sphere as an octahedron subdivided `levels` times (8 * 4^levels
+// triangles), queried at the same 4,096 points as BM_SignedDistance (its "sphere" row is the
+// analytic baseline): Embree's closest-point query plus the pseudonormal sign. Mode 0: cold; 1:
+// warm, each point's hint the nearest triangle of a point 0.01 away (as a node between Newton
+// iterations); 2: warm and with the reach 0.04 of the contact assignment (2% of the size).
+void BM_MeshSignedDistance(benchmark::State& state) {
+  const TriSurface t = sphere_surface({0, 0, 0}, 1, int(state.range(0)));
+  const MeshObstacle mesh(t.vertices, t.triangles);
+  const int mode = int(state.range(1));
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-3, 3), e(-0.01, 0.01);
+  std::vector<double> p(3 * 4096);
+  for (double& x : p) x = u(rng);
+  std::vector<int32_t> hint(4096, -1);
+  for (std::size_t i = 0; mode > 0 && i < p.size(); i += 3) {
+    const double q[3] = {p[i] + e(rng), p[i + 1] + e(rng), p[i + 2] + e(rng)};
+    double g[3];
+    mesh.signed_distance(q, g, &hint[i / 3]);
+  }
+  const double reach = mode == 2 ? 0.04 : INFINITY;
+  double sum = 0;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < p.size(); i += 3) {
+      double g[3];
+      int32_t h = hint[i / 3];
+      sum += std::min(1.0, mesh.signed_distance(&p[i], g, mode > 0 ? &h : nullptr, reach));
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * 4096);
+  state.counters["triangles"] = double(t.n_triangles());
+  static const char* names[] = {"cold", "warm", "warm, reach 0.04"};
+  state.SetLabel(names[mode]);
+}
+BENCHMARK(BM_MeshSignedDistance)->ArgsProduct({{1, 4, 7}, {0, 1, 2}});
+
+// Building a mesh obstacle (pseudonormals and Embree's BVH) of 8 * 4^levels triangles.
+void BM_MeshObstacleBuild(benchmark::State& state) {
+  const TriSurface t = sphere_surface({0, 0, 0}, 1, int(state.range(0)));
+  for (auto _ : state) {
+    const MeshObstacle mesh(t.vertices, t.triangles);
+    benchmark::DoNotOptimize(&mesh);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(t.n_triangles()));
+  state.counters["triangles"] = double(t.n_triangles());
+}
+BENCHMARK(BM_MeshObstacleBuild)->Arg(4)->Arg(7)->Unit(benchmark::kMillisecond);
 
 // One row assignment: every surface node of the fine Finger against the block, at the state
 // where the tip presses on it.

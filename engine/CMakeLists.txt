@@ -15,7 +15,7 @@ add_library(Tendril::engine ALIAS tendril_engine)
 target_include_directories(tendril_engine PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(tendril_engine PUBLIC tendril_mesh_io tendril_solvers tendril_kernels
                       PRIVATE tendril_warnings yaml-cpp nlohmann_json::nlohmann_json fmt::fmt
-                              spdlog::spdlog Gmsh::Gmsh)
+                              spdlog::spdlog Gmsh::Gmsh embree)  # embree: mesh obstacles' closest-point queries
 target_compile_options(tendril_engine PRIVATE $<$<CONFIG:Release>:-O3>)
 
 # The public C++ API (include/tendril/, namespace tendril::api): the one library an embedder

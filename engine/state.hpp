@@ -161,6 +161,9 @@ struct State {
     std::vector<double> prev_lambda;
     std::vector<double> u_before, predicted;  ///< n_nodes x 3: a step's start, and its answer when redone
     bool use_predicted = false;  ///< the assignment also looks at `predicted`
+    /// per obstacle (empty unless it is a mesh), per node: the triangle nearest the node at its
+    /// last query, the warm start of the next one (a cache: the answers do not depend on it)
+    mutable std::vector<std::vector<int32_t>> nearest_triangle;
   } contact;
   std::unique_ptr<solvers::QpSolver> qp_solver;
   bool qp_warm = false;

@@ -8,7 +8,9 @@
 
 namespace tendril::kernels {
 
-enum class ObstacleShape : signed char { Plane, Sphere, Box, Cylinder };
+/// Mesh: a closed triangle surface, whose distance needs a BVH and is the engine's
+/// (engine/constraints/mesh_obstacle.hpp); signed_distance below returns +inf for it.
+enum class ObstacleShape : signed char { Plane, Sphere, Box, Cylinder, Mesh };
 
 /// One rigid obstacle. Plane: the point c and the unit normal n (pointing out of the solid half
 /// space; R unused). Sphere: centre c, radius. Box: centre c, axes R, half sizes half[0..2].
@@ -101,6 +103,7 @@ inline double signed_distance(const ObstacleGeometry& o, const double* p, double
       detail::to_world(o, gl, g);
       return phi;
     }
+    case ObstacleShape::Mesh: break;
   }
   g[0] = g[1] = g[2] = 0;
   return INFINITY;

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,10 +108,14 @@ struct ClosedSegment {
 };
 
 /// A rigid obstacle: its shape at the start of the run and its translations in turn.
+class MeshObstacle;  // engine/constraints/mesh_obstacle.hpp
+
 struct ObstacleModel {
   std::string name;
-  std::string type;                               ///< plane | sphere | box | cylinder
+  std::string type;                               ///< plane | sphere | box | cylinder | mesh
+  /// a mesh's shape is Mesh and its c the translation of the trajectory (its triangles are placed)
   kernels::ObstacleGeometry geometry;
+  std::shared_ptr<const MeshObstacle> mesh;       ///< mesh: the placed surface and its BVH
   std::vector<std::array<double, 3>> trajectory;  ///< translation per goal (empty: it stays)
   double friction = 0;                            ///< Coulomb coefficient mu (0: frictionless)
 };

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "engine/constraints/mesh_obstacle.hpp"
 #include "engine/error.hpp"
+#include "engine/mesh_gen/surface_check.hpp"
+#include "engine/mesh_io/read_mesh.hpp"
 #include "engine/model.hpp"
 #include "engine/state.hpp"
 
@@ -27,8 +30,45 @@ void frame_from_axis(const std::array<double, 3>& axis, double* r) {
   for (int j = 0; j < 3; ++j) r[j] = e1[j], r[3 + j] = e2[j], r[6 + j] = a[j];
 }
 
+Eigen::Matrix3d rotation_xyz(const std::array<double, 3>& deg) {
+  return (Eigen::AngleAxisd(deg[2] * kPi / 180, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(deg[1] * kPi / 180, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(deg[0] * kPi / 180, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+// A mesh obstacle's surface: the STL read, checked closed, manifold, consistently oriented and
+// free of self-intersections (the mesher's check; inward shells are turned out), and placed.
+// Its errors name the scene's `file` field and the STL's triangles.
+std::shared_ptr<const MeshObstacle> load_mesh(const ObstacleDef& d) {
+  SurfaceSet set;
+  std::vector<SurfaceShell> shells;
+  try {
+    set = combine_surfaces({read_stl(d.file)});
+    shells = check_closed_surfaces(set);
+  } catch (const InputError& e) {
+    throw InputError(d.file_where + ": " + e.what());
+  }
+  for (const SurfaceShell& sh : shells)
+    if (sh.parent >= 0)
+      throw InputError(d.file_where + ": " + d.file +
+                       ": a closed surface lies inside another; a mesh obstacle must be solid (one or more separate "
+                       "closed surfaces, none inside another)");
+  const Eigen::Matrix3d rot = rotation_xyz(d.rotation_deg);
+  std::vector<double> v = set.surface.vertices;
+  for (std::size_t i = 0; i < v.size(); i += 3) {
+    const Eigen::Vector3d x = rot * (d.scale * Eigen::Vector3d(v[i], v[i + 1], v[i + 2]));
+    for (int k = 0; k < 3; ++k) v[i + std::size_t(k)] = x[k] + d.point[std::size_t(k)];
+  }
+  return std::make_shared<const MeshObstacle>(std::move(v), set.surface.triangles);
+}
+
 kernels::ObstacleGeometry compile(const ObstacleDef& d) {
   kernels::ObstacleGeometry g;
+  if (d.type == "mesh") {  // its triangles are placed; c is where the trajectory takes it
+    g.shape = kernels::ObstacleShape::Mesh;
+    return g;
+  }
   for (int k = 0; k < 3; ++k) g.c[k] = d.point[k];
   if (d.type == "plane") {
     g.shape = kernels::ObstacleShape::Plane;
@@ -38,10 +78,7 @@ kernels::ObstacleGeometry compile(const ObstacleDef& d) {
     g.radius = d.radius;
   } else if (d.type == "box") {
     g.shape = kernels::ObstacleShape::Box;
-    const Eigen::Matrix3d rot = (Eigen::AngleAxisd(d.rotation_deg[2] * kPi / 180, Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(d.rotation_deg[1] * kPi / 180, Eigen::Vector3d::UnitY()) *
-                                 Eigen::AngleAxisd(d.rotation_deg[0] * kPi / 180, Eigen::Vector3d::UnitX()))
-                                    .toRotationMatrix();
+    const Eigen::Matrix3d rot = rotation_xyz(d.rotation_deg);
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) g.r[3 * i + j] = rot(j, i);  // row i: the box's axis i (rot's column)
       g.half[i] = 0.5 * d.size[i];
@@ -85,16 +122,37 @@ std::vector<int32_t> boundary_nodes(const Model& m) {
   return out;
 }
 
-kernels::ObstacleGeometry moved(const Model& m, const State& st, int o) {
-  kernels::ObstacleGeometry g = m.constraints.contact.obstacles[o].geometry;
-  for (int k = 0; k < 3; ++k) g.c[k] += st.contact.offset[o][k];
-  return g;
+// An obstacle where it is now: the shape's geometry translated, and a mesh's surface (queried at
+// the point less the translation).
+// A mesh's queries start from the triangle nearest the node at its last query (`hint`, per node)
+// or, without one, from the last query's (`running`).
+struct Placed {
+  kernels::ObstacleGeometry g;
+  const MeshObstacle* mesh = nullptr;
+  int32_t* hint = nullptr;
+  int32_t running = -1;
+};
+
+Placed placed(const ObstacleModel& om, const std::array<double, 3>& offset, int32_t* hint) {
+  Placed p{om.geometry, om.mesh.get(), hint};
+  for (int k = 0; k < 3; ++k) p.g.c[k] += offset[std::size_t(k)];
+  return p;
 }
 
-double gap_at(const Model& m, const kernels::ObstacleGeometry& g, const double* u, int32_t n, double* grad) {
+Placed moved(const Model& m, const State& st, int o) {
+  auto& cache = st.contact.nearest_triangle[std::size_t(o)];
+  return placed(m.constraints.contact.obstacles[std::size_t(o)], st.contact.offset[std::size_t(o)],
+                cache.empty() ? nullptr : cache.data());
+}
+
+// (`reach`: distances beyond it may come back as +inf, see MeshObstacle::signed_distance)
+double gap_at(const Model& m, Placed& o, const double* u, int32_t n, double* grad, double reach = INFINITY) {
   const double p[3] = {m.rest[3 * std::size_t(n)] + u[3 * std::size_t(n)], m.rest[3 * std::size_t(n) + 1] + u[3 * std::size_t(n) + 1],
                        m.rest[3 * std::size_t(n) + 2] + u[3 * std::size_t(n) + 2]};
-  return kernels::signed_distance(g, p, grad);
+  if (!o.mesh) return kernels::signed_distance(o.g, p, grad);
+  const double q[3] = {p[0] - o.g.c[0], p[1] - o.g.c[1], p[2] - o.g.c[2]};
+  int32_t* h = o.hint ? &o.hint[n] : &o.running;
+  return o.mesh->signed_distance(q, grad, h, reach);
 }
 
 }  // namespace
@@ -115,16 +173,17 @@ ContactModel build(const Model& m, const SceneDef& s) {
     o.name = d.name;
     o.type = d.type;
     o.geometry = compile(d);
+    if (d.type == "mesh") o.mesh = load_mesh(d);
     o.trajectory = d.trajectory;
     o.friction = d.friction;
     if (d.friction > 0) c.rows_per_slot = 3;
     // the body must start outside the obstacle (where the scene puts it, before any translation)
-    const kernels::ObstacleGeometry g = o.geometry;
+    Placed g = placed(o, {0, 0, 0}, nullptr);
     double worst = INFINITY;
     int32_t where = -1;
     for (int32_t n : c.candidates) {
       double grad[3];
-      const double phi = gap_at(m, g, zero.data(), n, grad);
+      const double phi = gap_at(m, g, zero.data(), n, grad, worst);
       if (phi < worst) worst = phi, where = n;
     }
     if (where >= 0 && worst < -c.tolerance) {
@@ -161,6 +220,9 @@ void size_state(const Model& m, State& st) {
   ct.use_predicted = false;
   // the obstacles start where the scene puts them; a trajectory moves them goal by goal
   ct.offset.assign(c.obstacles.size(), {0, 0, 0});
+  ct.nearest_triangle.resize(c.obstacles.size());
+  for (std::size_t o = 0; o < c.obstacles.size(); ++o)
+    ct.nearest_triangle[o].assign(c.obstacles[o].mesh ? std::size_t(m.n_nodes) : 0, -1);
   ct.offset_solved = ct.offset;
   ct.offset_anchor = ct.offset;
   ct.mark.assign(c.any() ? std::size_t(m.n_nodes) : 0, 0u);
@@ -191,6 +253,11 @@ int motion_increments(const Model& m, const State& st) {
     double thickness = INFINITY;  // a plane has none
     switch (g.shape) {
       case kernels::ObstacleShape::Plane: break;
+      case kernels::ObstacleShape::Mesh: {  // the least extent of its bounding box
+        const MeshObstacle& mo = *c.obstacles[o].mesh;
+        thickness = std::min({mo.hi()[0] - mo.lo()[0], mo.hi()[1] - mo.lo()[1], mo.hi()[2] - mo.lo()[2]});
+        break;
+      }
       case kernels::ObstacleShape::Sphere: thickness = 2 * g.radius; break;
       case kernels::ObstacleShape::Box: thickness = 2 * std::min({g.half[0], g.half[1], g.half[2]}); break;
       case kernels::ObstacleShape::Cylinder: thickness = 2 * std::min(g.radius, g.half[2]); break;
@@ -220,13 +287,14 @@ void assign(const Model& m, State& st, const double* u, const double* u_free) {
   std::copy(ct.node.begin(), ct.node.end(), ct.old_node.begin());
   std::copy(ct.obstacle.begin(), ct.obstacle.end(), ct.old_obstacle.begin());
   const int no = int(c.obstacles.size());
-  kernels::ObstacleGeometry geom[32];
+  Placed geom[32];
   for (int o = 0; o < no; ++o) geom[o] = moved(m, st, o);
   double grad[3];
   const double* pred = ct.use_predicted ? ct.predicted.data() : nullptr;
   auto near = [&](int32_t n, int o) {
-    const double d = std::min(gap_at(m, geom[o], u, n, grad), gap_at(m, geom[o], u_free, n, grad));
-    return pred ? std::min(d, gap_at(m, geom[o], pred, n, grad)) : d;
+    // (only whether a pair is within the distance matters here)
+    const double d = std::min(gap_at(m, geom[o], u, n, grad, c.distance), gap_at(m, geom[o], u_free, n, grad, c.distance));
+    return pred ? std::min(d, gap_at(m, geom[o], pred, n, grad, c.distance)) : d;
   };
   int kept = 0;
   for (int j = 0; j < n_old; ++j) {
@@ -296,7 +364,7 @@ void evaluate(const Model& m, const State& st, const double* u, double* delta, d
     const int32_t n = ct.node[j];
     const int o = ct.obstacle[j];
     double grad[3];
-    const kernels::ObstacleGeometry g = moved(m, st, o);
+    Placed g = moved(m, st, o);
     const double phi = gap_at(m, g, u, n, grad);
     put(m.constraints.contact_row(j), n, grad, phi);
     if (!c.friction()) continue;
@@ -336,9 +404,9 @@ Gap smallest(const Model& m, const State& st, const double* u, bool unheld_only)
   Gap out;
   double grad[3];
   for (int o = 0; o < int(c.obstacles.size()); ++o) {
-    const kernels::ObstacleGeometry g = moved(m, st, o);
+    Placed g = moved(m, st, o);
     for (int32_t n : c.candidates) {
-      const double phi = gap_at(m, g, u, n, grad);
+      const double phi = gap_at(m, g, u, n, grad, out.gap);
       if (!(phi < out.gap)) continue;
       bool held = false;
       for (int j = 0; unheld_only && j < ct.n_assigned && !held; ++j) held = ct.node[j] == n && ct.obstacle[j] == o;
@@ -373,7 +441,8 @@ Summary summarize(const Model& m, const State& st, const double* u) {
     if (!(ln > 0)) continue;
     double grad[3], f[3];
     const int o = ct.obstacle[j];
-    gap_at(m, moved(m, st, o), u, ct.node[j], grad);
+    Placed g = moved(m, st, o);
+    gap_at(m, g, u, ct.node[j], grad);
     for (int k = 0; k < 3; ++k) f[k] = ln * grad[k];
     if (c.friction()) {
       double t[6];

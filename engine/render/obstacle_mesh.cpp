@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "engine/constraints/mesh_obstacle.hpp"
+
 namespace tendril::render {
 
 namespace {
@@ -101,7 +103,16 @@ void obstacle_mesh(const kernels::ObstacleGeometry& o, const std::array<double, 
       }
       break;
     }
+    case kernels::ObstacleShape::Mesh: break;  // its own triangles: the overload below
   }
+}
+
+void obstacle_mesh(const MeshObstacle& mesh, const std::array<double, 3>& translation, std::vector<float>& vertices,
+                   std::vector<uint32_t>& triangles) {
+  const uint32_t first = static_cast<uint32_t>(vertices.size() / 3);
+  const auto& v = mesh.vertices();
+  for (std::size_t i = 0; i < v.size(); ++i) vertices.push_back(static_cast<float>(v[i] + translation[i % 3]));
+  for (int32_t t : mesh.triangles()) triangles.push_back(first + static_cast<uint32_t>(t));
 }
 
 }  // namespace tendril::render

@@ -256,7 +256,10 @@ RenderReport render_result(const std::string& dir, const std::string& out, Resul
         const auto& t = result["contact"]["obstacles"][o]["translation"];
         for (int k = 0; k < 3; ++k) g.c[k] += t.at(k).get<double>();
       }
-      obstacle_mesh(g, centre, 0.6 * size, s.g.obstacle_vertices, s.g.obstacle_triangles);
+      if (obstacles[o].mesh)
+        obstacle_mesh(*obstacles[o].mesh, {g.c[0], g.c[1], g.c[2]}, s.g.obstacle_vertices, s.g.obstacle_triangles);
+      else
+        obstacle_mesh(g, centre, 0.6 * size, s.g.obstacle_vertices, s.g.obstacle_triangles);
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(result_path + ": " + e.what());

@@ -725,18 +725,19 @@ void parse_obstacles(const Field& list, SceneDef& s) {
   for (std::size_t i = 0; i < list.node.size(); ++i) {
     const Field f = list.at(i);
     f.only_keys({"name", "type", "point", "normal", "center", "size", "rotation", "radius", "axis", "height", "trajectory",
-                 "friction"});
+                 "friction", "file", "translation", "scale"});
     ObstacleDef d;
     d.name = unique_name(f, "obstacle", i, s.obstacles);  // it names CSV columns, as a constraint's does
     d.where = f.where() + " (obstacle '" + d.name + "')";
-    if (!f.has("type")) f.fail("type is required: plane, sphere, box or cylinder");
-    d.type = f["type"].choice({"plane", "sphere", "box", "cylinder"});
+    if (!f.has("type")) f.fail("type is required: plane, sphere, box, cylinder or mesh");
+    d.type = f["type"].choice({"plane", "sphere", "box", "cylinder", "mesh"});
     // the keys each shape takes (any other is refused, naming it)
     std::set<std::string> keys{"name", "type", "trajectory", "friction"};
     if (d.type == "plane") keys.insert({"point", "normal"});
     if (d.type == "sphere") keys.insert({"center", "radius"});
     if (d.type == "box") keys.insert({"center", "size", "rotation"});
     if (d.type == "cylinder") keys.insert({"center", "radius", "axis", "height"});
+    if (d.type == "mesh") keys.insert({"file", "translation", "rotation", "scale"});
     for (const auto& kv : f.node) {
       const std::string k = kv.first.as<std::string>();
       if (!keys.count(k)) Field{f.file, kv.first, f.path + "." + k}.fail("not a key of a " + d.type + " obstacle");
@@ -754,6 +755,17 @@ void parse_obstacles(const Field& list, SceneDef& s) {
     if (d.type == "plane") {
       d.point = need("point").numbers<3>();
       d.normal = unit(need("normal"));
+    } else if (d.type == "mesh") {
+      // a closed STL surface, placed as x = R(rotation) (scale v) + translation (read and checked
+      // when the Model is built: engine/constraints/contact.cpp)
+      const Field file = need("file");
+      const fs::path p = file.text();
+      d.file = (p.is_absolute() ? p : fs::path(s.base_dir) / p).lexically_normal().string();
+      if (const std::string why = file_problem(d.file, "surface file"); !why.empty()) file.fail(why);
+      d.file_where = file.where();
+      if (f.has("translation")) d.point = f["translation"].numbers<3>();
+      if (f.has("rotation")) d.rotation_deg = f["rotation"].numbers<3>();
+      if (f.has("scale")) d.scale = f["scale"].positive();
     } else {
       d.point = need("center").numbers<3>();
     }

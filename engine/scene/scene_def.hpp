@@ -137,12 +137,15 @@ struct BodyDef {
 /// `transform`), as effector goals are.
 struct ObstacleDef {
   std::string name;
-  std::string type;                        ///< plane | sphere | box | cylinder
-  std::array<double, 3> point{};           ///< plane: a point on it; the others: the centre
+  std::string type;                        ///< plane | sphere | box | cylinder | mesh
+  std::array<double, 3> point{};           ///< plane: a point on it; mesh: its translation; the others: the centre
   std::array<double, 3> normal{0, 0, 1};   ///< plane: out of the solid half space
   std::array<double, 3> axis{0, 0, 1};     ///< cylinder
   std::array<double, 3> size{};            ///< box: edge lengths along its axes
-  std::array<double, 3> rotation_deg{};    ///< box: rotation about x, then y, then z (as transform)
+  std::array<double, 3> rotation_deg{};    ///< box, mesh: rotation about x, then y, then z (as transform)
+  std::string file;                        ///< mesh: the closed STL surface (resolved path)
+  std::string file_where;                  ///< mesh: where `file` is in the scene (for errors)
+  double scale = 1;                        ///< mesh: the file's coordinates are multiplied by it
   double radius = 0;                       ///< sphere, cylinder
   double height = 0;                       ///< cylinder (along axis)
   std::vector<std::array<double, 3>> trajectory;  ///< translations in turn, one per goal or step

@@ -1,0 +1,390 @@
+// Obstacles from closed STL surfaces (engine/constraints/mesh_obstacle.hpp, docs/contact.md).
+// References:
+//  - the analytic shapes' signed distances (kernels/signed_distance.hpp): a box cut into many
+//    triangles must give the box's distance and gradient to round-off, inside and out;
+//  - the union of two boxes for a concave L-shaped prism: outside, its exact distance is the
+//    lesser of the boxes'; inside, the sign;
+//  - finite differences of the distance for the gradient, on a faceted sphere;
+//  - a second method in the solver: the Finger and the beam with their block and prop given as
+//    STL surfaces must reproduce the runs with the analytic box (1e-9).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "engine/constraints/mesh_obstacle.hpp"
+#include "engine/error.hpp"
+#include "engine/mesh_gen/primitive_surfaces.hpp"
+#include "engine/model.hpp"
+#include "engine/run.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "support/scene_fixture.hpp"
+#include "support/stl_shapes.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d rotation_xyz(double x, double y, double z) {
+  return (Eigen::AngleAxisd(z * kPi / 180, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(y * kPi / 180, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(x * kPi / 180, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+// The surface moved by x = R v + c.
+TriSurface placed(TriSurface s, const Eigen::Matrix3d& r, const Eigen::Vector3d& c) {
+  for (std::size_t i = 0; i < s.vertices.size(); i += 3) {
+    const Eigen::Vector3d x = r * Eigen::Vector3d(s.vertices[i], s.vertices[i + 1], s.vertices[i + 2]) + c;
+    for (int k = 0; k < 3; ++k) s.vertices[i + std::size_t(k)] = x[k];
+  }
+  return s;
+}
+
+kernels::ObstacleGeometry box_geometry(const Eigen::Matrix3d& r, const Eigen::Vector3d& c, const std::array<double, 3>& size) {
+  kernels::ObstacleGeometry g;
+  g.shape = kernels::ObstacleShape::Box;
+  for (int i = 0; i < 3; ++i) {
+    g.c[i] = c[i];
+    g.half[i] = 0.5 * size[std::size_t(i)];
+    for (int j = 0; j < 3; ++j) g.r[3 * i + j] = r(j, i);
+  }
+  return g;
+}
+
+}  // namespace
+
+// A rotated box of 3 x 2 x 1, each face cut into 5 x 5 squares (300 triangles), against the box
+// kernel at 4,000 points from inside it to a box's length outside: the same distance (1e-12) and,
+// away from the inner medial surfaces where the nearest face is ambiguous, the same gradient (1e-9).
+TEST(MeshObstacle, CutBoxGivesTheBoxDistanceAndGradient) {
+  const std::array<double, 3> size{3, 2, 1};
+  const Eigen::Matrix3d r = rotation_xyz(20, -35, 50);
+  const Eigen::Vector3d c(0.3, -1.2, 2.0);
+  const TriSurface s = placed(test::grid_box(size, 5), r, c);
+  const MeshObstacle mesh(s.vertices, s.triangles);
+  const kernels::ObstacleGeometry box = box_geometry(r, c, size);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int inside = 0, compared = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Eigen::Vector3d local(3 * U(rng), 2 * U(rng), 1.5 * U(rng));
+    const Eigen::Vector3d p = r * local + c;
+    double gm[3], gb[3];
+    const double dm = mesh.signed_distance(p.data(), gm), db = kernels::signed_distance(box, p.data(), gb);
+    ASSERT_NEAR(dm, db, 1e-12) << "point " << i;
+    if (db < 0) ++inside;
+    // the two nearest faces' distances inside: the gradient is unambiguous when they differ
+    double e[3];
+    for (int k = 0; k < 3; ++k) e[k] = 0.5 * size[std::size_t(k)] - std::abs(local[k]);
+    std::sort(e, e + 3);
+    if (db < 0 && e[1] - e[0] < 1e-6) continue;
+    ++compared;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(gm[k], gb[k], 1e-9) << "point " << i;
+  }
+  EXPECT_GT(inside, 300);
+  EXPECT_GT(compared, 3900);
+}
+
+// The concave L-shaped prism (a = 1, h = 0.5), the union of two boxes A and B: outside, the
+// distance is min(phi_A, phi_B) exactly (1e-12); inside (both signs negative or one), the sign is
+// right, including the points near the concave edge, where a wrong pseudonormal would flip it.
+TEST(MeshObstacle, ConcavePrismHasTheUnionsDistanceOutsideAndItsSignInside) {
+  const TriSurface s = test::l_prism(1.0, 0.5);
+  const MeshObstacle mesh(s.vertices, s.triangles);
+  const Eigen::Matrix3d id = Eigen::Matrix3d::Identity();
+  const kernels::ObstacleGeometry a = box_geometry(id, Eigen::Vector3d(1, 0.5, 0.25), {2, 1, 0.5});
+  const kernels::ObstacleGeometry b = box_geometry(id, Eigen::Vector3d(0.5, 1, 0.25), {1, 2, 0.5});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.5, 2.5), Z(-0.5, 1.0), N(0.9, 1.1);
+  int inside = 0, outside = 0, near_edge = 0;
+  for (int i = 0; i < 6000; ++i) {
+    // a third of the points crowd the concave edge x = y = 1
+    const double p[3] = {i % 3 ? U(rng) : N(rng), i % 3 ? U(rng) : N(rng), Z(rng)};
+    double g[3], ga[3], gb[3];
+    const double d = mesh.signed_distance(p, g);
+    const double u = std::min(kernels::signed_distance(a, p, ga), kernels::signed_distance(b, p, gb));
+    if (u > 0) {
+      ASSERT_NEAR(d, u, 1e-12) << p[0] << " " << p[1] << " " << p[2];
+      ++outside;
+    } else if (u < -1e-9) {
+      ASSERT_LT(d, 0) << p[0] << " " << p[1] << " " << p[2];
+      ++inside;
+      if (std::abs(p[0] - 1) < 0.1 && std::abs(p[1] - 1) < 0.1) ++near_edge;
+    }
+  }
+  EXPECT_GT(inside, 500);
+  EXPECT_GT(outside, 2000);
+  EXPECT_GT(near_edge, 100);
+}
+
+// A sphere of radius 2 faceted into 8,192 triangles: the gradient equals the central finite
+// difference of the distance (step 1e-6, agreement 1e-6) at points off the faceted surface, the
+// distance is the sphere's within the facets' sag (2.5e-3 here), and the sign is the sphere's
+// wherever |r - R| exceeds the sag.
+TEST(MeshObstacle, FacetedSphereGradientIsTheFiniteDifference) {
+  const TriSurface s = sphere_surface({0.5, 0, -1}, 2.0, 5);
+  const MeshObstacle mesh(s.vertices, s.triangles);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1), R(0.3, 3.5);
+  const double sag = 2.5e-3;
+  int checked = 0;
+  for (int i = 0; i < 600; ++i) {
+    Eigen::Vector3d dir(U(rng), U(rng), U(rng));
+    dir.normalize();
+    const Eigen::Vector3d p = Eigen::Vector3d(0.5, 0, -1) + R(rng) * dir;
+    double g[3], scratch[3];
+    const double d = mesh.signed_distance(p.data(), g);
+    const double exact = (p - Eigen::Vector3d(0.5, 0, -1)).norm() - 2.0;
+    EXPECT_NEAR(d, exact, sag);
+    if (std::abs(exact) > sag) EXPECT_EQ(d > 0, exact > 0);
+    EXPECT_NEAR(std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]), 1.0, 1e-12);
+    if (std::abs(d) < 1e-3) continue;
+    const double h = 1e-6;
+    bool smooth = true;
+    double fd[3];
+    for (int k = 0; k < 3 && smooth; ++k) {
+      Eigen::Vector3d pp = p, pm = p;
+      pp[k] += h, pm[k] -= h;
+      fd[k] = (mesh.signed_distance(pp.data(), scratch) - mesh.signed_distance(pm.data(), scratch)) / (2 * h);
+      // inside, the nearest face can switch between the two evaluations (a medial surface)
+      smooth = std::abs(fd[k]) <= 1 + 1e-6;
+    }
+    if (!smooth) continue;
+    ++checked;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(fd[k], g[k], 1e-6) << "point " << i << " axis " << k;
+  }
+  EXPECT_GT(checked, 500);
+}
+
+// The warm start and the reach change the time only: from any hint triangle the same distance
+// and gradient to the last bit (ties go to the lowest triangle), and with a reach the exact answer
+// below it, +inf only beyond it and outside the bounding box.
+TEST(MeshObstacle, HintAndReachDoNotChangeTheAnswer) {
+  const TriSurface s = sphere_surface({0, 0, 0}, 1.0, 4);
+  const MeshObstacle mesh(s.vertices, s.triangles);
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> U(-2.5, 2.5);
+  std::uniform_int_distribution<int32_t> T(0, int32_t(s.n_triangles()) - 1);
+  int cut = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const double p[3] = {U(rng), U(rng), U(rng)};
+    double g0[3], g1[3], g2[3];
+    const double d0 = mesh.signed_distance(p, g0);
+    int32_t hint = T(rng);
+    const double d1 = mesh.signed_distance(p, g1, &hint);
+    ASSERT_EQ(d0, d1) << "point " << i;
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(g0[k], g1[k]);
+    int32_t again = hint;
+    double g3[3];
+    ASSERT_EQ(mesh.signed_distance(p, g3, &again), d0);
+    EXPECT_EQ(again, hint);
+    const double reach = 0.3;
+    const double d2 = mesh.signed_distance(p, g2, nullptr, reach);
+    const bool outside_box = std::abs(p[0]) > 1 || std::abs(p[1]) > 1 || std::abs(p[2]) > 1;
+    if (d0 < reach || !outside_box) {
+      ASSERT_EQ(d2, d0) << "point " << i;
+    } else {
+      ASSERT_TRUE(d2 == d0 || d2 == INFINITY) << "point " << i;
+      cut += d2 == INFINITY;
+    }
+  }
+  EXPECT_GT(cut, 500);
+  // a NaN point gives NaN, as the analytic shapes do; a point far beyond float's range is answered
+  double g[3];
+  const double nan_point[3] = {NAN, 0, 0}, far_point[3] = {1e100, 0, 0};
+  EXPECT_TRUE(std::isnan(mesh.signed_distance(nan_point, g)));
+  EXPECT_NEAR(mesh.signed_distance(far_point, g), 1e100, 1e86);
+  EXPECT_NEAR(g[0], 1, 1e-12);
+}
+
+namespace {
+
+using Solved = test::Solved<ConstrainedResult>;
+
+Solved solve(const std::string& tag, const std::string& text) {
+  return test::solve_fixture<ConstrainedResult>(
+      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
+}
+
+std::string finger(const std::string& actuation, const std::string& rest) {
+  return test::edited_source("scenes/finger/finger.yaml",
+                             {{"mesh: finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
+                              {"    valueType: displacement\n    value: 10\n", actuation},
+                              {"effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n", rest},
+                              {"mode: converged\n", ""}});
+}
+
+// A 30 x 10 x 40 block over the Finger's tip, turned 3 degrees about x and 5 about z: as the box
+// and as an STL of the same box (each face cut 4 x 4), placed by the same rotation.
+std::string box_block() {
+  return "obstacles:\n  - {name: block, type: box, center: [-95, 23, 7.5], size: [30, 10, 40], rotation: [3, 0, 5]}\n";
+}
+std::string mesh_block(const std::string& tag) {
+  const std::string stl = test::write_stl_ascii(test::temp_dir(tag) / "block.stl", test::grid_box({30, 10, 40}, 4));
+  return "obstacles:\n  - {name: block, type: mesh, file: " + stl + ", translation: [-95, 23, 7.5], rotation: [3, 0, 5]}\n";
+}
+
+// The same tensions, effector positions and contact forces (1e-9); with `touching`, the same
+// number of touching nodes too (the inverse QP may leave one node pushing at 1e-10 of the force
+// in one run and not the other: round-off on a degenerate choice).
+void expect_same(const ConstrainedResult& a, const ConstrainedResult& b, bool touching = true) {
+  ASSERT_EQ(a.samples.size(), b.samples.size());
+  for (std::size_t i = 0; i < a.samples.size(); ++i) {
+    const ConstraintSample &x = a.samples[i], &y = b.samples[i];
+    ASSERT_EQ(x.lambda.size(), y.lambda.size());
+    for (std::size_t k = 0; k < x.lambda.size(); ++k) EXPECT_NEAR(x.lambda[k], y.lambda[k], 1e-9 * (1 + std::abs(x.lambda[k])));
+    for (std::size_t e = 0; e < x.effector.size(); ++e)
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(x.effector[e][k], y.effector[e][k], 1e-9);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(x.contact_force[0][k], y.contact_force[0][k], 1e-9 * (1 + std::abs(x.contact_force[0][1])));
+    if (touching) EXPECT_EQ(x.contact_touching[0], y.contact_touching[0]) << "sample " << i;
+  }
+}
+
+}  // namespace
+
+// The Finger curled 10 mm into the turned block, forward, and the inverse task reaching the tip
+// position found: the STL block gives the box's tension, tip and contact force (1e-9), with the
+// same touching nodes forward, and no node inside it.
+TEST(MeshObstacle, FingerOnAnStlBlockMatchesTheBox) {
+  const std::string disp = "    valueType: displacement\n    value: 10\n";
+  const std::string fwd = "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n";
+  Solved box = solve("mesh-finger-box", finger(disp, fwd + box_block()));
+  Solved mesh = solve("mesh-finger-mesh", finger(disp, fwd + mesh_block("mesh-finger-stl")));
+  ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
+  ASSERT_GT(box.r.samples.back().contact_touching[0], 0);
+  EXPECT_LT(box.r.samples.back().contact_force[0][1], -1.0);
+  expect_same(box.r, mesh.r);
+  EXPECT_EQ(box.r.iterations, mesh.r.iterations);
+  EXPECT_GE(mesh.r.samples.back().contact_gap, -mesh.m->constraints.contact.tolerance);
+
+  const ConstraintSample& f = box.r.samples.back();
+  char goal[200];
+  std::snprintf(goal, sizeof goal,
+                "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5], useDirections: [1, 1, 0], effectorGoal: [%.17g, "
+                "%.17g, 7.5]}\nepsilon: 0\nlambdaTolerance: 1.0e-10\ntask: inverse\n",
+                f.effector[0][0], f.effector[0][1]);
+  Solved ibox = solve("mesh-finger-ibox", finger("", goal + box_block()));
+  Solved imesh = solve("mesh-finger-imesh", finger("", goal + mesh_block("mesh-finger-istl")));
+  ASSERT_TRUE(ibox.r.converged && imesh.r.converged) << imesh.r.status;
+  EXPECT_TRUE(imesh.r.goals_reached) << imesh.r.status;
+  expect_same(ibox.r, imesh.r, false);
+}
+
+// The beam's tip prop moved up twice along its trajectory (a mesh obstacle's translation): the
+// STL prop lifts the tip as the box prop does (1e-9 of the force), goal by goal.
+TEST(MeshObstacle, MovingStlPropMatchesTheMovingBox) {
+  auto beam = [](const std::string& obstacle) {
+    return "units: SI\nmesh: " + test::source_path("scenes/beam/beam.msh") +
+           "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\n"
+           "gravity: [0, 0, 0]\nfixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + obstacle +
+           "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 50}\n";
+  };
+  const char* traj = "trajectory: [[0, 0, 0.0011], [0, 0, 0.0021]]}\n";
+  Solved box = solve("mesh-prop-box", beam(std::string("obstacles:\n  - {name: prop, type: box, center: [0.105, 0.005, "
+                                                       "-0.0051], size: [0.011, 0.03, 0.01], ") + traj));
+  const std::string stl = test::write_stl_ascii(test::temp_dir("mesh-prop-stl") / "prop.stl", test::grid_box({0.011, 0.03, 0.01}, 3));
+  Solved mesh = solve("mesh-prop-mesh", beam("obstacles:\n  - {name: prop, type: mesh, file: " + stl +
+                                             ", translation: [0.105, 0.005, -0.0051], " + traj));
+  ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
+  ASSERT_EQ(box.r.samples.size(), 2u);
+  EXPECT_GT(box.r.samples[1].contact_force[0][2], 1.5 * box.r.samples[0].contact_force[0][2]);
+  expect_same(box.r, mesh.r);
+}
+
+// Bad STL input names the scene's field and the file: an open surface, a surface inside another,
+// a missing file, a key a mesh obstacle does not take, and a block the rest shape enters.
+TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
+  const auto dir = test::temp_dir("mesh-bad");
+  auto err = [&](const std::string& obstacle) {
+    try {
+      build_model(load_scene(test::write_text(dir / "s.yaml", finger("    valueType: displacement\n    value: 10\n",
+                                                                     "task: forward\nobstacles:\n  - " + obstacle + "\n"))));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  TriSurface open = test::grid_box({30, 10, 40}, 2);
+  open.triangles.resize(open.triangles.size() - 3);
+  const std::string open_stl = test::write_stl_ascii(dir / "open.stl", open);
+  const std::string e1 = err("{name: lid, type: mesh, file: " + open_stl + ", translation: [-95, 23, 7.5]}");
+  EXPECT_NE(e1.find("obstacles[0].file"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("open.stl"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("the surface is open"), std::string::npos) << e1;
+
+  TriSurface nested = test::grid_box({30, 10, 40}, 1);
+  const TriSurface inner = test::grid_box({10, 4, 10}, 1);
+  const int32_t base = int32_t(nested.n_vertices());
+  nested.vertices.insert(nested.vertices.end(), inner.vertices.begin(), inner.vertices.end());
+  for (int32_t t : inner.triangles) nested.triangles.push_back(base + t);
+  const std::string e2 =
+      err("{name: shell, type: mesh, file: " + test::write_stl_ascii(dir / "hollow.stl", nested) + ", translation: [-95, 23, 7.5]}");
+  EXPECT_NE(e2.find("obstacles[0].file"), std::string::npos) << e2;
+  EXPECT_NE(e2.find("lies inside another"), std::string::npos) << e2;
+
+  const std::string e3 = err("{type: mesh, file: " + (dir / "nowhere.stl").string() + "}");
+  EXPECT_NE(e3.find("obstacles[0].file"), std::string::npos) << e3;
+  EXPECT_NE(e3.find("nowhere.stl"), std::string::npos) << e3;
+
+  const std::string e4 = err("{type: mesh, file: " + open_stl + ", radius: 2}");
+  EXPECT_NE(e4.find("obstacles[0].radius: not a key of a mesh obstacle"), std::string::npos) << e4;
+  EXPECT_NE(err("{type: mesh}").find("file is required for a mesh obstacle"), std::string::npos);
+
+  const std::string closed = test::write_stl_ascii(dir / "closed.stl", test::grid_box({30, 10, 40}, 2));
+  const std::string e5 = err("{name: inblock, type: mesh, file: " + closed + ", translation: [-95, 12, 7.5]}");
+  EXPECT_NE(e5.find("obstacle 'inblock'"), std::string::npos) << e5;
+  EXPECT_NE(e5.find("rest shape enters the obstacle"), std::string::npos) << e5;
+  EXPECT_NE(err("{type: mesh, file: " + closed + ", scale: 0}").find("obstacles[0].scale"), std::string::npos);
+}
+
+// The bundled scene scenes/finger-obstacle/finger-groove.yaml: the Finger curls into a V-groove
+// cut in a block's underside (groove.stl, 48 triangles, concave at the groove's apex). Near the
+// groove the solid is the union of two half-spaces (y - z >= 18.5 and y + z >= 33.5), so the
+// same scene with the two tilted planes as obstacles is a second method: every step's tension,
+// tip and total contact force agree (1e-9), and the groove's walls push the tip down and towards
+// each other's side (their z forces on a wall's nodes point away from it).
+TEST(MeshObstacle, FingerInTheGrooveMatchesTwoPlanes) {
+  SceneDef groove = load_scene(test::source_path("scenes/finger-obstacle/finger-groove.yaml"));
+  ASSERT_EQ(groove.obstacles.size(), 1u);
+  ASSERT_EQ(groove.obstacles[0].type, "mesh");
+  SceneDef planes = groove;
+  planes.obstacles.clear();
+  for (double sz : {1.0, -1.0}) {
+    ObstacleDef d;
+    d.name = sz > 0 ? "left" : "right";
+    d.type = "plane";
+    d.point = {0, 26, 7.5};
+    d.normal = {0, -1 / std::sqrt(2.0), sz / std::sqrt(2.0)};
+    d.where = "test";
+    planes.obstacles.push_back(d);
+  }
+  const auto mg = build_model(groove), mp = build_model(planes);
+  State sg = mg->make_state(), sp = mp->make_state();
+  const ConstrainedResult rg = solve_constrained(*mg, sg, groove.task_spec());
+  const ConstrainedResult rp = solve_constrained(*mp, sp, planes.task_spec());
+  ASSERT_TRUE(rg.converged && rp.converged) << rg.status;
+  ASSERT_EQ(rg.samples.size(), rp.samples.size());
+  for (std::size_t i = 0; i < rg.samples.size(); ++i) {
+    const ConstraintSample &g = rg.samples[i], &p = rp.samples[i];
+    EXPECT_NEAR(g.lambda[0], p.lambda[0], 1e-9 * g.lambda[0]);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(g.effector[0][k], p.effector[0][k], 1e-9);
+      EXPECT_NEAR(g.contact_force[0][k], p.contact_force[0][k] + p.contact_force[1][k], 1e-9 * (1 + std::abs(g.lambda[0])));
+    }
+    EXPECT_EQ(g.contact_touching[0], p.contact_touching[0] + p.contact_touching[1]);
+    EXPECT_GE(g.contact_gap, -mg->constraints.contact.tolerance);
+  }
+  const ConstraintSample& last = rp.samples.back();
+  EXPECT_GT(last.contact_touching[0], 0);
+  EXPECT_GT(last.contact_touching[1], 0);
+  EXPECT_LT(rg.samples.back().contact_force[0][1], -100);  // mN: the groove holds the tip down
+  EXPECT_GT(last.contact_force[0][2], 0);                  // the left wall pushes towards +z
+  EXPECT_LT(last.contact_force[1][2], 0);
+}
