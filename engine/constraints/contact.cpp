@@ -422,6 +422,23 @@ Gap smallest_gap(const Model& m, const State& st, const double* u) { return smal
 
 Gap smallest_unheld_gap(const Model& m, const State& st, const double* u) { return smallest(m, st, u, true); }
 
+bool on_friction_bound(const Model& m, const State& st, int slot) {
+  const ContactModel& c = m.constraints.contact;
+  if (!c.friction() || slot >= st.contact.n_assigned) return false;
+  const double mu = c.obstacles[std::size_t(st.contact.obstacle[slot])].friction;
+  const std::size_t r = std::size_t(c.rows_per_slot) * std::size_t(slot);
+  const double ln = st.contact.lambda[r], l1 = st.contact.lambda[r + 1], l2 = st.contact.lambda[r + 2];
+  if (!(mu > 0) || !(ln > 0)) return false;
+  // on the polygon's boundary: some side's normal n_k has n_k . lambda_t = mu lambda_n
+  const int half = c.friction_facets / 2;
+  double reach = 0;
+  for (int k = 0; k < half; ++k) {
+    const double th = kPi * k / half;
+    reach = std::max(reach, std::abs(std::cos(th) * l1 + std::sin(th) * l2));
+  }
+  return reach >= (1 - 1e-6) * mu * ln;
+}
+
 Summary summarize(const Model& m, const State& st, const double* u) {
   const ContactModel& c = m.constraints.contact;
   Summary s;
@@ -453,17 +470,7 @@ Summary summarize(const Model& m, const State& st, const double* u) {
         f[k] += ft;
         s.tangential[o][k] += ft;
       }
-      // on the polygon's boundary (to 1e-6 of its bound: some side's normal n_k has n_k . lambda_t
-      // = mu lambda_n): the node slides
-      if (c.obstacles[o].friction > 0) {
-        const int half = c.friction_facets / 2;
-        double reach = 0;
-        for (int k = 0; k < half; ++k) {
-          const double th = 3.14159265358979323846 * k / half;
-          reach = std::max(reach, std::abs(std::cos(th) * l1 + std::sin(th) * l2));
-        }
-        if (reach >= (1 - 1e-6) * c.obstacles[o].friction * ln) ++s.sliding[o];
-      }
+      if (on_friction_bound(m, st, j)) ++s.sliding[o];
     }
     for (int k = 0; k < 3; ++k) s.force[o][k] += f[k];
     ++s.touching[o];

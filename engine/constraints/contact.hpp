@@ -75,6 +75,10 @@ Gap smallest_gap(const Model& m, const State& st, const double* u);
 /// As smallest_gap, over the pairs that hold no row.
 Gap smallest_unheld_gap(const Model& m, const State& st, const double* u);
 
+/// Whether slot j (assigned, touching) has its tangential force on the friction polygon's
+/// boundary, to 1e-6 of its bound: the node slides (false for a frictionless obstacle).
+bool on_friction_bound(const Model& m, const State& st, int slot);
+
 /// What the contacts do at u with the current multipliers: per obstacle the total force on the
 /// body and the number of touching nodes (lambda > 0), and the smallest gap.
 struct Summary {

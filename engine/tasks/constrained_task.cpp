@@ -1098,11 +1098,80 @@ std::string describe_limit(const Model& m, int actuator, step::ActiveLimit l) {
   return d.name + " at " + key + buf;
 }
 
+namespace {
+
+// The compliance's effector and actuator columns with the touching contacts held: their gaps stay
+// closed and a sticking node's slip stays 0, so the contact forces follow the actuators. With
+// the held conditions G (combinations of rows), the forces F the held multipliers apply (combinations
+// of the rows' unit forces) and the actuators' unit forces E_a: lambda_c = -(G W F)^-1 G W E_a
+// lambda_a, so the columns are W (E_a - F (G W F)^-1 G W E_a). A node sliding on one side of the
+// friction polygon (side normal n_k in the tangent plane, s_k along the side) has its force
+// lambda_n (n + mu n_k) + beta s_k: its gap and its slip along s_k hold (maximal dissipation: it
+// slides along n_k). At a corner of the polygon its tangential force is lambda_n times a fixed
+// vector, and only its gap holds. Returns W E_a so modified (k x na, column-major).
+Eigen::MatrixXd held_columns(const Model& m, const State& st, const Eigen::Map<const Eigen::MatrixXd>& w) {
+  const ConstraintSet& c = m.constraints;
+  const int k = c.n_rows(), ne = c.n_effector_rows(), na = c.n_actuators();
+  const int rps = c.contact.rows_per_slot;
+  using Combination = std::vector<std::pair<int, double>>;  // (row, weight)
+  std::vector<Combination> held, forces;                   // G's rows and F's columns, in pairs
+  auto hold = [&](Combination g, Combination f) { held.push_back(std::move(g)), forces.push_back(std::move(f)); };
+  for (int j = 0; j < st.contact.n_assigned; ++j) {
+    const std::size_t r0 = std::size_t(rps) * std::size_t(j);
+    const double ln = st.contact.lambda[r0];
+    if (!(ln > 0)) continue;
+    const int rn = c.contact_row(j, 0);
+    const double mu = c.contact.friction() ? c.contact.obstacles[std::size_t(st.contact.obstacle[j])].friction : 0.0;
+    if (!(mu > 0)) {
+      hold({{rn, 1.0}}, {{rn, 1.0}});
+      continue;
+    }
+    const int r1 = c.contact_row(j, 1), r2 = c.contact_row(j, 2);
+    const double l1 = st.contact.lambda[r0 + 1], l2 = st.contact.lambda[r0 + 2];
+    if (!contact::on_friction_bound(m, st, j)) {  // sticking: the slip holds in both tangents
+      hold({{rn, 1.0}}, {{rn, 1.0}});
+      hold({{r1, 1.0}}, {{r1, 1.0}});
+      hold({{r2, 1.0}}, {{r2, 1.0}});
+      continue;
+    }
+    // the polygon's sides the force lies on (to 1e-6 of the bound mu lambda_n)
+    const int half = c.contact.friction_facets / 2;
+    std::vector<std::array<double, 2>> sides;
+    for (int q = 0; q < half; ++q) {
+      const double th = 3.14159265358979323846 * q / half;
+      const double a = std::cos(th) * l1 + std::sin(th) * l2;
+      if (std::abs(a) >= (1 - 1e-6) * mu * ln) sides.push_back({a > 0 ? std::cos(th) : -std::cos(th), a > 0 ? std::sin(th) : -std::sin(th)});
+    }
+    if (sides.size() == 1) {
+      const auto [n1, n2] = sides[0];
+      hold({{rn, 1.0}}, {{rn, 1.0}, {r1, mu * n1}, {r2, mu * n2}});
+      hold({{r1, -n2}, {r2, n1}}, {{r1, -n2}, {r2, n1}});
+    } else {
+      hold({{rn, 1.0}}, {{rn, 1.0}, {r1, l1 / ln}, {r2, l2 / ln}});
+    }
+  }
+  Eigen::MatrixXd cols = w.middleCols(ne, na);  // W E_a
+  if (held.empty()) return cols;
+  const int nh = int(held.size());
+  Eigen::MatrixXd wf = Eigen::MatrixXd::Zero(k, nh);  // W F
+  for (int h = 0; h < nh; ++h)
+    for (const auto& [row, weight] : forces[std::size_t(h)]) wf.col(h) += weight * w.col(row);
+  Eigen::MatrixXd gwf = Eigen::MatrixXd::Zero(nh, nh), gwe = Eigen::MatrixXd::Zero(nh, na);
+  for (int h = 0; h < nh; ++h)
+    for (const auto& [row, weight] : held[std::size_t(h)]) gwf.row(h) += weight * wf.row(row), gwe.row(h) += weight * cols.row(row);
+  cols -= wf * gwf.completeOrthogonalDecomposition().solve(gwe);
+  return cols;
+}
+
+}  // namespace
+
 std::vector<double> kinematic_jacobian(const Model& m, const State& st) {
   const ConstraintSet& c = m.constraints;
   const int k = c.n_rows(), ne = c.n_effector_rows(), na = c.n_actuators();
   Eigen::Map<const Eigen::MatrixXd> w(st.w.data(), k, k);
-  const Eigen::MatrixXd wea = w.block(0, ne, ne, na), waa = w.block(ne, ne, na, na);
+  // with contact: the touching nodes' rows held (held_columns); W_ea W_aa^-1 otherwise
+  const Eigen::MatrixXd held = c.contact.any() ? held_columns(m, st, w) : Eigen::MatrixXd(w.middleCols(ne, na));
+  const Eigen::MatrixXd wea = held.topRows(ne), waa = held.middleRows(ne, na);
   // J = W_ea W_aa^-1, as (W_aa^-T W_ea^T)^T; W_aa^T = W_aa unless solver.exactJacobian put
   // the exact (nonsymmetric) compliance in the unknown actuators' columns
   const Eigen::MatrixXd waat = m.exact_jacobian ? Eigen::MatrixXd(waa.transpose()) : waa;

@@ -126,7 +126,9 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
                                     const SampleObserver& on_sample = {});
 
 /// Kinematic Jacobian W_ea W_aa^-1 (3.21) from the last compliance: n_effector_rows x n_actuators,
-/// column-major (least squares when W_aa is singular).
+/// column-major (least squares when W_aa is singular). With contact, the touching contacts' rows
+/// held: the Schur complement of W over them (sticking slips held, a sliding node's force on its
+/// friction polygon side).
 std::vector<double> kinematic_jacobian(const Model& m, const State& st);
 
 }  // namespace tendril

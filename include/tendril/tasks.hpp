@@ -106,7 +106,8 @@ Result solve_forward_kinematics(State& state, const Eigen::Ref<const Eigen::Vect
                                 Mode mode = Mode::Converged);
 
 /// The kinematic Jacobian W_ea W_aa^-1 (thesis 3.21) of the last constrained solve:
-/// (3 n_effectors) x n_actuators. Usage error when no constrained solve has run on the State since
+/// (3 n_effectors) x n_actuators. With contact, the touching contacts' rows are held (the Schur
+/// complement of W over them: docs/contact.md). Usage error when no constrained solve has run on the State since
 /// it was made, reset or given a displacement.
 Eigen::MatrixXd kinematic_jacobian(State& state);
 

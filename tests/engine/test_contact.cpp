@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "engine/batch/sweep.hpp"
+#include "engine/constraints/contact.hpp"
 #include "engine/error.hpp"
 #include "engine/run.hpp"
 #include "engine/model.hpp"
@@ -387,4 +388,94 @@ TEST(Contact, WorkspaceSweepMatchesTheForwardGoals) {
                        "sweep:\n  kind: design\n  inputs:\n    - {parameter: material.youngModulus, values: [500, 600]}\n"
                        "  load: {actuator: cable, values: [0, 5]}\n";
   EXPECT_NE(error_of(design).find("contact is not yet available in design sweeps"), std::string::npos) << error_of(design);
+}
+
+namespace {
+
+// The kinematic Jacobian at the Finger's 12 mm pull into the block (kBlock with friction mu; polar
+// method, consistent tangent) against central differences (+-1e-3 mm) of the forward model's tip
+// in the cable's displacement, each solved from rest: the largest |J - FD|, the largest miss of
+// the contact-free formula W_ea W_aa^-1 from the same W, and the largest |FD|.
+struct JacobianCheck {
+  double err = INFINITY, miss = 0, scale = 0;
+  int touching = 0, sliding = 0;
+  int64_t unsettled = 0;  ///< the 12 mm solve's friction passes that hit their cap
+};
+JacobianCheck jacobian_against_differences(double mu, double from = 0) {
+  auto scene = [mu, from](double pull) {
+    char act[160];
+    if (from > 0)  // two goals: from, then pull (the slip is measured from the first's answer)
+      std::snprintf(act, sizeof act, "    valueType: displacement\n    trajectory: [%.17g, %.17g]\n", from, pull);
+    else
+      std::snprintf(act, sizeof act, "    valueType: displacement\n    value: %.17g\n", pull);
+    SceneDef s = load_scene(test::write_text(
+        test::temp_dir("contact-jacobian") / "s.yaml",
+        finger(act, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" + std::string(kBlock))));
+    s.method = kernels::RotationMethod::Polar;
+    s.solver.consistent_tangent = true;
+    s.obstacles[0].friction = mu;
+    return s;
+  };
+  JacobianCheck out;
+  const SceneDef s = scene(12);
+  const auto m = build_model(s);
+  State st = m->make_state();
+  const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+  if (!r.converged) return out;
+  out.touching = r.samples.back().contact_touching[0];
+  for (int j = 0; j < st.contact.n_assigned; ++j) out.sliding += contact::on_friction_bound(*m, st, j);
+  out.unsettled = st.contact.friction_unsettled;
+  const std::vector<double> jac = kinematic_jacobian(*m, st);  // 3 x 1
+  const int k = m->constraints.n_rows();
+  const double waa = st.w[std::size_t(3) * k + 3];
+  const double h = 1e-3;
+  std::array<double, 3> tip[2];
+  for (int side = 0; side < 2; ++side) {
+    const SceneDef g = scene(12 + (side == 0 ? h : -h));
+    const auto gm = build_model(g);
+    State gs = gm->make_state();
+    const ConstrainedResult gr = solve_constrained(*gm, gs, g.task_spec());
+    if (!gr.converged || gr.samples.back().contact_touching[0] != out.touching) return out;  // one smooth branch
+    tip[side] = gr.samples.back().effector[0];
+  }
+  out.err = 0;
+  for (int e = 0; e < 3; ++e) {
+    const double fd = (tip[0][e] - tip[1][e]) / (2 * h);
+    out.err = std::max(out.err, std::abs(jac[std::size_t(e)] - fd));
+    out.miss = std::max(out.miss, std::abs(st.w[std::size_t(3) * k + std::size_t(e)] / waa - fd));
+    out.scale = std::max(out.scale, std::abs(fd));
+  }
+  return out;
+}
+
+}  // namespace
+
+// The kinematic Jacobian with contact (kinematic_jacobian, result.json): with the tip pressing on
+// the block, the touching node's gap stays closed as the cable moves, so the sensitivity is the
+// Schur complement over its row, not W_ea W_aa^-1. Against central differences of the forward
+// model (jacobian_against_differences; one node touching the block's flat underside, where W is
+// exact): they agree to 1e-7 of the largest entry (measured 7e-11), and the contact-free formula
+// misses them by more than the entries themselves (measured 3x).
+TEST(Contact, KinematicJacobianHoldsTheTouchingNodes) {
+  const JacobianCheck c = jacobian_against_differences(0);
+  ASSERT_GT(c.touching, 0);
+  EXPECT_LT(c.err, 1e-7 * c.scale) << "largest |J - FD| " << c.err << " of " << c.scale;
+  EXPECT_GT(c.miss, c.scale) << "the contact-free formula misses by " << c.miss;
+}
+
+// With friction: mu 0.5 from rest, and mu 2 with the slip measured from an 11.9 mm answer (two
+// goals). Two nodes slide along the block as the finger curls, each on one side of the friction
+// polygon: its force there is mu lambda_n on the side's normal plus a free part along the side,
+// whose slip holds (holding lambda_t / lambda_n fixed instead missed by 0.27 of 0.59). The
+// Jacobian matches the differences of the forward model to 1e-7 (measured 1e-11 and 4e-10), with
+// settled friction passes.
+TEST(Contact, KinematicJacobianWithSlidingNodes) {
+  for (const auto& [mu, from] : {std::pair{0.5, 0.0}, std::pair{2.0, 11.9}}) {
+    const JacobianCheck c = jacobian_against_differences(mu, from);
+    ASSERT_GT(c.touching, 0) << "mu " << mu;
+    EXPECT_EQ(c.unsettled, 0) << "mu " << mu;
+    EXPECT_EQ(c.sliding, c.touching) << "mu " << mu;
+    EXPECT_LT(c.err, 1e-7 * c.scale) << "mu " << mu << ": largest |J - FD| " << c.err << " of " << c.scale;
+    EXPECT_GT(c.miss, c.scale) << "mu " << mu;
+  }
 }
