@@ -37,14 +37,28 @@ Eigen::Matrix3d rotation_xyz(const std::array<double, 3>& deg) {
       .toRotationMatrix();
 }
 
-// A mesh obstacle's surface: the STL read, checked closed, manifold, consistently oriented and
-// free of self-intersections (the mesher's check; inward shells are turned out), and placed.
+// A mesh obstacle's surface: the STL read, placed, and checked closed, manifold, consistently
+// oriented and free of self-intersections (the mesher's check; inward shells are turned out).
 // Its errors name the scene's `file` field and the STL's triangles.
 std::shared_ptr<const MeshObstacle> load_mesh(const ObstacleDef& d) {
   SurfaceSet set;
   std::vector<SurfaceShell> shells;
+  const Eigen::Matrix3d rot = rotation_xyz(d.rotation_deg);
   try {
-    set = combine_surfaces({read_stl(d.file)});
+    TriSurface surface = read_stl(d.file);
+    // placed first, so that the check sees the triangles the queries will (a small scale could
+    // make them degenerate); Embree's boxes hold coordinates up to about 1.8e18
+    for (std::size_t i = 0; i < surface.vertices.size(); i += 3) {
+      const Eigen::Vector3d x =
+          rot * (d.scale * Eigen::Vector3d(surface.vertices[i], surface.vertices[i + 1], surface.vertices[i + 2]));
+      for (int k = 0; k < 3; ++k) {
+        surface.vertices[i + std::size_t(k)] = x[k] + d.point[std::size_t(k)];
+        if (!(std::abs(surface.vertices[i + std::size_t(k)]) < 1e15))
+          throw InputError(d.file + ": vertex " + std::to_string(i / 3) +
+                           " lies beyond 1e15 once placed (scale, rotation, translation): not a usable obstacle");
+      }
+    }
+    set = combine_surfaces({surface});
     shells = check_closed_surfaces(set);
   } catch (const InputError& e) {
     throw InputError(d.file_where + ": " + e.what());
@@ -54,13 +68,7 @@ std::shared_ptr<const MeshObstacle> load_mesh(const ObstacleDef& d) {
       throw InputError(d.file_where + ": " + d.file +
                        ": a closed surface lies inside another; a mesh obstacle must be solid (one or more separate "
                        "closed surfaces, none inside another)");
-  const Eigen::Matrix3d rot = rotation_xyz(d.rotation_deg);
-  std::vector<double> v = set.surface.vertices;
-  for (std::size_t i = 0; i < v.size(); i += 3) {
-    const Eigen::Vector3d x = rot * (d.scale * Eigen::Vector3d(v[i], v[i + 1], v[i + 2]));
-    for (int k = 0; k < 3; ++k) v[i + std::size_t(k)] = x[k] + d.point[std::size_t(k)];
-  }
-  return std::make_shared<const MeshObstacle>(std::move(v), set.surface.triangles);
+  return std::make_shared<const MeshObstacle>(set.surface.vertices, set.surface.triangles);
 }
 
 kernels::ObstacleGeometry compile(const ObstacleDef& d) {
@@ -253,11 +261,7 @@ int motion_increments(const Model& m, const State& st) {
     double thickness = INFINITY;  // a plane has none
     switch (g.shape) {
       case kernels::ObstacleShape::Plane: break;
-      case kernels::ObstacleShape::Mesh: {  // the least extent of its bounding box
-        const MeshObstacle& mo = *c.obstacles[o].mesh;
-        thickness = std::min({mo.hi()[0] - mo.lo()[0], mo.hi()[1] - mo.lo()[1], mo.hi()[2] - mo.lo()[2]});
-        break;
-      }
+      case kernels::ObstacleShape::Mesh: thickness = c.obstacles[o].mesh->thickness(); break;
       case kernels::ObstacleShape::Sphere: thickness = 2 * g.radius; break;
       case kernels::ObstacleShape::Box: thickness = 2 * std::min({g.half[0], g.half[1], g.half[2]}); break;
       case kernels::ObstacleShape::Cylinder: thickness = 2 * std::min(g.radius, g.half[2]); break;

@@ -73,7 +73,7 @@ struct MeshQuery {
     // ties go to the lower triangle, whatever order the BVH visits them in
     if (r.d2 > q->best_d2 || (r.d2 == q->best_d2 && tri > q->best_tri)) return false;
     q->best_d2 = r.d2, q->best_tri = tri, q->best = r;
-    const float radius = float_up(std::sqrt(r.d2) + q->slack);
+    const float radius = float_up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));  // Embree culls in float
     if (radius < args->query->radius) {
       args->query->radius = radius;
       return true;
@@ -146,6 +146,57 @@ MeshObstacle::MeshObstacle(std::vector<double> vertices, std::vector<int32_t> tr
   rtcCommitScene(bvh_->scene);
   if (rtcGetDeviceError(bvh_->device) != RTC_ERROR_NONE)
     throw SolveError("contact: Embree could not build the BVH of a mesh obstacle");
+  thickness_ = inner_thickness();
+}
+
+// The least thickness along the faces' inward normals: from each face's centroid a ray into the
+// solid, to where it leaves (Embree's ray queries on a float copy of the triangles, built and
+// dropped here). A thin plate tilted in the world has its own thickness here, whatever its
+// bounding box. Rays that leave within 1e-6 of the size (round-off at the start) are cast again
+// from there; +inf when no ray finds the far side (not expected of a closed surface).
+double MeshObstacle::inner_thickness() const {
+  const std::size_t nv = vertices_.size() / 3, nt = triangles_.size() / 3;
+  RTCScene scene = rtcNewScene(bvh_->device);
+  RTCGeometry g = rtcNewGeometry(bvh_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv));
+  for (std::size_t i = 0; i < 3 * nv; ++i) vb[i] = static_cast<float>(vertices_[i]);
+  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), nt));
+  for (std::size_t i = 0; i < 3 * nt; ++i) ib[i] = static_cast<uint32_t>(triangles_[i]);
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(scene, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(scene);
+  double thinnest = INFINITY;
+  const float skip = static_cast<float>(1e-6 * scale_);
+  for (std::size_t f = 0; f < nt; ++f) {
+    double c[3] = {0, 0, 0};
+    for (int v = 0; v < 3; ++v)
+      for (int k = 0; k < 3; ++k) c[k] += vertices_[3 * std::size_t(triangles_[3 * f + std::size_t(v)]) + std::size_t(k)] / 3;
+    float tnear = skip;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      RTCRayHit rh{};
+      rh.ray.org_x = static_cast<float>(c[0]), rh.ray.org_y = static_cast<float>(c[1]), rh.ray.org_z = static_cast<float>(c[2]);
+      rh.ray.dir_x = static_cast<float>(-face_normal_[3 * f]), rh.ray.dir_y = static_cast<float>(-face_normal_[3 * f + 1]);
+      rh.ray.dir_z = static_cast<float>(-face_normal_[3 * f + 2]);
+      rh.ray.tnear = tnear;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.mask = 0xFFFFFFFFu;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      rtcIntersect1(scene, &ctx, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+      if (rh.hit.primID == f) {  // its own face again, at round-off
+        tnear = rh.ray.tfar + skip;
+        continue;
+      }
+      thinnest = std::min(thinnest, double(rh.ray.tfar));
+      break;
+    }
+  }
+  rtcReleaseScene(scene);
+  return thinnest;
 }
 
 MeshObstacle::~MeshObstacle() = default;
@@ -171,9 +222,9 @@ double MeshObstacle::signed_distance(const double* p, double* grad, int32_t* hin
     q.best = kernels::closest_on_triangle(p, &vertices_[3 * std::size_t(t[0])], &vertices_[3 * std::size_t(t[1])],
                                           &vertices_[3 * std::size_t(t[2])]);
     q.best_d2 = q.best.d2, q.best_tri = *hint;
-    if (std::isfinite(q.best_d2)) pq.radius = float_up(std::sqrt(q.best_d2) + q.slack);
+    if (std::isfinite(q.best_d2)) pq.radius = float_up((std::sqrt(q.best_d2) + q.slack) * (1 + 1e-6));
   }
-  if (reach < INFINITY) pq.radius = std::min(pq.radius, float_up(reach + q.slack));
+  if (reach < INFINITY) pq.radius = std::min(pq.radius, float_up((reach + q.slack) * (1 + 1e-6)));
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   rtcPointQuery(bvh_->scene, &pq, &ctx, &MeshQuery::visit, &q);

@@ -12,7 +12,9 @@
 //   gradient: the face's normal where the nearest point is inside a face (phi is then the plane's
 //             distance, exact near the surface), else (p - q) / |p - q| with the sign, or the
 //             feature's pseudonormal on the surface itself.
-// Immutable after build and safe to query from any number of threads (one Model, many States).
+// Immutable after build and safe to query from any number of threads (one Model, many States;
+// the hints a caller passes are its own: the contact rows keep them in each State, so one State
+// is not to be queried from two threads at once).
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -42,6 +44,9 @@ class MeshObstacle {
 
   const std::vector<double>& vertices() const { return vertices_; }
   const std::vector<int32_t>& triangles() const { return triangles_; }
+  /// The least thickness of the solid along its faces' inward normals (from each face's centroid
+  /// to where the solid ends): what a moving obstacle's increments are sized by.
+  double thickness() const { return thickness_; }
   /// Axis-aligned bounds of the vertices.
   const double* lo() const { return lo_; }
   const double* hi() const { return hi_; }
@@ -57,6 +62,8 @@ class MeshObstacle {
   std::vector<double> vertex_normal_;  ///< n x 3: angle-weighted sum of the faces' normals
   double lo_[3], hi_[3];
   double scale_ = 1;                   ///< the bounding box's diagonal
+  double thickness_ = INFINITY;
+  double inner_thickness() const;
   std::unique_ptr<Bvh> bvh_;
 };
 

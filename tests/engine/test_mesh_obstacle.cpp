@@ -9,10 +9,17 @@
 //    STL surfaces must reproduce the runs with the analytic box (1e-9).
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <random>
+#include <sstream>
 
+#include "engine/batch/sweep.hpp"
 #include "engine/constraints/mesh_obstacle.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/primitive_surfaces.hpp"
@@ -195,6 +202,21 @@ TEST(MeshObstacle, HintAndReachDoNotChangeTheAnswer) {
     }
   }
   EXPECT_GT(cut, 500);
+  // the concave prism, each query warm-started from the answer of a point 0.01 away (the
+  // tight search a node meets between Newton iterations): the cold answers to the bit
+  const TriSurface ls = test::l_prism(1.0, 0.5);
+  const MeshObstacle lm(ls.vertices, ls.triangles);
+  std::uniform_real_distribution<double> V(-0.5, 2.5), E(-0.01, 0.01);
+  for (int i = 0; i < 4000; ++i) {
+    const double q[3] = {i % 2 ? V(rng) : 1 + 0.1 * E(rng) * 100, i % 2 ? V(rng) : 1 + 0.1 * E(rng) * 100, V(rng) * 0.3};
+    const double near_q[3] = {q[0] + E(rng), q[1] + E(rng), q[2] + E(rng)};
+    double ga[3], gb[3];
+    int32_t hint = -1;
+    lm.signed_distance(near_q, ga, &hint);
+    const double warm = lm.signed_distance(q, ga, &hint), cold = lm.signed_distance(q, gb);
+    ASSERT_EQ(warm, cold) << "point " << i;
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(ga[k], gb[k]) << "point " << i;
+  }
   // a NaN point gives NaN, as the analytic shapes do; a point far beyond float's range is answered
   double g[3];
   const double nan_point[3] = {NAN, 0, 0}, far_point[3] = {1e100, 0, 0};
@@ -342,7 +364,55 @@ TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   EXPECT_NE(e5.find("obstacle 'inblock'"), std::string::npos) << e5;
   EXPECT_NE(e5.find("rest shape enters the obstacle"), std::string::npos) << e5;
   EXPECT_NE(err("{type: mesh, file: " + closed + ", scale: 0}").find("obstacles[0].scale"), std::string::npos);
+  const std::string e6 = err("{type: mesh, file: " + closed + ", scale: 1.0e20}");
+  EXPECT_NE(e6.find("beyond 1e15"), std::string::npos) << e6;
+
+  // two boxes that overlap in one file
+  TriSurface two = test::grid_box({30, 10, 40}, 1);
+  const TriSurface other = test::grid_box({10, 30, 10}, 1);
+  const int32_t off = int32_t(two.n_vertices());
+  two.vertices.insert(two.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (int32_t t : other.triangles) two.triangles.push_back(off + t);
+  const std::string e7 =
+      err("{type: mesh, file: " + test::write_stl_ascii(dir / "crossed.stl", two) + ", translation: [-95, 40, 7.5]}");
+  EXPECT_NE(e7.find("obstacles[0].file"), std::string::npos) << e7;
+  EXPECT_NE(e7.find("intersect"), std::string::npos) << e7;
 }
+
+// An STL facing inwards is turned out, and a binary STL reads as the ASCII one: the same block
+// gives the same distances at points around it.
+TEST(MeshObstacle, InwardAndBinarySurfacesGiveTheSameObstacle) {
+  const auto dir = test::temp_dir("mesh-forms");
+  TriSurface box = test::grid_box({30, 10, 40}, 2);
+  TriSurface inward = box;
+  for (std::size_t t = 0; t < inward.triangles.size(); t += 3) std::swap(inward.triangles[t + 1], inward.triangles[t + 2]);
+  auto gaps = [&](const std::string& stl) {
+    SceneDef s = load_scene(test::write_text(
+        dir / "s.yaml", finger("    valueType: displacement\n    value: 10\n",
+                               "task: forward\nobstacles:\n  - {type: mesh, file: " + stl + ", translation: [-95, 23, 7.5]}\n")));
+    const auto m = build_model(s);
+    std::vector<double> out;
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> U(-40, 40);
+    for (int i = 0; i < 500; ++i) {
+      const double p[3] = {-95 + U(rng), 23 + U(rng) / 2, 7.5 + U(rng)};
+      double g[3];
+      out.push_back(m->constraints.contact.obstacles[0].mesh->signed_distance(p, g));
+    }
+    return out;
+  };
+  const std::vector<double> a = gaps(test::write_stl_ascii(dir / "out.stl", box));
+  const std::vector<double> b = gaps(test::write_stl_ascii(dir / "in.stl", inward));
+  const std::vector<double> c = gaps(test::write_stl_binary(dir / "bin.stl", box));
+  int inside = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i], b[i]) << i;
+    EXPECT_NEAR(a[i], c[i], 1e-12) << i;  // the box's coordinates are floats exactly
+    inside += a[i] < 0;
+  }
+  EXPECT_GT(inside, 20);
+}
+
 
 // The bundled scene scenes/finger-obstacle/finger-groove.yaml: the Finger curls into a V-groove
 // cut in a block's underside (groove.stl, 48 triangles, concave at the groove's apex). Near the
@@ -387,4 +457,115 @@ TEST(MeshObstacle, FingerInTheGrooveMatchesTwoPlanes) {
   EXPECT_LT(rg.samples.back().contact_force[0][1], -100);  // mN: the groove holds the tip down
   EXPECT_GT(last.contact_force[0][2], 0);                  // the left wall pushes towards +z
   EXPECT_LT(last.contact_force[1][2], 0);
+}
+
+// The least thickness along the inward normals, which sizes a moving obstacle's increments: a
+// rotated box's least edge, a thin plate tilted 10 degrees its own 0.5 (its bounding box is 5.7
+// thick), the L-prism's height, a faceted sphere about its diameter (1e-9, 1e-9, 1e-12, 1%).
+TEST(MeshObstacle, ThicknessIsTheThinnestWayThrough) {
+  auto thickness = [](const TriSurface& s) { return MeshObstacle(s.vertices, s.triangles).thickness(); };
+  EXPECT_NEAR(thickness(placed(test::grid_box({3, 2, 1}, 4), rotation_xyz(20, -35, 50), Eigen::Vector3d(1, 2, 3))), 1.0, 1e-6);
+  const TriSurface plate = placed(test::grid_box({11, 30, 0.5}, 3), rotation_xyz(10, 0, 0), Eigen::Vector3d::Zero());
+  EXPECT_NEAR(thickness(plate), 0.5, 1e-6);
+  const MeshObstacle pm(plate.vertices, plate.triangles);
+  EXPECT_GT(pm.hi()[2] - pm.lo()[2], 5.0);
+  EXPECT_NEAR(thickness(test::l_prism(1.0, 0.5)), 0.5, 1e-6);
+  EXPECT_NEAR(thickness(sphere_surface({0, 0, 0}, 2.0, 4)), 4.0, 0.04);
+}
+
+// A thin plate (0.5 mm) tilted 10 degrees about x under the beam's tip, lifted 4 mm in one goal:
+// as an STL it lifts the tip as the box does (the increments follow the plate's own thickness,
+// so no node passes through it), goal for goal to 1e-9.
+TEST(MeshObstacle, TiltedThinPlateLiftsTheBeamAsTheBoxDoes) {
+  auto beam = [](const std::string& obstacle) {
+    return "units: SI\nmesh: " + test::source_path("scenes/beam/beam.msh") +
+           "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\n"
+           "gravity: [0, 0, 0]\nfixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + obstacle +
+           "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
+  };
+  const char* pose = "rotation: [10, 0, 0], trajectory: [[0, 0, 0.004]]}\n";
+  Solved box = solve("mesh-plate-box", beam(std::string("obstacles:\n  - {name: plate, type: box, center: [0.105, 0.005, "
+                                                        "-0.0015], size: [0.011, 0.03, 0.0005], ") + pose));
+  const std::string stl =
+      test::write_stl_ascii(test::temp_dir("mesh-plate-stl") / "plate.stl", test::grid_box({0.011, 0.03, 0.0005}, 2));
+  Solved mesh = solve("mesh-plate-mesh", beam("obstacles:\n  - {name: plate, type: mesh, file: " + stl +
+                                              ", translation: [0.105, 0.005, -0.0015], " + pose));
+  ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
+  EXPECT_GT(box.r.samples.back().contact_force[0][2], 0.1);  // N: the plate pushes the tip up
+  expect_same(box.r, mesh.r);
+}
+
+// What the cache of nearest triangles holds does not change a solve: the groove scene from a
+// State whose cache is filled with arbitrary triangles gives a fresh State's answer to the bit.
+TEST(MeshObstacle, NearestTriangleCacheDoesNotChangeTheSolve) {
+  const SceneDef s = load_scene(test::source_path("scenes/finger-obstacle/finger-groove.yaml"));
+  const auto m = build_model(s);
+  State fresh = m->make_state(), scrambled = m->make_state();
+  std::mt19937 rng(17);
+  const auto triangles = int32_t(m->constraints.contact.obstacles[0].mesh->triangles().size() / 3);
+  for (int32_t& t : scrambled.contact.nearest_triangle[0]) t = std::uniform_int_distribution<int32_t>(0, triangles - 1)(rng);
+  const ConstrainedResult a = solve_constrained(*m, fresh, s.task_spec());
+  const ConstrainedResult b = solve_constrained(*m, scrambled, s.task_spec());
+  ASSERT_TRUE(a.converged && b.converged);
+  EXPECT_EQ(a.iterations, b.iterations);
+  for (std::size_t i = 0; i < fresh.u.size(); ++i) ASSERT_EQ(fresh.u[i], scrambled.u[i]) << "dof " << i;
+}
+
+// A workspace sweep of the groove scene on the machine's threads (2 here) and on one (chains of
+// two samples, so the threads query the one BVH at once, each State with its own cache): the same
+// results.csv columns to the bit, and each chain's first sample (which starts from rest) equals
+// the forward task solved from rest at that pull (1e-7). (The second samples start from the first,
+// and the groove has several equilibria at 12-14 mm: from rest at 12 mm the tension is 1322.2 mN,
+// through 10 mm it is 1327.5.)
+TEST(MeshObstacle, WorkspaceSweepOnTwoThreadsMatchesOneAndTheForwardTask) {
+  const auto dir = test::temp_dir("mesh-sweep");
+  std::filesystem::copy_file(test::source_path("scenes/finger-obstacle/groove.stl"), dir / "groove.stl",
+                             std::filesystem::copy_options::overwrite_existing);
+  const std::string text =
+      test::edited_source("scenes/finger-obstacle/finger-groove.yaml",
+                          {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
+                           {"    trajectory: [2, 4, 6, 8, 10, 12, 14]", "    value: 0"}}) +
+      "sweep:\n  type: workspace\n  sampling: grid\n  chainLength: 2\n  inputs:\n"
+      "    - {actuator: cable, range: [0, 14], count: 8}\n";
+  const std::string scene = test::write_text(dir / "s.yaml", text);
+  auto table = [&](const std::string& out) {
+    run_sweep(scene, (dir / out).string(), false);
+    std::ifstream in(dir / out / "results.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> head;
+    std::stringstream hs(line);
+    for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
+    std::map<double, std::array<double, 3>> rows;  // pull -> tension, block force y, z
+    auto col = [&](const std::string& name) { return std::size_t(std::find(head.begin(), head.end(), name) - head.begin()); };
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::strtod(c.c_str(), nullptr));
+      EXPECT_EQ(v[col("converged")], 1);
+      rows[v[col("cable.input")]] = {v[col("cable.lambda")], v[col("block.force.y")], v[col("block.force.z")]};
+    }
+    return rows;
+  };
+  const auto two = table("out2");
+  std::map<double, std::array<double, 3>> one;
+  {
+    tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+    one = table("out1");
+  }
+  ASSERT_EQ(two.size(), 8u);
+  EXPECT_EQ(two, one);
+  for (double pull : {4.0, 8.0, 12.0}) {
+    SceneDef f = load_scene(test::source_path("scenes/finger-obstacle/finger-groove.yaml"));
+    f.actuators[0].trajectory.clear();
+    f.actuators[0].value = pull;
+    const auto fm = build_model(f);
+    State fst = fm->make_state();
+    const ConstrainedResult r = solve_constrained(*fm, fst, f.task_spec());
+    ASSERT_TRUE(r.converged);
+    const auto& row = two.at(pull);
+    EXPECT_NEAR(row[0], r.samples.back().lambda[0], 1e-7 * r.samples.back().lambda[0]) << pull;
+    EXPECT_NEAR(row[1], r.samples.back().contact_force[0][1], 1e-6 * (1 + std::abs(row[1]))) << pull;
+  }
+  EXPECT_LT(two.at(12.0)[1], -10.0);  // in contact at 12 mm
 }

@@ -2,6 +2,7 @@
 // Closed triangle surfaces for the mesh-obstacle tests, written as ASCII STL with every digit of
 // the double coordinates (the reader merges bit-identical vertices, so the surfaces stay closed).
 #include <array>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,25 @@ inline std::string write_stl_ascii(const std::filesystem::path& path, const TriS
     f << "  endloop\n endfacet\n";
   }
   f << "endsolid test\n";
+  return path.string();
+}
+
+/// Writes s as a binary STL (float coordinates); returns the path.
+inline std::string write_stl_binary(const std::filesystem::path& path, const TriSurface& s) {
+  std::ofstream f(path, std::ios::binary);
+  char header[80] = "tendril test binary";
+  f.write(header, 80);
+  const auto n = static_cast<uint32_t>(s.n_triangles());
+  f.write(reinterpret_cast<const char*>(&n), 4);
+  for (std::size_t t = 0; t < s.n_triangles(); ++t) {
+    float data[12] = {0, 0, 0};
+    for (int c = 0; c < 3; ++c)
+      for (int d = 0; d < 3; ++d)
+        data[3 + 3 * c + d] = static_cast<float>(s.vertices[3 * std::size_t(s.triangles[3 * t + std::size_t(c)]) + std::size_t(d)]);
+    f.write(reinterpret_cast<const char*>(data), 48);
+    const uint16_t attr = 0;
+    f.write(reinterpret_cast<const char*>(&attr), 2);
+  }
   return path.string();
 }
 
