@@ -153,6 +153,7 @@ struct State {
     bool changed = false;   ///< the last assignment changed the pairs
     int overflow = 0;       ///< pairs within the distance that found no slot at the last assignment
     int64_t friction_unsettled = 0;  ///< QP solves whose friction passes hit kFrictionPasses
+    bool friction_settled = true;    ///< the last QP solve's friction passes settled
     // scratch
     std::vector<uint32_t> mark;                    ///< n_nodes: obstacles bitmask of the kept pairs
     std::vector<std::array<double, 3>> pending;    ///< (distance, node, obstacle) of new pairs

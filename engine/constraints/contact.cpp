@@ -223,6 +223,7 @@ void size_state(const Model& m, State& st) {
   ct.prev_lambda.assign(rows, 0.0);
   ct.u_anchor.assign(c.friction() ? m.rest.size() : 0, 0.0);
   ct.friction_unsettled = 0;
+  ct.friction_settled = true;
   ct.u_before.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.predicted.assign(c.any() ? m.rest.size() : 0, 0.0);
   ct.use_predicted = false;

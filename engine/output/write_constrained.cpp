@@ -160,11 +160,12 @@ void add_constrained_json(nlohmann::json& j, const Model& m, const State& st, co
                     {"penetrates", s.contact_penetrates},
                     {"pairs_without_row", s.contact_overflow},
                     {"friction_unsettled", st.contact.friction_unsettled},
+                    {"friction_settled", s.friction_settled},
                     {"definition", "unilateral contact of the surface nodes (docs/contact.md): force is the sum of "
                                    "the forces the obstacle exerts on the body at the final state, normal (lambda n) "
                                    "and, with friction, tangential (tangential_force; sliding_nodes: touching nodes "
                                    "whose tangential force is on the Coulomb bound mu lambda_n; friction_unsettled: "
-                                   "QP solves whose friction passes did not settle); smallest_gap the least signed distance of any surface node to any "
+                                   "QP solves whose friction passes did not settle, friction_settled: whether the final state's did); smallest_gap the least signed distance of any surface node to any "
                                    "obstacle (negative: inside); penetrates: that gap is below -tolerance; "
                                    "pairs_without_row: node-obstacle pairs within distance that found no contact row "
                                    "(raise contact.maxContacts)"}};

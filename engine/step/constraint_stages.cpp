@@ -339,6 +339,7 @@ solvers::QpResult friction_passes(const Model& m, State& st, solvers::QpProblem&
   prob.a_hi = outer.a_hi;
   prob.least_norm = outer.least_norm;
   if (!settled) ++ct.friction_unsettled;
+  ct.friction_settled = settled;
   return res;
 }
 

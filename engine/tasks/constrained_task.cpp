@@ -183,6 +183,7 @@ ConstraintSample sample(const Model& m, const State& st, int index, int iteratio
     s.contact_body_touching = cs.body_touching;
     s.contact_gap = cs.smallest.gap;
     s.contact_gap_node = cs.smallest.node;
+    s.friction_settled = st.contact.friction_settled;
     s.contact_overflow = cs.overflow;
     s.contact_penetrates = cs.smallest.gap < -c.contact.tolerance;
   }
@@ -1053,6 +1054,12 @@ ConstrainedResult solve_constrained(const Model& m, State& st, const TaskSpec& t
     r.status += "; " + std::to_string(r.pseudo_transient_goals) + " goal" + (r.pseudo_transient_goals > 1 ? "s" : "") +
                 " settled by the pseudo-transient fallback (" + std::to_string(r.pseudo_transient_steps) +
                 " dynamic steps) after the load increments failed";
+  int unsettled = 0;
+  for (const ConstraintSample& s : r.samples) unsettled += !s.friction_settled;
+  if (unsettled > 0)
+    r.status += "; friction not settled at " + std::to_string(unsettled) + (t.steps() ? " step" : " goal") +
+                (unsettled > 1 ? "s" : "") +
+                " (the last QP's friction passes hit their cap: those tangential forces are not a Coulomb state)";
   return r;
 }
 

@@ -54,6 +54,9 @@ struct ConstraintSample {
   int contact_gap_node = -1;
   int contact_overflow = 0;
   bool contact_penetrates = false;
+  /// friction: the last QP's friction passes settled (false: they hit their cap, and the
+  /// tangential forces are not a Coulomb state; the status says so)
+  bool friction_settled = true;
 };
 
 /// The goal tolerance of the scene in its length unit: `goalTolerance` absolute, or relative to

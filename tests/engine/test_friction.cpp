@@ -233,3 +233,27 @@ TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
   }
   EXPECT_GT(tension[1], tension[0] + 20);
 }
+
+// Friction that does not settle is said: the Finger (polar method, consistent tangent) pulled
+// 12 mm into the block with mu 5 from rest ends with its last QP's friction passes at their cap (docs/contact.md, "Friction that does
+// not settle"), and the status says so; at mu 0.5 the passes settle and the status is silent.
+TEST(Friction, UnsettledFrictionIsFlaggedInTheStatus) {
+  auto run = [](double mu) {
+    SceneDef s = load_scene(test::source_path("scenes/finger-obstacle/finger-obstacle.yaml"));
+    s.actuators[0].trajectory.clear();
+    s.actuators[0].value = 12;
+    s.obstacles[0].friction = mu;
+    s.method = kernels::RotationMethod::Polar;
+    s.solver.consistent_tangent = true;
+    const auto m = build_model(s);
+    State st = m->make_state();
+    return solve_constrained(*m, st, s.task_spec());
+  };
+  const ConstrainedResult bad = run(5), good = run(0.5);
+  ASSERT_FALSE(bad.samples.empty());
+  EXPECT_FALSE(bad.samples.back().friction_settled);
+  EXPECT_NE(bad.status.find("friction not settled at 1 goal"), std::string::npos) << bad.status;
+  ASSERT_TRUE(good.converged) << good.status;
+  EXPECT_TRUE(good.samples.back().friction_settled);
+  EXPECT_EQ(good.status.find("friction not settled"), std::string::npos) << good.status;
+}
