@@ -23,6 +23,7 @@
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
 #include "engine/tasks/dynamic_task.hpp"
+#include "support/finger_text.hpp"
 #include "support/scene_fixture.hpp"
 #include "support/test_support.hpp"
 
@@ -59,14 +60,6 @@ double tip_reaction(const Model& m, const State& st) {
     if (std::abs(m.rest[3 * n] - 0.1) < 1e-9 && std::abs(m.rest[3 * n + 2]) < 1e-9 && m.free_index[3 * n + 2] < 0)
       r += st.force[3 * n + 2] - m.f_ext[3 * n + 2];
   return r;
-}
-
-std::string finger(const std::string& actuation, const std::string& rest) {
-  return test::edited_source("scenes/finger/finger.yaml",
-                             {{"mesh: finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
-                              {"    valueType: displacement\n    value: 10\n", actuation},
-                              {"effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n", rest},
-                              {"mode: converged\n", ""}});  // the default; `rest` may set another
 }
 
 // A block over the Finger's tip, 3 mm above its top face (y = 15): the curling tip presses on it.
@@ -141,8 +134,8 @@ TEST(Contact, MovingPropLiftsTheTipAsAPrescribedDisplacementDoes) {
 TEST(Contact, FingerStopsAtTheBlock) {
   const std::string disp = "    valueType: displacement\n    value: 10\n";
   const std::string fwd = "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n";
-  Solved in_air = solve("contact-finger-free", finger(disp, fwd));
-  Solved c = solve("contact-finger", finger(disp, fwd + kBlock));
+  Solved in_air = solve("contact-finger-free", test::finger_text(disp, fwd));
+  Solved c = solve("contact-finger", test::finger_text(disp, fwd + kBlock));
   ASSERT_TRUE(in_air.r.converged && c.r.converged) << c.r.status;
   const ConstraintSample& s = c.r.samples.back();
   EXPECT_GE(s.contact_gap, -c.m->constraints.contact.tolerance);
@@ -164,17 +157,13 @@ TEST(Contact, FingerStopsAtTheBlock) {
 // finds the forward answer's tension and contact force (1e-8); without the block, the same goal
 // is out of reach (one cable, two coordinates off the free curl).
 TEST(Contact, InverseReachesAGoalThatNeedsTheContact) {
-  Solved fwd = solve("contact-finger-fwd", finger("    valueType: displacement\n    value: 10\n",
+  Solved fwd = solve("contact-finger-fwd", test::finger_text("    valueType: displacement\n    value: 10\n",
                                                "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" +
                                                    std::string(kBlock)));
   ASSERT_TRUE(fwd.r.converged);
   const ConstraintSample& f = fwd.r.samples.back();
-  char goal[200];
-  std::snprintf(goal, sizeof goal,
-                "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5], useDirections: [1, 1, 0], effectorGoal: [%.17g, "
-                "%.17g, 7.5]}\nepsilon: 0\nlambdaTolerance: 1.0e-10\ntask: inverse\n",
-                f.effector[0][0], f.effector[0][1]);
-  Solved inv = solve("contact-finger-inv", finger("", goal + std::string(kBlock)));
+  const std::string goal = test::inverse_tip_goal(f.effector[0][0], f.effector[0][1]);
+  Solved inv = solve("contact-finger-inv", test::finger_text("", goal + std::string(kBlock)));
   ASSERT_TRUE(inv.r.converged) << inv.r.status;
   EXPECT_TRUE(inv.r.goals_reached) << inv.r.status;
   const ConstraintSample& s = inv.r.samples.back();
@@ -183,7 +172,7 @@ TEST(Contact, InverseReachesAGoalThatNeedsTheContact) {
   EXPECT_GE(s.contact_gap, -inv.m->constraints.contact.tolerance);
   EXPECT_NE(inv.r.status.find("in contact with block"), std::string::npos) << inv.r.status;
 
-  Solved none = solve("contact-finger-inv-free", finger("", goal));
+  Solved none = solve("contact-finger-inv-free", test::finger_text("", goal));
   EXPECT_FALSE(none.r.goals_reached) << none.r.status;
   EXPECT_GT(none.r.worst_goal_error, 0.1);
 }
@@ -195,11 +184,11 @@ TEST(Contact, InverseReachesAGoalThatNeedsTheContact) {
 TEST(Contact, DynamicFingerHitsTheBlockAndSettlesOnTheStaticAnswer) {
   const std::string disp = "    valueType: displacement\n    value: 10\n";
   Solved stat = solve("contact-finger-static",
-                      finger(disp, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" + std::string(kBlock)));
+                      test::finger_text(disp, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" + std::string(kBlock)));
   ASSERT_TRUE(stat.r.converged);
   const auto dir = test::temp_dir("contact-finger-dyn");
   const SceneDef s = load_scene(test::write_text(
-      dir / "s.yaml", finger(disp, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: dynamic\n"
+      dir / "s.yaml", test::finger_text(disp, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: dynamic\n"
                                    "dynamic: {dt: 0.01, steps: 1000, rayleighStiffness: 0.1, rayleighMass: 0.1}\n" +
                                        std::string(kBlock))));
   auto m = build_model(s);
@@ -225,7 +214,7 @@ TEST(Contact, DynamicFingerHitsTheBlockAndSettlesOnTheStaticAnswer) {
 // with a node inside the block, and the block pushes once the tip reaches it.
 TEST(Contact, StepsModeNeverEntersTheBlock) {
   Solved c = solve("contact-finger-steps",
-                   finger("    valueType: displacement\n    trajectory: [6, 12, 14]\n",
+                   test::finger_text("    valueType: displacement\n    trajectory: [6, 12, 14]\n",
                           "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\nmode: steps\n"
                           "stepsPerGoal: 20\n" + std::string(kBlock)));
   ASSERT_TRUE(c.r.completed) << c.r.status;
@@ -410,7 +399,7 @@ JacobianCheck jacobian_against_differences(double mu, double from = 0) {
       std::snprintf(act, sizeof act, "    valueType: displacement\n    value: %.17g\n", pull);
     SceneDef s = load_scene(test::write_text(
         test::temp_dir("contact-jacobian") / "s.yaml",
-        finger(act, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" + std::string(kBlock))));
+        test::finger_text(act, "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n" + std::string(kBlock))));
     s.method = kernels::RotationMethod::Polar;
     s.solver.consistent_tangent = true;
     s.obstacles[0].friction = mu;

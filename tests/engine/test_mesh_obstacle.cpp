@@ -28,6 +28,7 @@
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
 #include "engine/tasks/constrained_task.hpp"
+#include "support/finger_text.hpp"
 #include "support/scene_fixture.hpp"
 #include "support/stl_shapes.hpp"
 #include "support/test_support.hpp"
@@ -234,14 +235,6 @@ Solved solve(const std::string& tag, const std::string& text) {
       tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
 }
 
-std::string finger(const std::string& actuation, const std::string& rest) {
-  return test::edited_source("scenes/finger/finger.yaml",
-                             {{"mesh: finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
-                              {"    valueType: displacement\n    value: 10\n", actuation},
-                              {"effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n", rest},
-                              {"mode: converged\n", ""}});
-}
-
 // A 30 x 10 x 40 block over the Finger's tip, turned 3 degrees about x and 5 about z: as the box
 // and as an STL of the same box (each face cut 4 x 4), placed by the same rotation.
 std::string box_block() {
@@ -277,8 +270,8 @@ void expect_same(const ConstrainedResult& a, const ConstrainedResult& b, bool to
 TEST(MeshObstacle, FingerOnAnStlBlockMatchesTheBox) {
   const std::string disp = "    valueType: displacement\n    value: 10\n";
   const std::string fwd = "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5]}\ntask: forward\n";
-  Solved box = solve("mesh-finger-box", finger(disp, fwd + box_block()));
-  Solved mesh = solve("mesh-finger-mesh", finger(disp, fwd + mesh_block("mesh-finger-stl")));
+  Solved box = solve("mesh-finger-box", test::finger_text(disp, fwd + box_block()));
+  Solved mesh = solve("mesh-finger-mesh", test::finger_text(disp, fwd + mesh_block("mesh-finger-stl")));
   ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
   ASSERT_GT(box.r.samples.back().contact_touching[0], 0);
   EXPECT_LT(box.r.samples.back().contact_force[0][1], -1.0);
@@ -287,32 +280,31 @@ TEST(MeshObstacle, FingerOnAnStlBlockMatchesTheBox) {
   EXPECT_GE(mesh.r.samples.back().contact_gap, -mesh.m->constraints.contact.tolerance);
 
   const ConstraintSample& f = box.r.samples.back();
-  char goal[200];
-  std::snprintf(goal, sizeof goal,
-                "effectors:\n  - {name: tip, point: [-103, 7.5, 7.5], useDirections: [1, 1, 0], effectorGoal: [%.17g, "
-                "%.17g, 7.5]}\nepsilon: 0\nlambdaTolerance: 1.0e-10\ntask: inverse\n",
-                f.effector[0][0], f.effector[0][1]);
-  Solved ibox = solve("mesh-finger-ibox", finger("", goal + box_block()));
-  Solved imesh = solve("mesh-finger-imesh", finger("", goal + mesh_block("mesh-finger-istl")));
+  const std::string goal = test::inverse_tip_goal(f.effector[0][0], f.effector[0][1]);
+  Solved ibox = solve("mesh-finger-ibox", test::finger_text("", goal + box_block()));
+  Solved imesh = solve("mesh-finger-imesh", test::finger_text("", goal + mesh_block("mesh-finger-istl")));
   ASSERT_TRUE(ibox.r.converged && imesh.r.converged) << imesh.r.status;
   EXPECT_TRUE(imesh.r.goals_reached) << imesh.r.status;
   expect_same(ibox.r, imesh.r, false);
 }
 
+// The beam of scenes/beam (100 x 10 x 10 mm, SI, E 50 MPa) clamped at x = 0, weightless, with
+// `obstacle` (a static task).
+std::string weightless_beam(const std::string& obstacle) {
+  return "units: SI\nmesh: " + test::source_path("scenes/beam/beam.msh") +
+         "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\n"
+         "gravity: [0, 0, 0]\nfixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + obstacle +
+         "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
+}
+
 // The beam's tip prop moved up twice along its trajectory (a mesh obstacle's translation): the
 // STL prop lifts the tip as the box prop does (1e-9 of the force), goal by goal.
 TEST(MeshObstacle, MovingStlPropMatchesTheMovingBox) {
-  auto beam = [](const std::string& obstacle) {
-    return "units: SI\nmesh: " + test::source_path("scenes/beam/beam.msh") +
-           "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\n"
-           "gravity: [0, 0, 0]\nfixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + obstacle +
-           "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 50}\n";
-  };
   const char* traj = "trajectory: [[0, 0, 0.0011], [0, 0, 0.0021]]}\n";
-  Solved box = solve("mesh-prop-box", beam(std::string("obstacles:\n  - {name: prop, type: box, center: [0.105, 0.005, "
+  Solved box = solve("mesh-prop-box", weightless_beam(std::string("obstacles:\n  - {name: prop, type: box, center: [0.105, 0.005, "
                                                        "-0.0051], size: [0.011, 0.03, 0.01], ") + traj));
   const std::string stl = test::write_stl_ascii(test::temp_dir("mesh-prop-stl") / "prop.stl", test::grid_box({0.011, 0.03, 0.01}, 3));
-  Solved mesh = solve("mesh-prop-mesh", beam("obstacles:\n  - {name: prop, type: mesh, file: " + stl +
+  Solved mesh = solve("mesh-prop-mesh", weightless_beam("obstacles:\n  - {name: prop, type: mesh, file: " + stl +
                                              ", translation: [0.105, 0.005, -0.0051], " + traj));
   ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
   ASSERT_EQ(box.r.samples.size(), 2u);
@@ -326,7 +318,7 @@ TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   const auto dir = test::temp_dir("mesh-bad");
   auto err = [&](const std::string& obstacle) {
     try {
-      build_model(load_scene(test::write_text(dir / "s.yaml", finger("    valueType: displacement\n    value: 10\n",
+      build_model(load_scene(test::write_text(dir / "s.yaml", test::finger_text("    valueType: displacement\n    value: 10\n",
                                                                      "task: forward\nobstacles:\n  - " + obstacle + "\n"))));
     } catch (const InputError& e) {
       return std::string(e.what());
@@ -341,11 +333,7 @@ TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   EXPECT_NE(e1.find("open.stl"), std::string::npos) << e1;
   EXPECT_NE(e1.find("the surface is open"), std::string::npos) << e1;
 
-  TriSurface nested = test::grid_box({30, 10, 40}, 1);
-  const TriSurface inner = test::grid_box({10, 4, 10}, 1);
-  const int32_t base = int32_t(nested.n_vertices());
-  nested.vertices.insert(nested.vertices.end(), inner.vertices.begin(), inner.vertices.end());
-  for (int32_t t : inner.triangles) nested.triangles.push_back(base + t);
+  const TriSurface nested = test::merged(test::grid_box({30, 10, 40}, 1), test::grid_box({10, 4, 10}, 1));
   const std::string e2 =
       err("{name: shell, type: mesh, file: " + test::write_stl_ascii(dir / "hollow.stl", nested) + ", translation: [-95, 23, 7.5]}");
   EXPECT_NE(e2.find("obstacles[0].file"), std::string::npos) << e2;
@@ -368,11 +356,7 @@ TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   EXPECT_NE(e6.find("beyond 1e15"), std::string::npos) << e6;
 
   // two boxes that overlap in one file
-  TriSurface two = test::grid_box({30, 10, 40}, 1);
-  const TriSurface other = test::grid_box({10, 30, 10}, 1);
-  const int32_t off = int32_t(two.n_vertices());
-  two.vertices.insert(two.vertices.end(), other.vertices.begin(), other.vertices.end());
-  for (int32_t t : other.triangles) two.triangles.push_back(off + t);
+  const TriSurface two = test::merged(test::grid_box({30, 10, 40}, 1), test::grid_box({10, 30, 10}, 1));
   const std::string e7 =
       err("{type: mesh, file: " + test::write_stl_ascii(dir / "crossed.stl", two) + ", translation: [-95, 40, 7.5]}");
   EXPECT_NE(e7.find("obstacles[0].file"), std::string::npos) << e7;
@@ -388,7 +372,7 @@ TEST(MeshObstacle, InwardAndBinarySurfacesGiveTheSameObstacle) {
   for (std::size_t t = 0; t < inward.triangles.size(); t += 3) std::swap(inward.triangles[t + 1], inward.triangles[t + 2]);
   auto gaps = [&](const std::string& stl) {
     SceneDef s = load_scene(test::write_text(
-        dir / "s.yaml", finger("    valueType: displacement\n    value: 10\n",
+        dir / "s.yaml", test::finger_text("    valueType: displacement\n    value: 10\n",
                                "task: forward\nobstacles:\n  - {type: mesh, file: " + stl + ", translation: [-95, 23, 7.5]}\n")));
     const auto m = build_model(s);
     std::vector<double> out;
@@ -477,18 +461,12 @@ TEST(MeshObstacle, ThicknessIsTheThinnestWayThrough) {
 // as an STL it lifts the tip as the box does (the increments follow the plate's own thickness,
 // so no node passes through it), goal for goal to 1e-9.
 TEST(MeshObstacle, TiltedThinPlateLiftsTheBeamAsTheBoxDoes) {
-  auto beam = [](const std::string& obstacle) {
-    return "units: SI\nmesh: " + test::source_path("scenes/beam/beam.msh") +
-           "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\n"
-           "gravity: [0, 0, 0]\nfixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + obstacle +
-           "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
-  };
   const char* pose = "rotation: [10, 0, 0], trajectory: [[0, 0, 0.004]]}\n";
-  Solved box = solve("mesh-plate-box", beam(std::string("obstacles:\n  - {name: plate, type: box, center: [0.105, 0.005, "
+  Solved box = solve("mesh-plate-box", weightless_beam(std::string("obstacles:\n  - {name: plate, type: box, center: [0.105, 0.005, "
                                                         "-0.0015], size: [0.011, 0.03, 0.0005], ") + pose));
   const std::string stl =
       test::write_stl_ascii(test::temp_dir("mesh-plate-stl") / "plate.stl", test::grid_box({0.011, 0.03, 0.0005}, 2));
-  Solved mesh = solve("mesh-plate-mesh", beam("obstacles:\n  - {name: plate, type: mesh, file: " + stl +
+  Solved mesh = solve("mesh-plate-mesh", weightless_beam("obstacles:\n  - {name: plate, type: mesh, file: " + stl +
                                               ", translation: [0.105, 0.005, -0.0015], " + pose));
   ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
   EXPECT_GT(box.r.samples.back().contact_force[0][2], 0.1);  // N: the plate pushes the tip up

@@ -24,6 +24,7 @@
 #include "engine/batch/sweep.hpp"
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
+#include "support/stl_shapes.hpp"
 #include "support/test_support.hpp"
 
 namespace tendril {
@@ -44,21 +45,7 @@ TriSurface sphere_surface(std::array<double, 3> c, double r, int levels) {
   return s;
 }
 
-void write_stl(const fs::path& path, const TriSurface& s) {
-  std::ofstream f(path, std::ios::binary);
-  char header[80] = "tendril test";
-  f.write(header, 80);
-  const auto n = static_cast<uint32_t>(s.n_triangles());
-  f.write(reinterpret_cast<const char*>(&n), 4);
-  for (std::size_t t = 0; t < s.n_triangles(); ++t) {
-    float data[12] = {0, 0, 0};
-    for (int c = 0; c < 3; ++c)
-      for (int d = 0; d < 3; ++d) data[3 + 3 * c + d] = static_cast<float>(s.vertices[3 * s.triangles[3 * t + c] + d]);
-    f.write(reinterpret_cast<const char*>(data), 48);
-    const uint16_t attr = 0;
-    f.write(reinterpret_cast<const char*>(&attr), 2);
-  }
-}
+void write_stl(const fs::path& path, const TriSurface& s) { test::write_stl_binary(path, s); }
 
 double surface_volume(const TriSurface& s) {
   std::vector<int32_t> all(s.n_triangles());

@@ -49,6 +49,14 @@ inline std::string write_stl_binary(const std::filesystem::path& path, const Tri
   return path.string();
 }
 
+/// The triangles of a and b in one surface (b's vertices after a's).
+inline TriSurface merged(TriSurface a, const TriSurface& b) {
+  const auto base = int32_t(a.n_vertices());
+  a.vertices.insert(a.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (int32_t t : b.triangles) a.triangles.push_back(base + t);
+  return a;
+}
+
 /// The box of edge lengths `size` centred at the origin, each face a grid of n x n squares cut
 /// into two triangles each, oriented outwards (shared edges computed by the same formula on both
 /// faces, so their vertices are bit-identical).
