@@ -452,14 +452,14 @@ TEST(Contact, KinematicJacobianHoldsTheTouchingNodes) {
   EXPECT_GT(c.miss, c.scale) << "the contact-free formula misses by " << c.miss;
 }
 
-// With friction: mu 0.5 from rest, and mu 2 with the slip measured from an 11.9 mm answer (two
-// goals). Two nodes slide along the block as the finger curls, each on one side of the friction
+// With friction: mu 0.5 and 5 from rest, and mu 2 with the slip measured from an 11.9 mm answer
+// (two goals). Two nodes slide along the block as the finger curls, each on one side of the friction
 // polygon: its force there is mu lambda_n on the side's normal plus a free part along the side,
 // whose slip holds (holding lambda_t / lambda_n fixed instead missed by 0.27 of 0.59). The
-// Jacobian matches the differences of the forward model to 1e-7 (measured 1e-11 and 4e-10), with
-// settled friction passes.
+// Jacobian matches the differences of the forward model to 1e-7 (measured 1e-11, 4e-10 and
+// 9e-11), with settled friction passes.
 TEST(Contact, KinematicJacobianWithSlidingNodes) {
-  for (const auto& [mu, from] : {std::pair{0.5, 0.0}, std::pair{2.0, 11.9}}) {
+  for (const auto& [mu, from] : {std::pair{0.5, 0.0}, std::pair{2.0, 11.9}, std::pair{5.0, 0.0}}) {
     const JacobianCheck c = jacobian_against_differences(mu, from);
     ASSERT_GT(c.touching, 0) << "mu " << mu;
     EXPECT_EQ(c.unsettled, 0) << "mu " << mu;

@@ -235,13 +235,14 @@ TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
 }
 
 // Friction that does not settle is said: the Finger (polar method, consistent tangent) pulled
-// 12 mm into the block with mu 5 from rest ends with its last QP's friction passes at their cap (docs/contact.md, "Friction that does
-// not settle"), and the status says so; at mu 0.5 the passes settle and the status is silent.
+// to 11.99 and then 12 mm into the block with mu 20 ends with its last QP's friction passes at
+// their cap (docs/contact.md, "Friction that does not settle"), and the status says so; at mu 5
+// the passes settle (since their half steps: before them they cycled there too) and the status is
+// silent.
 TEST(Friction, UnsettledFrictionIsFlaggedInTheStatus) {
   auto run = [](double mu) {
     SceneDef s = load_scene(test::source_path("scenes/finger-obstacle/finger-obstacle.yaml"));
-    s.actuators[0].trajectory.clear();
-    s.actuators[0].value = 12;
+    s.actuators[0].trajectory = {11.99, 12};
     s.obstacles[0].friction = mu;
     s.method = kernels::RotationMethod::Polar;
     s.solver.consistent_tangent = true;
@@ -249,10 +250,10 @@ TEST(Friction, UnsettledFrictionIsFlaggedInTheStatus) {
     State st = m->make_state();
     return solve_constrained(*m, st, s.task_spec());
   };
-  const ConstrainedResult bad = run(5), good = run(0.5);
+  const ConstrainedResult bad = run(20), good = run(5);
   ASSERT_FALSE(bad.samples.empty());
   EXPECT_FALSE(bad.samples.back().friction_settled);
-  EXPECT_NE(bad.status.find("friction not settled at 1 goal"), std::string::npos) << bad.status;
+  EXPECT_NE(bad.status.find("friction not settled at 2 goals"), std::string::npos) << bad.status;
   ASSERT_TRUE(good.converged) << good.status;
   EXPECT_TRUE(good.samples.back().friction_settled);
   EXPECT_EQ(good.status.find("friction not settled"), std::string::npos) << good.status;
