@@ -297,15 +297,39 @@ std::string weightless_beam(const std::string& obstacle) {
          "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
 }
 
+// The beam's tip prop, `shape` its type and placement keys, moved up 1.1 and then 2.1 mm.
+std::string moving_prop(const std::string& shape) {
+  return "obstacles:\n  - {name: prop, " + shape + ", trajectory: [[0, 0, 0.0011], [0, 0, 0.0021]]}\n";
+}
+
+// A plate under the beam's tip, `shape` its type and placement keys, tilted 10 degrees about x
+// and lifted 4 mm in one goal.
+std::string lifted_plate(const std::string& shape) {
+  return "obstacles:\n  - {name: plate, " + shape + ", rotation: [10, 0, 0], trajectory: [[0, 0, 0.004]]}\n";
+}
+
+// The Finger (cable at 10 mm, forward) with one obstacle of the given keys.
+std::string finger_with_obstacle(const std::string& keys) {
+  return test::finger_text("    valueType: displacement\n    value: 10\n", "task: forward\nobstacles:\n  - {" + keys + "}\n");
+}
+
+// The groove scene as a workspace sweep of the cable over 0..14 mm (8 samples, chains of 2).
+std::string groove_sweep_text() {
+  return test::edited_source("scenes/finger-obstacle/finger-groove.yaml",
+                             {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
+                              {"    trajectory: [2, 4, 6, 8, 10, 12, 14]", "    value: 0"}}) +
+         "sweep:\n  type: workspace\n  sampling: grid\n  chainLength: 2\n  inputs:\n"
+         "    - {actuator: cable, range: [0, 14], count: 8}\n";
+}
+
 // The beam's tip prop moved up twice along its trajectory (a mesh obstacle's translation): the
 // STL prop lifts the tip as the box prop does (1e-9 of the force), goal by goal.
 TEST(MeshObstacle, MovingStlPropMatchesTheMovingBox) {
-  const char* traj = "trajectory: [[0, 0, 0.0011], [0, 0, 0.0021]]}\n";
-  Solved box = solve("mesh-prop-box", weightless_beam(std::string("obstacles:\n  - {name: prop, type: box, center: [0.105, 0.005, "
-                                                       "-0.0051], size: [0.011, 0.03, 0.01], ") + traj));
+  Solved box = solve("mesh-prop-box", weightless_beam(moving_prop("type: box, center: [0.105, 0.005, -0.0051], size: [0.011, "
+                                                                  "0.03, 0.01]")));
   const std::string stl = test::write_stl_ascii(test::temp_dir("mesh-prop-stl") / "prop.stl", test::grid_box({0.011, 0.03, 0.01}, 3));
-  Solved mesh = solve("mesh-prop-mesh", weightless_beam("obstacles:\n  - {name: prop, type: mesh, file: " + stl +
-                                             ", translation: [0.105, 0.005, -0.0051], " + traj));
+  Solved mesh = solve("mesh-prop-mesh",
+                      weightless_beam(moving_prop("type: mesh, file: " + stl + ", translation: [0.105, 0.005, -0.0051]")));
   ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
   ASSERT_EQ(box.r.samples.size(), 2u);
   EXPECT_GT(box.r.samples[1].contact_force[0][2], 1.5 * box.r.samples[0].contact_force[0][2]);
@@ -316,10 +340,9 @@ TEST(MeshObstacle, MovingStlPropMatchesTheMovingBox) {
 // a missing file, a key a mesh obstacle does not take, and a block the rest shape enters.
 TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   const auto dir = test::temp_dir("mesh-bad");
-  auto err = [&](const std::string& obstacle) {
+  auto err = [&](const std::string& keys) {
     try {
-      build_model(load_scene(test::write_text(dir / "s.yaml", test::finger_text("    valueType: displacement\n    value: 10\n",
-                                                                     "task: forward\nobstacles:\n  - " + obstacle + "\n"))));
+      build_model(load_scene(test::write_text(dir / "s.yaml", finger_with_obstacle(keys))));
     } catch (const InputError& e) {
       return std::string(e.what());
     }
@@ -328,37 +351,37 @@ TEST(MeshObstacle, BadSurfacesAreRefusedNamingTheFieldAndFile) {
   TriSurface open = test::grid_box({30, 10, 40}, 2);
   open.triangles.resize(open.triangles.size() - 3);
   const std::string open_stl = test::write_stl_ascii(dir / "open.stl", open);
-  const std::string e1 = err("{name: lid, type: mesh, file: " + open_stl + ", translation: [-95, 23, 7.5]}");
+  const std::string e1 = err("name: lid, type: mesh, file: " + open_stl + ", translation: [-95, 23, 7.5]");
   EXPECT_NE(e1.find("obstacles[0].file"), std::string::npos) << e1;
   EXPECT_NE(e1.find("open.stl"), std::string::npos) << e1;
   EXPECT_NE(e1.find("the surface is open"), std::string::npos) << e1;
 
   const TriSurface nested = test::merged(test::grid_box({30, 10, 40}, 1), test::grid_box({10, 4, 10}, 1));
   const std::string e2 =
-      err("{name: shell, type: mesh, file: " + test::write_stl_ascii(dir / "hollow.stl", nested) + ", translation: [-95, 23, 7.5]}");
+      err("name: shell, type: mesh, file: " + test::write_stl_ascii(dir / "hollow.stl", nested) + ", translation: [-95, 23, 7.5]");
   EXPECT_NE(e2.find("obstacles[0].file"), std::string::npos) << e2;
   EXPECT_NE(e2.find("lies inside another"), std::string::npos) << e2;
 
-  const std::string e3 = err("{type: mesh, file: " + (dir / "nowhere.stl").string() + "}");
+  const std::string e3 = err("type: mesh, file: " + (dir / "nowhere.stl").string());
   EXPECT_NE(e3.find("obstacles[0].file"), std::string::npos) << e3;
   EXPECT_NE(e3.find("nowhere.stl"), std::string::npos) << e3;
 
-  const std::string e4 = err("{type: mesh, file: " + open_stl + ", radius: 2}");
+  const std::string e4 = err("type: mesh, file: " + open_stl + ", radius: 2");
   EXPECT_NE(e4.find("obstacles[0].radius: not a key of a mesh obstacle"), std::string::npos) << e4;
-  EXPECT_NE(err("{type: mesh}").find("file is required for a mesh obstacle"), std::string::npos);
+  EXPECT_NE(err("type: mesh").find("file is required for a mesh obstacle"), std::string::npos);
 
   const std::string closed = test::write_stl_ascii(dir / "closed.stl", test::grid_box({30, 10, 40}, 2));
-  const std::string e5 = err("{name: inblock, type: mesh, file: " + closed + ", translation: [-95, 12, 7.5]}");
+  const std::string e5 = err("name: inblock, type: mesh, file: " + closed + ", translation: [-95, 12, 7.5]");
   EXPECT_NE(e5.find("obstacle 'inblock'"), std::string::npos) << e5;
   EXPECT_NE(e5.find("rest shape enters the obstacle"), std::string::npos) << e5;
-  EXPECT_NE(err("{type: mesh, file: " + closed + ", scale: 0}").find("obstacles[0].scale"), std::string::npos);
-  const std::string e6 = err("{type: mesh, file: " + closed + ", scale: 1.0e20}");
+  EXPECT_NE(err("type: mesh, file: " + closed + ", scale: 0").find("obstacles[0].scale"), std::string::npos);
+  const std::string e6 = err("type: mesh, file: " + closed + ", scale: 1.0e20");
   EXPECT_NE(e6.find("beyond 1e15"), std::string::npos) << e6;
 
   // two boxes that overlap in one file
   const TriSurface two = test::merged(test::grid_box({30, 10, 40}, 1), test::grid_box({10, 30, 10}, 1));
   const std::string e7 =
-      err("{type: mesh, file: " + test::write_stl_ascii(dir / "crossed.stl", two) + ", translation: [-95, 40, 7.5]}");
+      err("type: mesh, file: " + test::write_stl_ascii(dir / "crossed.stl", two) + ", translation: [-95, 40, 7.5]");
   EXPECT_NE(e7.find("obstacles[0].file"), std::string::npos) << e7;
   EXPECT_NE(e7.find("intersect"), std::string::npos) << e7;
 }
@@ -371,9 +394,8 @@ TEST(MeshObstacle, InwardAndBinarySurfacesGiveTheSameObstacle) {
   TriSurface inward = box;
   for (std::size_t t = 0; t < inward.triangles.size(); t += 3) std::swap(inward.triangles[t + 1], inward.triangles[t + 2]);
   auto gaps = [&](const std::string& stl) {
-    SceneDef s = load_scene(test::write_text(
-        dir / "s.yaml", test::finger_text("    valueType: displacement\n    value: 10\n",
-                               "task: forward\nobstacles:\n  - {type: mesh, file: " + stl + ", translation: [-95, 23, 7.5]}\n")));
+    SceneDef s =
+        load_scene(test::write_text(dir / "s.yaml", finger_with_obstacle("type: mesh, file: " + stl + ", translation: [-95, 23, 7.5]")));
     const auto m = build_model(s);
     std::vector<double> out;
     std::mt19937 rng(2);
@@ -461,13 +483,12 @@ TEST(MeshObstacle, ThicknessIsTheThinnestWayThrough) {
 // as an STL it lifts the tip as the box does (the increments follow the plate's own thickness,
 // so no node passes through it), goal for goal to 1e-9.
 TEST(MeshObstacle, TiltedThinPlateLiftsTheBeamAsTheBoxDoes) {
-  const char* pose = "rotation: [10, 0, 0], trajectory: [[0, 0, 0.004]]}\n";
-  Solved box = solve("mesh-plate-box", weightless_beam(std::string("obstacles:\n  - {name: plate, type: box, center: [0.105, 0.005, "
-                                                        "-0.0015], size: [0.011, 0.03, 0.0005], ") + pose));
+  Solved box = solve("mesh-plate-box", weightless_beam(lifted_plate("type: box, center: [0.105, 0.005, -0.0015], size: [0.011, "
+                                                                    "0.03, 0.0005]")));
   const std::string stl =
       test::write_stl_ascii(test::temp_dir("mesh-plate-stl") / "plate.stl", test::grid_box({0.011, 0.03, 0.0005}, 2));
-  Solved mesh = solve("mesh-plate-mesh", weightless_beam("obstacles:\n  - {name: plate, type: mesh, file: " + stl +
-                                              ", translation: [0.105, 0.005, -0.0015], " + pose));
+  Solved mesh = solve("mesh-plate-mesh",
+                      weightless_beam(lifted_plate("type: mesh, file: " + stl + ", translation: [0.105, 0.005, -0.0015]")));
   ASSERT_TRUE(box.r.converged && mesh.r.converged) << mesh.r.status;
   EXPECT_GT(box.r.samples.back().contact_force[0][2], 0.1);  // N: the plate pushes the tip up
   expect_same(box.r, mesh.r);
@@ -499,13 +520,7 @@ TEST(MeshObstacle, WorkspaceSweepOnTwoThreadsMatchesOneAndTheForwardTask) {
   const auto dir = test::temp_dir("mesh-sweep");
   std::filesystem::copy_file(test::source_path("scenes/finger-obstacle/groove.stl"), dir / "groove.stl",
                              std::filesystem::copy_options::overwrite_existing);
-  const std::string text =
-      test::edited_source("scenes/finger-obstacle/finger-groove.yaml",
-                          {{"mesh: ../finger/finger.vtk", "mesh: " + test::source_path("scenes/finger/finger.vtk")},
-                           {"    trajectory: [2, 4, 6, 8, 10, 12, 14]", "    value: 0"}}) +
-      "sweep:\n  type: workspace\n  sampling: grid\n  chainLength: 2\n  inputs:\n"
-      "    - {actuator: cable, range: [0, 14], count: 8}\n";
-  const std::string scene = test::write_text(dir / "s.yaml", text);
+  const std::string scene = test::write_text(dir / "s.yaml", groove_sweep_text());
   auto table = [&](const std::string& out) {
     run_sweep(scene, (dir / out).string(), false);
     std::ifstream in(dir / out / "results.csv");
