@@ -131,9 +131,8 @@ std::vector<int32_t> boundary_nodes(const Model& m) {
 }
 
 // An obstacle where it is now: the shape's geometry translated, and a mesh's surface (queried at
-// the point less the translation).
-// A mesh's queries start from the triangle nearest the node at its last query (`hint`, per node)
-// or, without one, from the last query's (`running`).
+// the point less the translation, starting from the triangle nearest the node at its last query,
+// `hint` per node, or without one from the last query's, `running`).
 struct Placed {
   kernels::ObstacleGeometry g;
   const MeshObstacle* mesh = nullptr;
@@ -427,21 +426,28 @@ Gap smallest_gap(const Model& m, const State& st, const double* u) { return smal
 
 Gap smallest_unheld_gap(const Model& m, const State& st, const double* u) { return smallest(m, st, u, true); }
 
-bool on_friction_bound(const Model& m, const State& st, int slot) {
+int friction_sides(const Model& m, const State& st, int slot, std::array<std::array<double, 2>, 2>& normal) {
   const ContactModel& c = m.constraints.contact;
-  if (!c.friction() || slot >= st.contact.n_assigned) return false;
+  if (!c.friction() || slot >= st.contact.n_assigned) return 0;
   const double mu = c.obstacles[std::size_t(st.contact.obstacle[slot])].friction;
   const std::size_t r = std::size_t(c.rows_per_slot) * std::size_t(slot);
   const double ln = st.contact.lambda[r], l1 = st.contact.lambda[r + 1], l2 = st.contact.lambda[r + 2];
-  if (!(mu > 0) || !(ln > 0)) return false;
-  // on the polygon's boundary: some side's normal n_k has n_k . lambda_t = mu lambda_n
+  if (!(mu > 0) || !(ln > 0)) return 0;
+  // the polygon's sides in pairs: side k's normal at angle k pi / half and its opposite; the force
+  // is on a side where n_k . lambda_t = mu lambda_n
   const int half = c.friction_facets / 2;
-  double reach = 0;
-  for (int k = 0; k < half; ++k) {
-    const double th = kPi * k / half;
-    reach = std::max(reach, std::abs(std::cos(th) * l1 + std::sin(th) * l2));
+  int on = 0;
+  for (int k = 0; k < half && on < 2; ++k) {
+    const double cs = std::cos(kPi * k / half), sn = std::sin(kPi * k / half);
+    const double a = cs * l1 + sn * l2;
+    if (std::abs(a) >= (1 - 1e-6) * mu * ln) normal[std::size_t(on++)] = a > 0 ? std::array<double, 2>{cs, sn} : std::array<double, 2>{-cs, -sn};
   }
-  return reach >= (1 - 1e-6) * mu * ln;
+  return on;
+}
+
+bool on_friction_bound(const Model& m, const State& st, int slot) {
+  std::array<std::array<double, 2>, 2> normal;
+  return friction_sides(m, st, slot, normal) > 0;
 }
 
 Summary summarize(const Model& m, const State& st, const double* u) {

@@ -75,8 +75,13 @@ Gap smallest_gap(const Model& m, const State& st, const double* u);
 /// As smallest_gap, over the pairs that hold no row.
 Gap smallest_unheld_gap(const Model& m, const State& st, const double* u);
 
-/// Whether slot j (assigned, touching) has its tangential force on the friction polygon's
-/// boundary, to 1e-6 of its bound: the node slides (false for a frictionless obstacle).
+/// The sides of the friction polygon that slot j's tangential force lies on (to 1e-6 of the bound
+/// mu lambda_n): their number (0: it sticks, or the slot is frictionless or not touching; 1: it
+/// slides on a side; 2: at a corner), and in `normal` each side's outward unit normal in the
+/// (t1, t2) frame of the slip rows.
+int friction_sides(const Model& m, const State& st, int slot, std::array<std::array<double, 2>, 2>& normal);
+
+/// Whether slot j's tangential force is on the friction polygon's boundary: the node slides.
 bool on_friction_bound(const Model& m, const State& st, int slot);
 
 /// What the contacts do at u with the current multipliers: per obstacle the total force on the

@@ -589,6 +589,7 @@ QpOutcome qp(const Model& m, State& st, const TaskSpec& task, bool step_limits, 
   solvers::QpResult res;
   if (n_fric == 0) {
     res = solve_all(st.qp_warm);
+    st.contact.friction_settled = true;  // no frictional contact in this solve: nothing to settle
   } else {
     res = friction_passes(m, st, prob, n, solve_all);
   }

@@ -1135,22 +1135,14 @@ Eigen::MatrixXd held_columns(const Model& m, const State& st, const Eigen::Map<c
     }
     const int r1 = c.contact_row(j, 1), r2 = c.contact_row(j, 2);
     const double l1 = st.contact.lambda[r0 + 1], l2 = st.contact.lambda[r0 + 2];
-    if (!contact::on_friction_bound(m, st, j)) {  // sticking: the slip holds in both tangents
+    std::array<std::array<double, 2>, 2> side;
+    const int sides = contact::friction_sides(m, st, j, side);
+    if (sides == 0) {  // sticking: the slip holds in both tangents
       hold({{rn, 1.0}}, {{rn, 1.0}});
       hold({{r1, 1.0}}, {{r1, 1.0}});
       hold({{r2, 1.0}}, {{r2, 1.0}});
-      continue;
-    }
-    // the polygon's sides the force lies on (to 1e-6 of the bound mu lambda_n)
-    const int half = c.contact.friction_facets / 2;
-    std::vector<std::array<double, 2>> sides;
-    for (int q = 0; q < half; ++q) {
-      const double th = 3.14159265358979323846 * q / half;
-      const double a = std::cos(th) * l1 + std::sin(th) * l2;
-      if (std::abs(a) >= (1 - 1e-6) * mu * ln) sides.push_back({a > 0 ? std::cos(th) : -std::cos(th), a > 0 ? std::sin(th) : -std::sin(th)});
-    }
-    if (sides.size() == 1) {
-      const auto [n1, n2] = sides[0];
+    } else if (sides == 1) {
+      const auto [n1, n2] = side[0];
       hold({{rn, 1.0}}, {{rn, 1.0}, {r1, mu * n1}, {r2, mu * n2}});
       hold({{r1, -n2}, {r2, n1}}, {{r1, -n2}, {r2, n1}});
     } else {

@@ -235,14 +235,14 @@ TEST(Friction, StepsModeKeepsTheBodyOutAndResistsTheSlide) {
 }
 
 // Friction that does not settle is said: the Finger (polar method, consistent tangent) pulled
-// to 11.99 and then 12 mm into the block with mu 20 ends with its last QP's friction passes at
+// to 11.99 and then 12 mm into the block with mu 20 (and back to 2 mm, off the block) ends with its last QP's friction passes at
 // their cap (docs/contact.md, "Friction that does not settle"), and the status says so; at mu 5
 // the passes settle (since their half steps: before them they cycled there too) and the status is
 // silent.
 TEST(Friction, UnsettledFrictionIsFlaggedInTheStatus) {
   auto run = [](double mu) {
     SceneDef s = load_scene(test::source_path("scenes/finger-obstacle/finger-obstacle.yaml"));
-    s.actuators[0].trajectory = {11.99, 12};
+    s.actuators[0].trajectory = {11.99, 12, 2};
     s.obstacles[0].friction = mu;
     s.method = kernels::RotationMethod::Polar;
     s.solver.consistent_tangent = true;
@@ -251,8 +251,13 @@ TEST(Friction, UnsettledFrictionIsFlaggedInTheStatus) {
     return solve_constrained(*m, st, s.task_spec());
   };
   const ConstrainedResult bad = run(20), good = run(5);
-  ASSERT_FALSE(bad.samples.empty());
-  EXPECT_FALSE(bad.samples.back().friction_settled);
+  ASSERT_EQ(bad.samples.size(), 3u);
+  EXPECT_FALSE(bad.samples[0].friction_settled);
+  EXPECT_FALSE(bad.samples[1].friction_settled);
+  // back at 2 mm the tip has left the block: no frictional contact, nothing unsettled (the flag is
+  // that goal's, not the one before)
+  EXPECT_EQ(bad.samples[2].contact_touching[0], 0);
+  EXPECT_TRUE(bad.samples[2].friction_settled);
   EXPECT_NE(bad.status.find("friction not settled at 2 goals"), std::string::npos) << bad.status;
   ASSERT_TRUE(good.converged) << good.status;
   EXPECT_TRUE(good.samples.back().friction_settled);
