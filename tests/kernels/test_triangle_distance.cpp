@@ -20,7 +20,7 @@ double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] 
 
 // Random triangles (some obtuse and thin) and points around them: q lies on the triangle, every
 // direction from q into the triangle makes a non-acute angle with p - q (so q is the minimizer),
-// the feature named is where q is, and no point of a 300 x 300 barycentric grid is nearer than
+// the feature named is where q is, its barycentric weights are q's, and no point of a 300 x 300 barycentric grid is nearer than
 // |p - q| (within round-off).
 TEST(TriangleDistance, NearestPointMeetsTheOptimalityConditionsAndBeatsEverySample) {
   std::mt19937 rng(7);
@@ -51,6 +51,9 @@ TEST(TriangleDistance, NearestPointMeetsTheOptimalityConditionsAndBeatsEverySamp
     EXPECT_NEAR(r.d2, dot(pq, pq), 1e-14);
     // the feature: a vertex's barycentrics, an edge's zero one, the interior's three positive
     const double bary[3] = {1 - s - t, s, t};
+    // the weights it returns are those barycentrics (the self-contact rows spread the force by them)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.w[k], bary[k], 1e-9) << "trial " << trial;
+    EXPECT_NEAR(r.w[0] + r.w[1] + r.w[2], 1, 1e-14);
     switch (r.feature) {
       case TriangleFeature::VertexA: EXPECT_NEAR(bary[0], 1, 1e-12); break;
       case TriangleFeature::VertexB: EXPECT_NEAR(bary[1], 1, 1e-12); break;
