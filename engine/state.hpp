@@ -20,6 +20,7 @@
 namespace tendril {
 
 struct Model;
+struct SelfFrames;
 
 struct State {
   const Model* model = nullptr;
@@ -165,6 +166,8 @@ struct State {
     /// per obstacle (empty unless it is a mesh), per node: the triangle nearest the node at its
     /// last query, the warm start of the next one (a cache: the answers do not depend on it)
     mutable std::vector<std::vector<int32_t>> nearest_triangle;
+    /// self-contact: the deformed surface's BVHs at the last displacements queried (a cache)
+    mutable std::shared_ptr<SelfFrames> self_frames;
   } contact;
   std::unique_ptr<solvers::QpSolver> qp_solver;
   bool qp_warm = false;

@@ -50,7 +50,8 @@ std::string constraint_columns(const SceneDef& s) {
     h += "," + a.name + ".lambda," + a.name + ".delta," + a.name + "." + vocabulary(a.type).measure;
   for (const auto& d : s.sensors) h += "," + d.name + ".length";
   for (const auto& o : s.obstacles) h += "," + o.name + ".force.x," + o.name + ".force.y," + o.name + ".force.z," + o.name + ".touching";
-  if (!s.obstacles.empty()) h += ",contact.smallest_gap";
+  if (s.contact.self) h += ",self.force.x,self.force.y,self.force.z,self.touching";  // the last obstacle (contact.cpp)
+  if (s.any_contact()) h += ",contact.smallest_gap";
   return h;
 }
 

@@ -107,15 +107,19 @@ struct ClosedSegment {
   double rest_length = 0, length = 0;
 };
 
-/// A rigid obstacle: its shape at the start of the run and its translations in turn.
+/// A rigid obstacle: its shape at the start of the run and its translations in turn (or, for
+/// `self`, the body's own surface).
 class MeshObstacle;  // engine/constraints/mesh_obstacle.hpp
+class SelfSurface;   // engine/constraints/self_contact.hpp
 
 struct ObstacleModel {
   std::string name;
-  std::string type;                               ///< plane | sphere | box | cylinder | mesh
+  std::string type;                               ///< plane | sphere | box | cylinder | mesh | self
   /// a mesh's shape is Mesh and its c the translation of the trajectory (its triangles are placed)
   kernels::ObstacleGeometry geometry;
   std::shared_ptr<const MeshObstacle> mesh;       ///< mesh: the placed surface and its BVH
+  /// self: the body's own boundary surface (contact.self), the last obstacle when present
+  std::shared_ptr<const SelfSurface> self;
   std::vector<std::array<double, 3>> trajectory;  ///< translation per goal (empty: it stays)
   double friction = 0;                            ///< Coulomb coefficient mu (0: frictionless)
 };

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "engine/constraints/mesh_obstacle.hpp"
+#include "engine/constraints/self_contact.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/surface_check.hpp"
 #include "engine/mesh_io/read_mesh.hpp"
@@ -132,16 +133,25 @@ std::vector<int32_t> boundary_nodes(const Model& m) {
 
 // An obstacle where it is now: the shape's geometry translated, and a mesh's surface (queried at
 // the point less the translation, starting from the triangle nearest the node at its last query,
-// `hint` per node, or without one from the last query's, `running`).
+// `hint` per node, or without one from the last query's, `running`), or the body's own surface
+// at the displacements queried (their frames, looked up once per displacement array: a Placed
+// lives within one call, in which the arrays it is asked about do not change).
 struct Placed {
   kernels::ObstacleGeometry g;
   const MeshObstacle* mesh = nullptr;
   int32_t* hint = nullptr;
   int32_t running = -1;
+  const SelfSurface* self = nullptr;
+  SelfFrames* frames = nullptr;
+  const double* key[3] = {nullptr, nullptr, nullptr};
+  const SelfFrame* frame[3] = {nullptr, nullptr, nullptr};
+  int next = 0;
 };
 
-Placed placed(const ObstacleModel& om, const std::array<double, 3>& offset, int32_t* hint) {
+Placed placed(const ObstacleModel& om, const std::array<double, 3>& offset, int32_t* hint, SelfFrames* frames) {
   Placed p{om.geometry, om.mesh.get(), hint};
+  p.self = om.self.get();
+  p.frames = frames;
   for (int k = 0; k < 3; ++k) p.g.c[k] += offset[std::size_t(k)];
   return p;
 }
@@ -149,11 +159,29 @@ Placed placed(const ObstacleModel& om, const std::array<double, 3>& offset, int3
 Placed moved(const Model& m, const State& st, int o) {
   auto& cache = st.contact.nearest_triangle[std::size_t(o)];
   return placed(m.constraints.contact.obstacles[std::size_t(o)], st.contact.offset[std::size_t(o)],
-                cache.empty() ? nullptr : cache.data());
+                cache.empty() ? nullptr : cache.data(), st.contact.self_frames.get());
+}
+
+// Self-contact: node n against the surface at displacement u.
+SelfHit self_hit(Placed& o, const double* u, int32_t n, double reach = INFINITY) {
+  const SelfFrame* f = nullptr;
+  for (int i = 0; i < 3 && !f; ++i)
+    if (o.key[i] == u) f = o.frame[i];
+  if (!f) {
+    f = &o.self->frame(*o.frames, u);
+    o.key[o.next] = u, o.frame[o.next] = f;
+    o.next = (o.next + 1) % 3;
+  }
+  return o.self->query(*f, n, reach);
 }
 
 // (`reach`: distances beyond it may come back as +inf, see MeshObstacle::signed_distance)
 double gap_at(const Model& m, Placed& o, const double* u, int32_t n, double* grad, double reach = INFINITY) {
+  if (o.self) {
+    const SelfHit h = self_hit(o, u, n, reach);
+    for (int k = 0; k < 3; ++k) grad[k] = h.grad[k];
+    return h.gap;
+  }
   const double p[3] = {m.rest[3 * std::size_t(n)] + u[3 * std::size_t(n)], m.rest[3 * std::size_t(n) + 1] + u[3 * std::size_t(n) + 1],
                        m.rest[3 * std::size_t(n) + 2] + u[3 * std::size_t(n) + 2]};
   if (!o.mesh) return kernels::signed_distance(o.g, p, grad);
@@ -164,15 +192,61 @@ double gap_at(const Model& m, Placed& o, const double* u, int32_t n, double* gra
 
 }  // namespace
 
+namespace {
+
+// contact.self: the body's surface as the last obstacle. The rest shape must be free of
+// self-contact: no node within the clearance of (or inside) a surface it may touch.
+ObstacleModel build_self(const Model& m, const SceneDef& s, const ContactModel& c) {
+  ObstacleModel o;
+  o.name = "self";
+  o.type = "self";
+  o.geometry.shape = kernels::ObstacleShape::Mesh;  // (the shapes' distance is +inf for it: never asked)
+  const double exclusion = std::isnan(s.contact.self_exclusion) ? 2 * c.distance : s.contact.self_exclusion;
+  if (!(exclusion > c.distance)) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg,
+                  ": exclusion (%.4g) must exceed contact.distance (%.4g): a node would take a row with the surface "
+                  "next to it",
+                  exclusion, c.distance);
+    throw InputError(s.contact.self_where + msg);
+  }
+  o.self = std::make_shared<const SelfSurface>(m, c.candidates, s.contact.self_clearance, exclusion);
+  SelfFrames frames;
+  Placed g = placed(o, {0, 0, 0}, nullptr, &frames);
+  const std::vector<double> zero(m.rest.size(), 0.0);
+  for (int32_t n : c.candidates) {
+    const SelfHit h = self_hit(g, zero.data(), n);
+    if (!(h.gap < -c.tolerance)) continue;
+    const auto body = [&](int32_t node) {
+      return m.body_names.empty() ? std::string("the body") : "body '" + m.body_names[std::size_t(m.node_body[std::size_t(node)])] + "'";
+    };
+    char msg[400];
+    std::snprintf(msg, sizeof msg,
+                  ": the rest shape already touches itself: node %d of %s at (%.6g, %.6g, %.6g) lies %.4g %s the "
+                  "surface of %s (triangle of nodes %d, %d, %d; clearance %.3g, contact.tolerance %.3g). Move the "
+                  "bodies apart, or raise exclusion (%.4g) if these are neighbours on one surface",
+                  int(n), body(n).c_str(), m.rest[3 * std::size_t(n)], m.rest[3 * std::size_t(n) + 1], m.rest[3 * std::size_t(n) + 2],
+                  std::abs(h.gap + s.contact.self_clearance), h.gap + s.contact.self_clearance < 0 ? "inside" : "from",
+                  body(h.v[0]).c_str(), int(h.v[0]), int(h.v[1]), int(h.v[2]), s.contact.self_clearance, c.tolerance, exclusion);
+    throw InputError(s.contact.self_where + msg);
+  }
+  return o;
+}
+
+}  // namespace
+
 ContactModel build(const Model& m, const SceneDef& s) {
   ContactModel c;
-  if (s.obstacles.empty()) return c;
-  if (s.obstacles.size() > 32) throw InputError(s.obstacles[32].where + ": at most 32 obstacles");
+  if (!s.any_contact()) return c;
+  // (a node's kept pairs are a 32-bit mask over the obstacles, self-contact the last)
+  const std::size_t most = s.contact.self ? 31 : 32;
+  if (s.obstacles.size() > most)
+    throw InputError(s.obstacles[most].where + (s.contact.self ? ": at most 31 obstacles with contact.self" : ": at most 32 obstacles"));
   c.candidates = boundary_nodes(m);
   c.distance = std::isnan(s.contact.distance) ? 0.02 * m.length_scale : s.contact.distance;
   c.tolerance = std::isnan(s.contact.tolerance) ? 1e-6 * m.length_scale : s.contact.tolerance;
   c.friction_facets = s.contact.friction_facets;
-  const std::size_t pairs = c.candidates.size() * s.obstacles.size();
+  const std::size_t pairs = c.candidates.size() * (s.obstacles.size() + (s.contact.self ? 1 : 0));
   c.slots = s.contact.max_contacts > 0 ? s.contact.max_contacts : int(std::min<std::size_t>(pairs, kDefaultSlots));
   std::vector<double> zero(m.rest.size(), 0.0);
   for (const ObstacleDef& d : s.obstacles) {
@@ -184,8 +258,10 @@ ContactModel build(const Model& m, const SceneDef& s) {
     o.trajectory = d.trajectory;
     o.friction = d.friction;
     if (d.friction > 0) c.rows_per_slot = 3;
+    if (s.contact.self && d.name == "self")
+      throw InputError(d.where + ": the name 'self' is contact.self's (the body's own surface); name this obstacle otherwise");
     // the body must start outside the obstacle (where the scene puts it, before any translation)
-    Placed g = placed(o, {0, 0, 0}, nullptr);
+    Placed g = placed(o, {0, 0, 0}, nullptr, nullptr);
     double worst = INFINITY;
     int32_t where = -1;
     for (int32_t n : c.candidates) {
@@ -204,6 +280,7 @@ ContactModel build(const Model& m, const SceneDef& s) {
     }
     c.obstacles.push_back(std::move(o));
   }
+  if (s.contact.self) c.obstacles.push_back(build_self(m, s, c));
   return c;
 }
 
@@ -229,6 +306,11 @@ void size_state(const Model& m, State& st) {
   // the obstacles start where the scene puts them; a trajectory moves them goal by goal
   ct.offset.assign(c.obstacles.size(), {0, 0, 0});
   ct.nearest_triangle.resize(c.obstacles.size());
+  // (a cache, kept across resets: its BVHs answer for whatever displacement they hold)
+  bool self = false;
+  for (const ObstacleModel& o : c.obstacles) self |= bool(o.self);
+  if (!self) ct.self_frames.reset();
+  else if (!ct.self_frames) ct.self_frames = std::make_shared<SelfFrames>();
   for (std::size_t o = 0; o < c.obstacles.size(); ++o)
     ct.nearest_triangle[o].assign(c.obstacles[o].mesh ? std::size_t(m.n_nodes) : 0, -1);
   ct.offset_solved = ct.offset;
@@ -357,6 +439,8 @@ void evaluate(const Model& m, const State& st, const double* u, double* delta, d
       if (fi >= 0) col[fi] = dir[a];
     }
   };
+  Placed geom[32];
+  for (int o = 0; o < int(c.obstacles.size()); ++o) geom[o] = moved(m, st, o);
   for (int j = 0; j < c.slots; ++j) {
     if (j >= ct.n_assigned) {
       for (int k = 0; k < c.rows_per_slot; ++k) {
@@ -368,9 +452,32 @@ void evaluate(const Model& m, const State& st, const double* u, double* delta, d
     const int32_t n = ct.node[j];
     const int o = ct.obstacle[j];
     double grad[3];
-    Placed g = moved(m, st, o);
-    const double phi = gap_at(m, g, u, n, grad);
-    put(m.constraints.contact_row(j), n, grad, phi);
+    Placed& g = geom[o];
+    double phi;
+    if (g.self) {  // the node against a triangle of the surface: +n on the node, -w_i n on the triangle's nodes
+      const SelfHit h = self_hit(g, u, n);
+      const int row = m.constraints.contact_row(j);
+      if (!(h.tri >= 0 && std::isfinite(h.gap))) {
+        // nothing it may touch within the horizon (the pair was near at the free motion, or an
+        // earlier iterate): an open row, H = 0, that the next assignment frees
+        const double zero[3] = {0, 0, 0};
+        put(row, n, zero, g.self->horizon());
+        for (int k = 1; k < c.rows_per_slot; ++k) put(m.constraints.contact_row(j, k), n, zero, 0);
+        continue;
+      }
+      phi = h.gap;
+      for (int k = 0; k < 3; ++k) grad[k] = h.grad[k];
+      put(row, n, grad, phi);
+      double* col = ht + nf * std::size_t(row);
+      for (int v = 0; v < 3 && h.tri >= 0; ++v)
+        for (int a = 0; a < 3; ++a) {
+          const int32_t fi = m.free_index[3 * std::size_t(h.v[v]) + a];
+          if (fi >= 0) col[fi] -= h.w[v] * grad[a];
+        }
+    } else {
+      phi = gap_at(m, g, u, n, grad);
+      put(m.constraints.contact_row(j), n, grad, phi);
+    }
     if (!c.friction()) continue;
     // the slip rows: the node's motion since the anchor relative to the obstacle's, along the two
     // tangents of the normal (zero rows for a frictionless obstacle: its tangential forces stay 0)
@@ -464,13 +571,14 @@ Summary summarize(const Model& m, const State& st, const double* u) {
   s.tangential.assign(c.obstacles.size(), {0, 0, 0});
   s.sliding.assign(c.obstacles.size(), 0);
   const int rps = c.rows_per_slot;
+  Placed geom[32];
+  for (int o = 0; o < int(no); ++o) geom[o] = moved(m, st, o);
   for (int j = 0; j < ct.n_assigned; ++j) {
     const double ln = ct.lambda[rps * std::size_t(j)];
     if (!(ln > 0)) continue;
     double grad[3], f[3];
     const int o = ct.obstacle[j];
-    Placed g = moved(m, st, o);
-    gap_at(m, g, u, ct.node[j], grad);
+    gap_at(m, geom[o], u, ct.node[j], grad);
     for (int k = 0; k < 3; ++k) f[k] = ln * grad[k];
     if (c.friction()) {
       double t[6];

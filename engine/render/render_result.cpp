@@ -250,6 +250,7 @@ RenderReport render_result(const std::string& dir, const std::string& out, Resul
     const auto& obstacles = m.constraints.contact.obstacles;
     const std::array<double, 3> centre{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
     for (std::size_t o = 0; o < obstacles.size(); ++o) {
+      if (obstacles[o].self) continue;  // contact.self: the body's own surface, drawn as the body
       kernels::ObstacleGeometry g = obstacles[o].geometry;
       if (result.contains("contact") && result["contact"].contains("obstacles") && result["contact"]["obstacles"].is_array() &&
           o < result["contact"]["obstacles"].size()) {

@@ -793,10 +793,27 @@ void parse_obstacles(const Field& list, SceneDef& s) {
   }
 }
 
-// `contact: {distance, tolerance, maxContacts}`.
+// `contact: {distance, tolerance, maxContacts, frictionFacets, self}`; `self: true` or
+// `self: {clearance, exclusion}` (engine/constraints/self_contact.hpp).
 void parse_contact(const Field& f, SceneDef& s) {
-  f.only_keys({"distance", "tolerance", "maxContacts", "frictionFacets"});
+  f.only_keys({"distance", "tolerance", "maxContacts", "frictionFacets", "self"});
   s.contact.where = f.where();
+  if (f.has("self")) {
+    const Field sf = f["self"];
+    s.contact.self_where = sf.where();
+    if (sf.node.IsMap()) {
+      sf.only_keys({"clearance", "exclusion"});
+      s.contact.self = true;
+      if (sf.has("clearance")) {
+        s.contact.self_clearance = sf["clearance"].number();
+        if (!(s.contact.self_clearance >= 0) || !std::isfinite(s.contact.self_clearance))
+          sf["clearance"].fail("must be a finite number >= 0 (the gap kept between the surfaces)");
+      }
+      if (sf.has("exclusion")) s.contact.self_exclusion = sf["exclusion"].positive();
+    } else {
+      s.contact.self = sf.boolean();
+    }
+  }
   if (f.has("frictionFacets")) {
     s.contact.friction_facets = f["frictionFacets"].integer();
     if (s.contact.friction_facets != 4 && s.contact.friction_facets != 8 && s.contact.friction_facets != 16)
@@ -1383,8 +1400,8 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
   if (top.has("sensors")) parse_sensors(top["sensors"], s);
   if (top.has("obstacles")) parse_obstacles(top["obstacles"], s);
   if (top.has("contact")) {
-    if (s.obstacles.empty()) top["contact"].fail("contact options need obstacles");
     parse_contact(top["contact"], s);
+    if (s.obstacles.empty() && !s.contact.self) top["contact"].fail("contact options need obstacles or self: true");
   }
   if (top.has("epsilon")) {
     s.epsilon = top["epsilon"].number();
@@ -1470,22 +1487,24 @@ SceneDef parse_scene(const std::string& text, const std::string& path, const std
     s.solver.newton = NewtonKind::Modified;
   if (s.solver.refactor_drift > 0 && (s.mode != StaticMode::Steps || s.solver.linear != LinearSolverKind::Cholmod))
     top["solver"]["refactorDrift"].fail("the real-time mode needs mode: steps and solver.linear: cholmod");
-  if (!s.obstacles.empty()) {
-    // contact rows join the QP of the converged constrained solve (docs/contact.md)
+  if (s.any_contact()) {
+    // contact rows join the QP of the converged constrained solve (docs/contact.md); the field
+    // named is the obstacles', or contact.self's where there are none
+    const Field contact_field = s.obstacles.empty() ? top["contact"]["self"] : top["obstacles"];
     if (s.solver.linear != LinearSolverKind::Cholmod)
-      top["obstacles"].fail("contact needs solver.linear: cholmod (its compliance uses the factor)");
+      contact_field.fail("contact needs solver.linear: cholmod (its compliance uses the factor)");
     // workspace and reachability sweeps solve each sample with the contact rows like a forward or
     // inverse goal; a design sweep rebuilds the body, whose rest shape could enter an obstacle, and
     // friction would make a sample's answer depend on the sample before it in its chain
     if (s.sweep.present && s.sweep.kind == SweepKind::Design)
-      top["obstacles"].fail("contact is not yet available in design sweeps");
+      contact_field.fail("contact is not yet available in design sweeps");
     if (s.sweep.present)
       for (std::size_t i = 0; i < s.obstacles.size(); ++i)
         if (s.obstacles[i].friction > 0)
           top["obstacles"].at(i)["friction"].fail("friction is not available in sweeps: a sample starts from the one "
                                                   "before it in its chain, and friction would make its answer depend on "
                                                   "that path");
-    if (top.has("control")) top["obstacles"].fail("contact is not yet available in tendril control");
+    if (top.has("control")) contact_field.fail("contact is not yet available in tendril control");
     // friction is solved in the forward problem's QP (a minimization whose answer is Coulomb's);
     // in the inverse one the tangential forces would be free to serve the goal
     if (s.task == TaskKind::Inverse || s.task == TaskKind::ForwardKinematics || (s.task == TaskKind::Dynamic && s.dynamic.inverse))

@@ -159,7 +159,12 @@ struct ContactDef {
   double tolerance = NAN;  ///< accepted penetration at convergence (NaN: 1e-6 of the body size)
   int max_contacts = 0;    ///< contact rows (0: min(surface nodes x obstacles, 256))
   int friction_facets = 8; ///< sides of the polygon circumscribed to the friction disc
+  /// `self`: contact of the body's surface with itself and between bodies (self_contact.hpp)
+  bool self = false;
+  double self_clearance = 0;     ///< the gap kept between the surfaces
+  double self_exclusion = NAN;   ///< rest distance within which a node ignores its own body's triangles (NaN: 2 x distance)
   std::string where;
+  std::string self_where;
 };
 
 /// One swept input over [lo, hi] (count grid points) or an explicit list of values.
@@ -296,6 +301,8 @@ struct SceneDef {
   std::vector<SensorDef> sensors;
   std::vector<ObstacleDef> obstacles;
   ContactDef contact;
+  /// Whether the scene has contact rows: obstacles, or self-contact.
+  bool any_contact() const { return !obstacles.empty() || contact.self; }
   std::vector<BodyDef> bodies;  ///< several bodies (mesh_path is then empty)
   double epsilon = 1e-3;              ///< energy weight of the inverse QP (3.26), SOFA's scaling
   bool epsilon_trace_scaling = false; ///< the thesis's trace ratio (3.27) instead of SOFA's

@@ -1,0 +1,206 @@
+// Self-contact and contact between bodies (`contact: {self: true}`, docs/contact.md,
+// engine/constraints/self_contact.hpp). References:
+//   - central finite differences of the gap function: its gradient is +n on the node and -w_i n
+//     on the nodes of the triangle it faces (1e-6);
+//   - a second method: a body held fixed is a rigid obstacle, so a beam resting on a fixed pad
+//     body equals the same beam on the analytic box of the pad's shape;
+//   - bad input, and the rest shape's check.
+// Two deformable bodies pressed together are not tested here: that case does not converge yet
+// (docs/contact.md, "Self-contact").
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "engine/constraints/self_contact.hpp"
+#include "engine/error.hpp"
+#include "engine/mesh_gen/box_mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/output/write_msh.hpp"
+#include "engine/scene/scene_def.hpp"
+#include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
+#include "support/scene_fixture.hpp"
+#include "support/test_support.hpp"
+
+using namespace tendril;
+
+namespace {
+
+using Solved = test::Solved<ConstrainedResult>;
+
+Solved solve(const std::string& tag, const std::string& text) {
+  return test::solve_fixture<ConstrainedResult>(
+      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
+}
+
+std::string beam_mesh() { return test::source_path("scenes/beam/beam.msh"); }
+
+// A box mesh written as Gmsh 2.2 in the test's folder: [origin, origin + size], cells per axis.
+std::string box_file(const std::string& tag, const std::array<double, 3>& size, const std::array<int, 3>& cells,
+                     const std::array<double, 3>& origin) {
+  const std::string path = (test::temp_dir(tag) / "box.msh").string();
+  write_msh22(path, box_mesh(size, cells, origin));
+  return path;
+}
+
+const char* kSolver = "solver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
+
+// The pad under the beam's tip: x in [0.0995, 0.1105], y in [-0.01, 0.02], z in [-0.01 - g, -g].
+constexpr double kPadGap = 1e-5;
+
+std::string beam_on_pad_text(const std::string& pad) {
+  return "units: SI\nbodies:\n  - {name: beam, mesh: " + beam_mesh() + "}\n  - {name: pad, mesh: " + pad +
+         "}\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.45, massDensity: 1100}\ngravity: [0, 0, -9.81]\n"
+         "fixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n  - box: [0.099, -0.011, -0.011, 0.111, 0.021, -0.000009]\n"
+         "contact: {self: true, distance: 0.002}\ntask: static\n" + kSolver;
+}
+
+std::string beam_on_box_text() {
+  char box[200];
+  std::snprintf(box, sizeof box, "obstacles:\n  - {name: pad, type: box, center: [0.105, 0.005, %.17g], size: [0.011, 0.03, 0.01]}\n",
+                -0.005 - kPadGap);
+  return "units: SI\nmesh: " + beam_mesh() +
+         "\nmaterial: {youngModulus: 5.0e7, poissonRatio: 0.45, massDensity: 1100}\ngravity: [0, 0, -9.81]\n"
+         "fixed:\n  - box: [-0.001, -0.001, -0.001, 0.0001, 0.011, 0.011]\n" + box +
+         "contact: {distance: 0.002}\ntask: static\n" + kSolver;
+}
+
+// Two equal cantilevers clamped at x = 0: `upper` (the beam) and, with `lower`, a copy of it g0
+// below; the upper tip pushed down by P (weightless, E 50 MPa: small deflections).
+std::string two_beams_text(bool lower, double g0, double p) {
+  char text[900];
+  std::snprintf(text, sizeof text,
+                "units: SI\nbodies:\n  - {name: upper, mesh: %s}\n%s"
+                "material: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\ngravity: [0, 0, 0]\n"
+                "fixed:\n  - box: [-0.001, -0.03, -0.03, 0.0001, 0.03, 0.03]\n"
+                "loads:\n  - {box: [0.0999, -0.001, 0.0099, 0.1001, 0.011, 0.0101], force: [0, 0, %.17g]}\n"
+                "contact: {self: true, distance: 0.001}\ntask: static\n",
+                beam_mesh().c_str(),
+                lower ? ("  - {name: lower, mesh: " + beam_mesh() + ", transform: {translation: [0, 0, " +
+                         std::to_string(-0.01 - g0) + "]}}\n")
+                            .c_str()
+                      : "",
+                -p);
+  return std::string(text) + kSolver;
+}
+
+const SelfSurface& self_surface(const Model& m) {
+  for (const auto& o : m.constraints.contact.obstacles)
+    if (o.self) return *o.self;
+  throw std::logic_error("no self-contact");
+}
+
+}  // namespace
+
+// The gap of a node facing a triangle, perturbed DOF by DOF: its gradient is +n on the node and
+// -w_i n on the triangle's three nodes, zero elsewhere (central differences, 1e-6 of |n| = 1),
+// on the two beams bent towards each other (the lower one moved sideways, off the upper one's
+// corners) so that the pairs meet faces, edges and vertices.
+TEST(SelfContact, GapGradientEqualsFiniteDifferences) {
+  const auto dir = test::temp_dir("self-fd");
+  const SceneDef s = load_scene(test::write_text(dir / "s.yaml", two_beams_text(true, 0.0005, 1.0)));
+  const auto m = build_model(s);
+  const SelfSurface& surf = self_surface(*m);
+  // a smooth displacement: the upper beam sags onto the lower one and twists a little
+  std::vector<double> u(m->rest.size(), 0.0);
+  for (int32_t n = 0; n < m->n_nodes; ++n) {
+    const double x = m->rest[3 * n], y = m->rest[3 * n + 1];
+    const double bend = (m->node_body[n] == 0 ? -1.0 : 0.3) * 0.0004 * (x / 0.1) * (x / 0.1);
+    u[3 * n + 2] = bend + 0.0001 * (y - 0.005) * x / 0.1;
+    u[3 * n] = 0.00003 * std::sin(200 * y);
+    if (m->node_body[n] == 1) u[3 * n] -= 0.00037, u[3 * n + 1] = 0.0003;  // off the upper beam's grid lines and corners
+  }
+  SelfFrames cache;
+  int checked = 0, faces = 0, others = 0;
+  double worst = 0;
+  const double h = 1e-8;
+  for (int32_t n : m->constraints.contact.candidates) {
+    const SelfHit hit = surf.query(surf.frame(cache, u.data()), n);
+    // (at a distance of 0 from an edge or a vertex the gap has a kink, and its curvature 1 / d
+    // makes central differences err by (h / d)^2 near it: pairs closer than 20 um are left out)
+    if (!(hit.gap < 0.0008) || hit.tri < 0 || std::abs(hit.gap) < 2e-5) continue;
+    const bool face = hit.w[0] > 1e-6 && hit.w[1] > 1e-6 && hit.w[2] > 1e-6;  // else on an edge or at a vertex
+    if ((face ? faces : others) == 20) continue;  // 20 of each kind
+    // the derivative along every DOF of the four nodes, and of one node elsewhere
+    const int32_t nodes[5] = {n, hit.v[0], hit.v[1], hit.v[2], (n + 37) % m->n_nodes};
+    for (int i = 0; i < 5; ++i) {
+      if (i == 4 && (nodes[4] == hit.v[0] || nodes[4] == hit.v[1] || nodes[4] == hit.v[2] || nodes[4] == n)) continue;
+      for (int a = 0; a < 3; ++a) {
+        std::vector<double> up = u, down = u;
+        up[3 * nodes[i] + a] += h;
+        down[3 * nodes[i] + a] -= h;
+        const SelfHit hp = surf.query(surf.frame(cache, up.data()), n), hm = surf.query(surf.frame(cache, down.data()), n);
+        if (hp.tri != hit.tri || hm.tri != hit.tri) continue;  // the nearest triangle changed: a kink
+        const double fd = (hp.gap - hm.gap) / (2 * h);
+        const double exact = i == 0 ? hit.grad[a] : i < 4 ? -hit.w[i - 1] * hit.grad[a] : 0.0;
+        worst = std::max(worst, std::abs(fd - exact));
+      }
+    }
+    ++checked;
+    (face ? faces : others) += 1;
+  }
+  EXPECT_EQ(faces, 20);
+  EXPECT_EQ(others, 20);
+  EXPECT_EQ(checked, 40);
+  EXPECT_LT(worst, 1e-6);
+}
+
+// A body whose every node is fixed is a rigid obstacle: the beam sagging onto a fixed pad body
+// (a box mesh of 4 x 12 x 4 cells) takes the same displacements, node for node, and the pad the
+// same force, as the beam on the analytic box of the pad's shape.
+TEST(SelfContact, FixedBodyIsTheRigidObstacleOfItsShape) {
+  const std::string pad = box_file("self-pad-mesh", {0.011, 0.03, 0.01}, {4, 12, 4}, {0.0995, -0.01, -0.01 - kPadGap});
+  const Solved two = solve("self-pad", beam_on_pad_text(pad));
+  ASSERT_TRUE(two.r.converged) << two.r.status;
+  const Solved one = solve("self-pad-box", beam_on_box_text());
+  ASSERT_TRUE(one.r.converged) << one.r.status;
+  const int32_t n = one.m->n_nodes;
+  double worst = 0, size = 0;
+  for (int32_t i = 0; i < 3 * n; ++i) {
+    worst = std::max(worst, std::abs(two.st.u[i] - one.st.u[i]));
+    size = std::max(size, std::abs(one.st.u[i]));
+  }
+  EXPECT_LT(worst, 1e-7 * size) << "size " << size;
+  const auto& f2 = two.r.samples.back(), &f1 = one.r.samples.back();
+  ASSERT_EQ(f2.contact_force.size(), 1u);  // the self entry
+  EXPECT_GT(f1.contact_touching[0], 0);
+  EXPECT_EQ(f2.contact_touching[0], f1.contact_touching[0]);
+  EXPECT_GT(f1.contact_force[0][2], 0);
+  EXPECT_NEAR(f2.contact_force[0][2], f1.contact_force[0][2], 1e-7 * f1.contact_force[0][2]);
+  EXPECT_GE(f2.contact_gap, -two.m->constraints.contact.tolerance);
+}
+
+// What is refused, naming the field.
+TEST(SelfContact, BadInputNamesTheField) {
+  auto err = [](const std::string& text) {
+    try {
+      const auto dir = test::temp_dir("self-bad");
+      build_model(load_scene(test::write_text(dir / "s.yaml", text)));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string base = two_beams_text(true, 0.0005, 1.0);
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  const std::string self = "contact: {self: true, distance: 0.001}";
+  EXPECT_NE(err(with(self, "contact: {self: {exclusion: 0.0005}, distance: 0.001}")).find("exclusion (0.0005) must exceed contact.distance"),
+            std::string::npos);
+  EXPECT_NE(err(with(self, "contact: {self: {clearance: -1}}")).find("contact.self.clearance"), std::string::npos);
+  EXPECT_NE(err(with(self, "contact: {self: {gap: 1}}")).find("gap"), std::string::npos);
+  EXPECT_NE(err(with(self, "contact: {self: maybe}")).find("contact.self"), std::string::npos);
+  // the lower beam moved up into the upper one
+  EXPECT_NE(err(with("translation: [0, 0, -0.010500]", "translation: [0, 0, -0.009]")).find("the rest shape already touches itself"),
+            std::string::npos);
+  EXPECT_NE(err(with(self, "contact: {self: true}\nobstacles:\n  - {name: self, type: plane, point: [0, 0, -1], normal: [0, 0, 1]}"))
+                .find("the name 'self' is contact.self's"),
+            std::string::npos);
+  EXPECT_NE(err(with(self, "contact: {distance: 0.001}")).find("contact options need obstacles or self: true"), std::string::npos);
+}
