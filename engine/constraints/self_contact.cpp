@@ -342,7 +342,7 @@ SelfHit SelfSurface::query(const SelfFrame& f, int32_t n, double reach) const {
   const double d = std::sqrt(q.best_d2);
   if (q.best.feature == kernels::TriangleFeature::Face || !(d > 1e-12 * scale_)) {
     for (int k = 0; k < 3; ++k) h.grad[k] = nt[k];
-  } else {
+  } else {  // the distance's own gradient, signed
     const double sign = q.best_sd < 0 ? -1.0 : 1.0;
     for (int k = 0; k < 3; ++k) h.grad[k] = sign * (p[k] - q.best.q[k]) / d;
   }

@@ -4,8 +4,13 @@
 //     on the nodes of the triangle it faces (1e-6);
 //   - a second method: a body held fixed is a rigid obstacle, so a beam resting on a fixed pad
 //     body equals the same beam on the analytic box of the pad's shape;
+//   - superposition: a cantilever pushed by P onto a second one across a gap g0 shares the push,
+//     F = (c_u P - g0) / (c_u + c_l), with c_u and c_l the two beams' compliances at the contact
+//     measured on each beam alone;
+//   - an independent signed distance (MeshObstacle over the deformed surface, pseudonormals): no
+//     node of one body lies inside the other;
 //   - bad input, and the rest shape's check.
-// Two deformable bodies pressed together are not tested here: that case does not converge yet
+// Two bodies that meet corner on corner, their meshes conforming, do not converge yet
 // (docs/contact.md, "Self-contact").
 #include <gtest/gtest.h>
 
@@ -13,6 +18,7 @@
 #include <cmath>
 #include <random>
 
+#include "engine/constraints/mesh_obstacle.hpp"
 #include "engine/constraints/self_contact.hpp"
 #include "engine/error.hpp"
 #include "engine/mesh_gen/box_mesh.hpp"
@@ -86,10 +92,51 @@ std::string two_beams_text(bool lower, double g0, double p) {
   return std::string(text) + kSolver;
 }
 
+// Two cantilevers of the beam mesh: `upper` clamped at x = 0 and pushed down by P at its tip
+// (x = 0.1), and `lower` 0.5 mm below it, moved 10 mm along x and half a cell along y (so that
+// the upper tip's edge presses inside the lower's top face, off its nodes), clamped at x = 0.01.
+// Weightless, E 50 MPa: small deflections. Either beam may be left out.
+std::string cantilevers_text(bool upper, bool lower, const std::string& loads) {
+  std::string t = "units: SI\nbodies:\n";
+  if (upper) t += "  - {name: upper, mesh: " + beam_mesh() + "}\n";
+  if (lower) t += "  - {name: lower, mesh: " + beam_mesh() + ", transform: {translation: [0.01, 0.00125, -0.0105]}}\n";
+  t += "material: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\ngravity: [0, 0, 0]\nfixed:\n";
+  if (upper) t += "  - box: [-0.001, -0.03, -0.001, 0.0001, 0.03, 0.03]\n";
+  if (lower) t += "  - box: [0.0099, -0.03, -0.03, 0.0101, 0.03, -0.0004]\n";
+  t += "loads:\n" + loads + (upper && lower ? "contact: {self: true, distance: 0.0002}\n" : "") + "task: static\n" + kSolver;
+  return t;
+}
+
+const char* kPushUpper = "  - {box: [0.0999, -0.001, 0.0099, 0.1001, 0.011, 0.0101], force: [0, 0, -0.25]}\n";
+const char* kPushLower = "  - {box: [0.0999, -0.001, -0.0006, 0.1001, 0.012, -0.0004], force: [0, 0, -0.1]}\n";
+
+// The mean z displacement of `body`'s nodes at world x = 0.1 and, with `z`, at that rest height.
+double mean_dz(const Model& m, const State& st, int body, double z = NAN) {
+  double s = 0;
+  int k = 0;
+  for (int32_t n = 0; n < m.n_nodes; ++n)
+    if (std::abs(m.rest[3 * n] - 0.1) < 1e-9 && (m.node_body.empty() || m.node_body[n] == body) &&
+        (std::isnan(z) || std::abs(m.rest[3 * n + 2] - z) < 1e-9))
+      s += st.u[3 * n + 2], ++k;
+  return s / k;
+}
+
 const SelfSurface& self_surface(const Model& m) {
   for (const auto& o : m.constraints.contact.obstacles)
     if (o.self) return *o.self;
   throw std::logic_error("no self-contact");
+}
+
+// The deformed boundary of `body` as a rigid obstacle (MeshObstacle: its own BVH and
+// pseudonormals), for an independent signed distance.
+std::unique_ptr<MeshObstacle> deformed_body(const Model& m, const State& st, int body) {
+  std::vector<double> x(m.rest.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = m.rest[i] + st.u[i];
+  std::vector<int32_t> tris;
+  const auto& all = self_surface(m).triangles();
+  for (std::size_t t = 0; t < all.size(); t += 3)
+    if (m.node_body[all[t]] == body) tris.insert(tris.end(), {all[t], all[t + 1], all[t + 2]});
+  return std::make_unique<MeshObstacle>(x, tris);
 }
 
 }  // namespace
@@ -170,6 +217,48 @@ TEST(SelfContact, FixedBodyIsTheRigidObstacleOfItsShape) {
   EXPECT_GT(f1.contact_force[0][2], 0);
   EXPECT_NEAR(f2.contact_force[0][2], f1.contact_force[0][2], 1e-7 * f1.contact_force[0][2]);
   EXPECT_GE(f2.contact_gap, -two.m->constraints.contact.tolerance);
+}
+
+// The upper cantilever pushed by P onto the lower one across g0 = 0.5 mm: they share the push as
+// superposition says, F = (c_u P - g0) / (c_u + c_l), c_u the upper tip's compliance and c_l the
+// lower's at the contact (x = 0.1, its top face), each measured alone. Measured 0.07% off; the
+// tips move as c_u (P - F) and c_l F (0.2%); 1% asked: the contact acts on the upper tip's
+// bottom edge, the push on its top. No node of either beam lies inside the other's deformed
+// surface (an independent signed distance), and they do touch.
+TEST(SelfContact, TwoCantileversShareAPushAsSuperpositionSays) {
+  const double p = 0.25, pl = 0.1, g0 = 0.0005;
+  const Solved upper = solve("self-two-upper", cantilevers_text(true, false, kPushUpper));
+  ASSERT_TRUE(upper.r.converged) << upper.r.status;
+  const Solved lower = solve("self-two-lower", cantilevers_text(false, true, kPushLower));
+  ASSERT_TRUE(lower.r.converged) << lower.r.status;
+  const double cu = -mean_dz(*upper.m, upper.st, 0) / p, cl = -mean_dz(*lower.m, lower.st, 0, -0.0005) / pl;
+  ASSERT_GT(cu * p, 1.5 * g0);  // the push closes the gap with room to spare
+  const double f = (cu * p - g0) / (cu + cl);
+  const Solved two = solve("self-two", cantilevers_text(true, true, kPushUpper));
+  ASSERT_TRUE(two.r.converged) << two.r.status;
+  const auto& s = two.r.samples.back();
+  ASSERT_EQ(s.contact_body_force.size(), 2u);  // 2 bodies x the self entry
+  EXPECT_GT(s.contact_touching[0], 0);
+  // the force the lower beam's nodes feel plus the upper's: each node's push is its own pair's
+  const double on_lower = -s.contact_body_force[1][2], on_upper = s.contact_body_force[0][2];
+  EXPECT_NEAR(on_lower + on_upper, f, 0.01 * f) << "lower nodes " << on_lower << ", upper nodes " << on_upper;
+  EXPECT_NEAR(-mean_dz(*two.m, two.st, 0), cu * (p - f), 0.01 * cu * (p - f));
+  EXPECT_NEAR(-mean_dz(*two.m, two.st, 1, -0.0005), cl * f, 0.01 * cl * f);
+  const double tol = two.m->constraints.contact.tolerance;
+  EXPECT_GE(s.contact_gap, -tol);
+  for (int b = 0; b < 2; ++b) {
+    const auto other = deformed_body(*two.m, two.st, 1 - b);
+    double least = INFINITY;
+    for (int32_t n : two.m->constraints.contact.candidates) {
+      if (two.m->node_body[n] != b) continue;
+      const double x[3] = {two.m->rest[3 * n] + two.st.u[3 * n], two.m->rest[3 * n + 1] + two.st.u[3 * n + 1],
+                           two.m->rest[3 * n + 2] + two.st.u[3 * n + 2]};
+      double g[3];
+      least = std::min(least, other->signed_distance(x, g));
+    }
+    EXPECT_GE(least, -tol) << "body " << b;
+    if (b == 0) EXPECT_LT(least, 1e-6 * g0) << "the upper beam does not touch";
+  }
 }
 
 // What is refused, naming the field.
