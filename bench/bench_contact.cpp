@@ -3,6 +3,9 @@
 // solved from rest to convergence, on the SoftRobots mesh and on the fine one. Also the contact
 // queries: signed distances per second for each shape and for triangle meshes (Embree), a mesh
 // obstacle's build, and the row assignment (every surface node against every obstacle) per call.
+// Self-contact (contact.self): two cantilevers, one pushed onto the other, against the same two
+// without self-contact (the push then takes the upper one through the lower), and the deformed
+// surface's BVH build and node queries on the fine Finger.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -12,6 +15,7 @@
 
 #include "engine/constraints/contact.hpp"
 #include "engine/constraints/mesh_obstacle.hpp"
+#include "engine/constraints/self_contact.hpp"
 #include "engine/mesh_gen/primitive_surfaces.hpp"
 #include "engine/model.hpp"
 #include "engine/scene/scene_def.hpp"
@@ -177,6 +181,84 @@ void BM_AssignRows(benchmark::State& state) {
   state.counters["pairs"] = double(pairs);
 }
 BENCHMARK(BM_AssignRows);
+
+// The two cantilevers of tests/engine/test_self_contact.cpp (the upper pushed by 0.25 N onto the
+// lower across 0.5 mm), with and without contact.self.
+std::string cantilevers(bool self) {
+  const std::string beam = std::string(TENDRIL_SOURCE_DIR) + "/scenes/beam/beam.msh";
+  const std::string text =
+      "units: SI\nbodies:\n  - {name: upper, mesh: " + beam + "}\n  - {name: lower, mesh: " + beam +
+      ", transform: {translation: [0.01, 0.00125, -0.0105]}}\n"
+      "material: {youngModulus: 5.0e7, poissonRatio: 0.3, massDensity: 1100}\ngravity: [0, 0, 0]\nfixed:\n"
+      "  - box: [-0.001, -0.03, -0.001, 0.0001, 0.03, 0.03]\n  - box: [0.0099, -0.03, -0.03, 0.0101, 0.03, -0.0004]\n"
+      "loads:\n  - {box: [0.0999, -0.001, 0.0099, 0.1001, 0.011, 0.0101], force: [0, 0, -0.25]}\n" +
+      std::string(self ? "contact: {self: true, distance: 0.0002}\n" : "") +
+      "task: static\nsolver: {linear: cholmod, tolerance: 1.0e-10, maxIterations: 100}\n";
+  const std::string path = (std::filesystem::temp_directory_path() / (self ? "tendril-bench-self.yaml" : "tendril-bench-noself.yaml")).string();
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::fputs(text.c_str(), f);
+  std::fclose(f);
+  return path;
+}
+
+void BM_CantileversEquilibrium(benchmark::State& state) {
+  const bool self = state.range(0) != 0;
+  const SceneDef s = load_scene(cantilevers(self));
+  const auto m = build_model(s);
+  State st = m->make_state();
+  int iterations = 0;
+  double force = 0;
+  for (auto _ : state) {
+    st.reset();
+    const ConstrainedResult r = solve_constrained(*m, st, s.task_spec());
+    iterations = r.iterations;
+    if (!r.samples.empty() && !r.samples.back().contact_force.empty()) force = std::abs(r.samples.back().contact_force[0][2]);
+    benchmark::DoNotOptimize(r.residual);
+  }
+  state.counters["newton_iterations"] = iterations;
+  state.counters["contact_force_N"] = force;
+  state.counters["nodes"] = m->n_nodes;
+  state.SetLabel(self ? "two cantilevers, contact.self" : "baseline: the same, no contact (they pass through)");
+}
+BENCHMARK(BM_CantileversEquilibrium)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// contact.self on the fine Finger (685 nodes): the deformed surface's BVH build (two displacements
+// in turn, so that every call rebuilds), and one query per surface node.
+SceneDef fine_finger_self() {
+  SceneDef s = scene(false, true);
+  s.contact.self = true;
+  return s;
+}
+
+void BM_SelfFrameBuild(benchmark::State& state) {
+  const auto m = build_model(fine_finger_self());
+  const SelfSurface& surf = *m->constraints.contact.obstacles.back().self;
+  std::vector<double> b(m->rest.size(), 1e-6);
+  SelfFrames cache;
+  int k = 0;
+  for (auto _ : state) {
+    // four different displacements in turn: the cache (three frames) misses every time
+    b[0] = 1e-6 * (k++ % 4 + 1);
+    benchmark::DoNotOptimize(&surf.frame(cache, b.data()));
+  }
+  state.counters["triangles"] = double(surf.triangles().size() / 3);
+}
+BENCHMARK(BM_SelfFrameBuild)->Unit(benchmark::kMicrosecond);
+
+void BM_SelfQueries(benchmark::State& state) {
+  const auto m = build_model(fine_finger_self());
+  const SelfSurface& surf = *m->constraints.contact.obstacles.back().self;
+  std::vector<double> u(m->rest.size(), 0.0);
+  SelfFrames cache;
+  const SelfFrame& f = surf.frame(cache, u.data());
+  const auto& nodes = m->constraints.contact.candidates;
+  const double reach = m->constraints.contact.distance;
+  for (auto _ : state)
+    for (int32_t n : nodes) benchmark::DoNotOptimize(surf.query(f, n, reach).gap);
+  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(nodes.size()));
+  state.counters["surface_nodes"] = double(nodes.size());
+}
+BENCHMARK(BM_SelfQueries);
 
 }  // namespace
 

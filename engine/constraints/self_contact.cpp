@@ -247,7 +247,9 @@ SelfSurface::SelfSurface(const Model& m, const std::vector<int32_t>& candidates,
     q.collect = &near;
     q.limit = exclusion_;
     RTCPointQuery pq;
-    pq.x = static_cast<float>(q.p[0]), pq.y = static_cast<float>(q.p[1]), pq.z = static_cast<float>(q.p[2]);
+    constexpr double kFar = 1e30;
+    pq.x = static_cast<float>(std::clamp(q.p[0], -kFar, kFar)), pq.y = static_cast<float>(std::clamp(q.p[1], -kFar, kFar));
+    pq.z = static_cast<float>(std::clamp(q.p[2], -kFar, kFar));
     pq.time = 0;
     const double slack = std::sqrt((pq.x - q.p[0]) * (pq.x - q.p[0]) + (pq.y - q.p[1]) * (pq.y - q.p[1]) + (pq.z - q.p[2]) * (pq.z - q.p[2]));
     pq.radius = float_up((exclusion_ + slack) * (1 + 1e-6));
@@ -323,7 +325,9 @@ SelfHit SelfSurface::query(const SelfFrame& f, int32_t n, double reach) const {
   SelfQuery q{this, &f, n, {p[0], p[1], p[2]}};
   q.depth = depth();
   RTCPointQuery pq;
-  pq.x = static_cast<float>(p[0]), pq.y = static_cast<float>(p[1]), pq.z = static_cast<float>(p[2]);
+  constexpr double kFar = 1e30;  // (a runaway iterate beyond float's range is queried from within it)
+  pq.x = static_cast<float>(std::clamp(p[0], -kFar, kFar)), pq.y = static_cast<float>(std::clamp(p[1], -kFar, kFar));
+  pq.z = static_cast<float>(std::clamp(p[2], -kFar, kFar));
   pq.time = 0;
   q.slack = std::sqrt((pq.x - p[0]) * (pq.x - p[0]) + (pq.y - p[1]) * (pq.y - p[1]) + (pq.z - p[2]) * (pq.z - p[2]));
   // a gap below reach is a distance below reach + clearance, or a node up to `depth` behind
