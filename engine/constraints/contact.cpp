@@ -578,7 +578,14 @@ Summary summarize(const Model& m, const State& st, const double* u) {
     if (!(ln > 0)) continue;
     double grad[3], f[3];
     const int o = ct.obstacle[j];
-    gap_at(m, geom[o], u, ct.node[j], grad);
+    SelfHit hit;  // self-contact: the triangle the node pushes on feels the opposite force
+    if (geom[o].self) {
+      hit = self_hit(geom[o], u, ct.node[j]);
+      if (hit.tri < 0) continue;  // an open row (evaluate gives it H = 0): no force
+      for (int k = 0; k < 3; ++k) grad[k] = hit.grad[k];
+    } else {
+      gap_at(m, geom[o], u, ct.node[j], grad);
+    }
     for (int k = 0; k < 3; ++k) f[k] = ln * grad[k];
     if (c.friction()) {
       double t[6];
@@ -597,6 +604,11 @@ Summary summarize(const Model& m, const State& st, const double* u) {
       const std::size_t i = std::size_t(m.node_body[ct.node[j]]) * no + std::size_t(o);
       for (int k = 0; k < 3; ++k) s.body_force[i][k] += f[k];
       ++s.body_touching[i];
+      // self: each body's share is its net contact force, the triangle's side included
+      for (int v = 0; geom[o].self && v < 3; ++v) {
+        const std::size_t t = std::size_t(m.node_body[hit.v[v]]) * no + std::size_t(o);
+        for (int k = 0; k < 3; ++k) s.body_force[t][k] -= hit.w[v] * f[k];
+      }
     }
   }
   s.smallest = smallest_gap(m, st, u);

@@ -1,6 +1,7 @@
 #include "engine/constraints/self_contact.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstring>
@@ -65,19 +66,25 @@ std::vector<int32_t> boundary_triangles(const Model& m) {
 
 }  // namespace
 
+struct SelfSurface::Device {
+  RTCDevice device = nullptr;
+  ~Device() {
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
 struct SelfFrame {
   const SelfSurface* surface = nullptr;
   std::vector<double> key;  ///< the displacement it was built for
   std::vector<double> x;    ///< rest + key
+  std::vector<double> box;  ///< per body: lo xyz, hi xyz of its nodes at x
   uint64_t used = 0;
   bool built = false;
-  RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   RTCGeometry geometry = nullptr;
   ~SelfFrame() {
     if (scene) rtcReleaseScene(scene);
     if (geometry) rtcReleaseGeometry(geometry);
-    if (device) rtcReleaseDevice(device);
   }
 };
 
@@ -132,8 +139,8 @@ struct SelfQuery {
       if (q->s->excluded(q->node, tri)) return false;
     }
     if (r.d2 > q->best_d2 || (r.d2 == q->best_d2 && tri > q->best_tri)) return false;
-    // the side the node is on: the plane's distance inside the face; at an edge or a vertex the
-    // pseudonormal's side, behind only where p - q leans on it by more than 60 degrees
+    // the side the node is on: the plane's distance inside the face; at an edge or a vertex,
+    // behind only where p - q lies within 60 degrees of the inward pseudonormal
     double n[3];
     q->s->pseudonormal(x, tri, int(r.feature), n);
     const double side = n[0] * (q->p[0] - r.q[0]) + n[1] * (q->p[1] - r.q[1]) + n[2] * (q->p[2] - r.q[2]);
@@ -205,6 +212,10 @@ SelfSurface::SelfSurface(const Model& m, const std::vector<int32_t>& candidates,
   triangles_ = boundary_triangles(m);
   const std::size_t nt = triangles_.size() / 3;
   node_body_ = m.node_body.empty() ? std::vector<int32_t>(std::size_t(m.n_nodes), 0) : m.node_body;
+  for (int32_t b : node_body_) n_bodies_ = std::max(n_bodies_, b + 1);
+  device_ = std::make_unique<Device>();
+  device_->device = rtcNewDevice(nullptr);
+  if (!device_->device) throw SolveError("contact: Embree could not start (rtcNewDevice) for self-contact");
   tri_body_.resize(nt);
   for (std::size_t t = 0; t < nt; ++t) tri_body_[t] = node_body_[std::size_t(triangles_[3 * t])];
   // adjacency: the triangle across each edge (the boundary of a tetrahedral mesh is closed: two
@@ -290,13 +301,12 @@ const SelfFrame& SelfSurface::frame(SelfFrames& cache, const double* u) const {
     if (!oldest || slot->used < oldest->used) oldest = slot.get();
   }
   SelfFrame& f = *oldest;
-  if (!f.device) {
-    f.device = rtcNewDevice("threads=1");
-    if (!f.device) throw SolveError("contact: Embree could not start (rtcNewDevice) for self-contact");
-    f.scene = rtcNewScene(f.device);
+  RTCDevice device = device_->device;
+  if (!f.scene) {
+    f.scene = rtcNewScene(device);
     rtcSetSceneFlags(f.scene, RTC_SCENE_FLAG_DYNAMIC);
     rtcSetSceneBuildQuality(f.scene, RTC_BUILD_QUALITY_LOW);
-    f.geometry = rtcNewGeometry(f.device, RTC_GEOMETRY_TYPE_USER);
+    f.geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserPrimitiveCount(f.geometry, unsigned(triangles_.size() / 3));
     rtcSetGeometryUserData(f.geometry, &f);
     rtcSetGeometryBoundsFunction(f.geometry, &SelfQuery::bounds, nullptr);
@@ -305,10 +315,18 @@ const SelfFrame& SelfSurface::frame(SelfFrames& cache, const double* u) const {
   f.key.assign(u, u + n3);
   f.x.resize(n3);
   for (std::size_t i = 0; i < n3; ++i) f.x[i] = rest_[i] + u[i];
+  f.box.assign(6 * std::size_t(n_bodies_), 0.0);
+  for (int32_t b = 0; b < n_bodies_; ++b)
+    for (int k = 0; k < 3; ++k) f.box[6 * std::size_t(b) + std::size_t(k)] = INFINITY, f.box[6 * std::size_t(b) + 3 + std::size_t(k)] = -INFINITY;
+  for (std::size_t v = 0; v < n3 / 3; ++v) {
+    double* bx = &f.box[6 * std::size_t(node_body_[v])];
+    for (int k = 0; k < 3; ++k) bx[k] = std::min(bx[k], f.x[3 * v + std::size_t(k)]), bx[3 + k] = std::max(bx[3 + k], f.x[3 * v + std::size_t(k)]);
+  }
   f.built = false;
   rtcCommitGeometry(f.geometry);
-  rtcCommitScene(f.scene);
-  if (rtcGetDeviceError(f.device) != RTC_ERROR_NONE) throw SolveError("contact: Embree could not build the self-contact BVH");
+  // (isolated: the build's TBB tasks must not steal a caller's, which may be a sweep's sample)
+  tbb::this_task_arena::isolate([&] { rtcCommitScene(f.scene); });
+  if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw SolveError("contact: Embree could not build the self-contact BVH");
   f.built = true;
   f.used = cache.clock;
   ++cache.builds;
@@ -330,9 +348,15 @@ SelfHit SelfSurface::query(const SelfFrame& f, int32_t n, double reach) const {
   pq.z = static_cast<float>(std::clamp(p[2], -kFar, kFar));
   pq.time = 0;
   q.slack = std::sqrt((pq.x - p[0]) * (pq.x - p[0]) + (pq.y - p[1]) * (pq.y - p[1]) + (pq.z - p[2]) * (pq.z - p[2]));
-  // a gap below reach is a distance below reach + clearance, or a node up to `depth` behind
-  const double radius = std::min(horizon(), reach < INFINITY ? std::max(depth(), reach + clearance_) : INFINITY);
-  pq.radius = float_up((radius + q.slack) * (1 + 1e-6));
+  // a gap below reach is a distance below reach + clearance, or a node up to `depth` behind a
+  // triangle of its own body; inside another body's box it may be any depth inside that body
+  double radius = std::min(horizon(), reach < INFINITY ? std::max(depth(), reach + clearance_) : INFINITY);
+  for (int32_t b = 0; b < n_bodies_; ++b) {
+    if (b == node_body_[std::size_t(n)]) continue;
+    const double* bx = &f.box[6 * std::size_t(b)];
+    if (p[0] >= bx[0] && p[1] >= bx[1] && p[2] >= bx[2] && p[0] <= bx[3] && p[1] <= bx[4] && p[2] <= bx[5]) radius = INFINITY;
+  }
+  pq.radius = radius < INFINITY ? float_up((radius + q.slack) * (1 + 1e-6)) : std::numeric_limits<float>::infinity();
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   rtcPointQuery(f.scene, &pq, &ctx, &SelfQuery::visit, &q);

@@ -18,15 +18,19 @@
 //     far side of the node's own wall, seen through the material: only a node that has just
 //     crossed a surface is behind it). Another body's surface is whole: its nearest triangle
 //     decides, as for a rigid mesh obstacle.
-// Behind or in front: inside a face, the side of its plane; at an edge or a vertex, the side of
-// the feature's pseudonormal, and then behind only where p - q leans on it by more than 60
-// degrees off the surface (a node lying in the plane of a far part of its own flat face, its
+// Behind or in front: inside a face, the side of its plane; at an edge or a vertex, behind only
+// where p - q lies within 60 degrees of the feature's inward pseudonormal (more than 30 degrees
+// below its tangent plane: a node lying in the plane of a far part of its own flat face, its
 // neighbourhood cut out, is in front of it, whatever its round-off).
 // The queries are Embree point queries (rtcPointQuery) over the deformed surface, a BVH built
 // per displacement (Frame), in double precision per triangle (kernels/triangle_distance.hpp) with
 // Embree's float boxes rounded outwards, as MeshObstacle does: the answer does not depend on the
-// BVH, and ties go to the lowest triangle. A query looks no further than `horizon()`: beyond it a
-// node is not near any triangle it may touch (+inf).
+// BVH, and ties go to the lowest triangle. A query looks no further than `horizon()` (beyond it
+// a node is not near any triangle of its own body it may touch: +inf), except from inside
+// another body's bounding box, where the search is whole: a node may be any depth inside
+// another body, as inside a rigid mesh obstacle. One Embree device per SelfSurface (default
+// threads: a device limited to one thread would cap the whole process's TBB parallelism); each
+// frame has its own scene on it, built inside an isolated TBB arena.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -85,10 +89,15 @@ class SelfSurface {
   /// The triangles node n may never touch, ascending (empty for a node that is not a candidate).
   const int32_t* excluded_begin(int32_t n) const { return excluded_.data() + excluded_start_[std::size_t(n)]; }
   const int32_t* excluded_end(int32_t n) const { return excluded_.data() + excluded_start_[std::size_t(n) + 1]; }
+  /// The body of node n (0 with one body).
+  int32_t node_body(int32_t n) const { return node_body_[std::size_t(n)]; }
 
  private:
   friend struct SelfQuery;
   std::vector<double> rest_;           ///< the Model's rest positions (n_nodes x 3)
+  int32_t n_bodies_ = 1;
+  struct Device;
+  std::unique_ptr<Device> device_;     ///< Embree's, shared by every frame (thread-safe)
   double clearance_, exclusion_;
   double scale_;                       ///< the rest shape's size (round-off thresholds)
   std::vector<int32_t> triangles_;     ///< boundary triangles, outward, 3 per triangle

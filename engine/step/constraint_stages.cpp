@@ -249,11 +249,13 @@ constexpr int kFrictionPasses = 100;
 constexpr int kFrictionPlainPasses = 20;  // then the bounds move half way each pass
 constexpr double kFrictionTolerance = 1e-10;
 
-// Every assigned slot's node has its three DOFs free and no other slot (so that the contact rows
-// have independent H columns).
+// Every assigned slot's node has its three DOFs free and no other slot, and no slot is a
+// self-contact one (so that the contact rows have independent H columns).
 bool unique_contact_nodes(const Model& m, State& st) {
   const auto& ct = st.contact;
   for (int j = 0; j < ct.n_assigned; ++j) {
+    // a self-contact row also acts on the nodes of the triangle it faces: its H columns may repeat
+    if (m.constraints.contact.obstacles[std::size_t(ct.obstacle[j])].self) return false;
     const int32_t nd = ct.node[j];
     for (int a = 0; a < 3; ++a)
       if (m.free_index[3 * std::size_t(nd) + a] < 0) return false;

@@ -160,7 +160,7 @@ TEST(SelfContact, GapGradientEqualsFiniteDifferences) {
     if (m->node_body[n] == 1) u[3 * n] -= 0.00037, u[3 * n + 1] = 0.0003;  // off the upper beam's grid lines and corners
   }
   SelfFrames cache;
-  int checked = 0, faces = 0, others = 0;
+  int checked = 0, faces = 0, others = 0, compared = 0;
   double worst = 0;
   const double h = 1e-8;
   for (int32_t n : m->constraints.contact.candidates) {
@@ -180,6 +180,7 @@ TEST(SelfContact, GapGradientEqualsFiniteDifferences) {
         down[3 * nodes[i] + a] -= h;
         const SelfHit hp = surf.query(surf.frame(cache, up.data()), n), hm = surf.query(surf.frame(cache, down.data()), n);
         if (hp.tri != hit.tri || hm.tri != hit.tri) continue;  // the nearest triangle changed: a kink
+        ++compared;
         const double fd = (hp.gap - hm.gap) / (2 * h);
         const double exact = i == 0 ? hit.grad[a] : i < 4 ? -hit.w[i - 1] * hit.grad[a] : 0.0;
         worst = std::max(worst, std::abs(fd - exact));
@@ -191,6 +192,7 @@ TEST(SelfContact, GapGradientEqualsFiniteDifferences) {
   EXPECT_EQ(faces, 20);
   EXPECT_EQ(others, 20);
   EXPECT_EQ(checked, 40);
+  EXPECT_GT(compared, 500);  // of at most 40 x 15 derivatives (a changed nearest triangle skips one)
   EXPECT_LT(worst, 1e-6);
 }
 
@@ -210,6 +212,15 @@ TEST(SelfContact, FixedBodyIsTheRigidObstacleOfItsShape) {
     size = std::max(size, std::abs(one.st.u[i]));
   }
   EXPECT_LT(worst, 1e-7 * size) << "size " << size;
+  // the same nodes touch
+  auto touching = [](const State& st) {
+    std::vector<int32_t> v;
+    for (int j = 0; j < st.contact.n_assigned; ++j)
+      if (st.contact.lambda[std::size_t(j)] > 0) v.push_back(st.contact.node[std::size_t(j)]);
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  EXPECT_EQ(touching(two.st), touching(one.st));
   const auto& f2 = two.r.samples.back(), &f1 = one.r.samples.back();
   ASSERT_EQ(f2.contact_force.size(), 1u);  // the self entry
   EXPECT_GT(f1.contact_touching[0], 0);
@@ -239,9 +250,11 @@ TEST(SelfContact, TwoCantileversShareAPushAsSuperpositionSays) {
   const auto& s = two.r.samples.back();
   ASSERT_EQ(s.contact_body_force.size(), 2u);  // 2 bodies x the self entry
   EXPECT_GT(s.contact_touching[0], 0);
-  // the force the lower beam's nodes feel plus the upper's: each node's push is its own pair's
-  const double on_lower = -s.contact_body_force[1][2], on_upper = s.contact_body_force[0][2];
-  EXPECT_NEAR(on_lower + on_upper, f, 0.01 * f) << "lower nodes " << on_lower << ", upper nodes " << on_upper;
+  // each body's net contact force (its nodes' pushes and its triangles' reactions): F up on the
+  // upper beam, F down on the lower one, and they cancel
+  EXPECT_NEAR(s.contact_body_force[0][2], f, 0.01 * f);
+  EXPECT_NEAR(s.contact_body_force[1][2], -f, 0.01 * f);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.contact_body_force[0][k] + s.contact_body_force[1][k], 0, 1e-9 * f);
   EXPECT_NEAR(-mean_dz(*two.m, two.st, 0), cu * (p - f), 0.01 * cu * (p - f));
   EXPECT_NEAR(-mean_dz(*two.m, two.st, 1, -0.0005), cl * f, 0.01 * cl * f);
   const double tol = two.m->constraints.contact.tolerance;
