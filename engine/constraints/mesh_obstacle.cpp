@@ -7,24 +7,11 @@
 #include <limits>
 #include <utility>
 
+#include "engine/constraints/embree_box.hpp"
 #include "engine/error.hpp"
 #include "kernels/triangle_distance.hpp"
 
 namespace tendril {
-
-namespace {
-
-// A float at or above x (at or below for down), +-inf beyond float's range: Embree's boxes and
-// radii are floats, and a cast of a double out of range is undefined.
-float float_up(double x) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (!(x < kMax)) return x != x ? x : std::numeric_limits<float>::infinity();
-  if (x < -kMax) return -kMax;
-  return std::nextafter(static_cast<float>(x), std::numeric_limits<float>::infinity());
-}
-float float_down(double x) { return -float_up(-x); }
-
-}  // namespace
 
 struct MeshObstacle::Bvh {
   RTCDevice device = nullptr;
@@ -46,21 +33,7 @@ struct MeshQuery {
 
   static void bounds(const RTCBoundsFunctionArguments* args) {
     const auto* m = static_cast<const MeshObstacle*>(args->geometryUserPtr);
-    const int32_t* t = &m->triangles_[3 * std::size_t(args->primID)];
-    float lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      double a = m->vertices_[3 * std::size_t(t[0]) + k], b = a;
-      for (int v = 1; v < 3; ++v) {
-        const double x = m->vertices_[3 * std::size_t(t[v]) + k];
-        a = std::min(a, x), b = std::max(b, x);
-      }
-      // rounded outwards: the float box holds the double triangle
-      lo[k] = float_down(a);
-      hi[k] = float_up(b);
-    }
-    RTCBounds* o = args->bounds_o;
-    o->lower_x = lo[0], o->lower_y = lo[1], o->lower_z = lo[2];
-    o->upper_x = hi[0], o->upper_y = hi[1], o->upper_z = hi[2];
+    embree_box::triangle(m->vertices_.data(), &m->triangles_[3 * std::size_t(args->primID)], args->bounds_o);
   }
 
   static bool visit(RTCPointQueryFunctionArguments* args) {
@@ -73,7 +46,7 @@ struct MeshQuery {
     // ties go to the lower triangle, whatever order the BVH visits them in
     if (r.d2 > q->best_d2 || (r.d2 == q->best_d2 && tri > q->best_tri)) return false;
     q->best_d2 = r.d2, q->best_tri = tri, q->best = r;
-    const float radius = float_up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));  // Embree culls in float
+    const float radius = embree_box::up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));  // Embree culls in float
     if (radius < args->query->radius) {
       args->query->radius = radius;
       return true;
@@ -222,9 +195,9 @@ double MeshObstacle::signed_distance(const double* p, double* grad, int32_t* hin
     q.best = kernels::closest_on_triangle(p, &vertices_[3 * std::size_t(t[0])], &vertices_[3 * std::size_t(t[1])],
                                           &vertices_[3 * std::size_t(t[2])]);
     q.best_d2 = q.best.d2, q.best_tri = *hint;
-    if (std::isfinite(q.best_d2)) pq.radius = float_up((std::sqrt(q.best_d2) + q.slack) * (1 + 1e-6));
+    if (std::isfinite(q.best_d2)) pq.radius = embree_box::up((std::sqrt(q.best_d2) + q.slack) * (1 + 1e-6));
   }
-  if (reach < INFINITY) pq.radius = std::min(pq.radius, float_up((reach + q.slack) * (1 + 1e-6)));
+  if (reach < INFINITY) pq.radius = std::min(pq.radius, embree_box::up((reach + q.slack) * (1 + 1e-6)));
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   rtcPointQuery(bvh_->scene, &pq, &ctx, &MeshQuery::visit, &q);

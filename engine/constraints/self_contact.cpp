@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 
+#include "engine/constraints/embree_box.hpp"
 #include "engine/error.hpp"
 #include "engine/model.hpp"
 #include "kernels/triangle_distance.hpp"
@@ -14,15 +15,6 @@
 namespace tendril {
 
 namespace {
-
-// A float at or above x (at or below for down): Embree's boxes and radii are floats.
-float float_up(double x) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (!(x < kMax)) return x != x ? x : std::numeric_limits<float>::infinity();
-  if (x < -kMax) return -kMax;
-  return std::nextafter(static_cast<float>(x), std::numeric_limits<float>::infinity());
-}
-float float_down(double x) { return -float_up(-x); }
 
 // The boundary faces of the tetrahedra (those of one tetrahedron only), each oriented away from
 // its tetrahedron's fourth node, in the order of their sorted node triples (deterministic).
@@ -107,20 +99,7 @@ struct SelfQuery {
 
   static void bounds(const RTCBoundsFunctionArguments* args) {
     const auto* f = static_cast<const SelfFrame*>(args->geometryUserPtr);
-    const int32_t* t = &f->surface->triangles_[3 * std::size_t(args->primID)];
-    float lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      double a = f->x[3 * std::size_t(t[0]) + k], b = a;
-      for (int v = 1; v < 3; ++v) {
-        const double y = f->x[3 * std::size_t(t[v]) + k];
-        a = std::min(a, y), b = std::max(b, y);
-      }
-      lo[k] = float_down(a);
-      hi[k] = float_up(b);
-    }
-    RTCBounds* o = args->bounds_o;
-    o->lower_x = lo[0], o->lower_y = lo[1], o->lower_z = lo[2];
-    o->upper_x = hi[0], o->upper_y = hi[1], o->upper_z = hi[2];
+    embree_box::triangle(f->x.data(), &f->surface->triangles_[3 * std::size_t(args->primID)], args->bounds_o);
   }
 
   static bool visit(RTCPointQueryFunctionArguments* args) {
@@ -149,7 +128,7 @@ struct SelfQuery {
     // behind a triangle of its own body by more than the depth: the far side of its own wall
     if (q->filter && sd < -q->depth && q->s->tri_body_[std::size_t(tri)] == q->s->node_body_[std::size_t(q->node)]) return false;
     q->best_d2 = r.d2, q->best_tri = tri, q->best = r, q->best_sd = sd;
-    const float radius = float_up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));
+    const float radius = embree_box::up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));
     if (radius < args->query->radius) {
       args->query->radius = radius;
       return true;
@@ -263,7 +242,7 @@ SelfSurface::SelfSurface(const Model& m, const std::vector<int32_t>& candidates,
     pq.z = static_cast<float>(std::clamp(q.p[2], -kFar, kFar));
     pq.time = 0;
     const double slack = std::sqrt((pq.x - q.p[0]) * (pq.x - q.p[0]) + (pq.y - q.p[1]) * (pq.y - q.p[1]) + (pq.z - q.p[2]) * (pq.z - q.p[2]));
-    pq.radius = float_up((exclusion_ + slack) * (1 + 1e-6));
+    pq.radius = embree_box::up((exclusion_ + slack) * (1 + 1e-6));
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     rtcPointQuery(f.scene, &pq, &ctx, &SelfQuery::visit, &q);
@@ -356,7 +335,7 @@ SelfHit SelfSurface::query(const SelfFrame& f, int32_t n, double reach) const {
     const double* bx = &f.box[6 * std::size_t(b)];
     if (p[0] >= bx[0] && p[1] >= bx[1] && p[2] >= bx[2] && p[0] <= bx[3] && p[1] <= bx[4] && p[2] <= bx[5]) radius = INFINITY;
   }
-  pq.radius = radius < INFINITY ? float_up((radius + q.slack) * (1 + 1e-6)) : std::numeric_limits<float>::infinity();
+  pq.radius = radius < INFINITY ? embree_box::up((radius + q.slack) * (1 + 1e-6)) : std::numeric_limits<float>::infinity();
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   rtcPointQuery(f.scene, &pq, &ctx, &SelfQuery::visit, &q);

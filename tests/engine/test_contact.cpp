@@ -33,10 +33,7 @@ namespace {
 
 using Solved = test::Solved<ConstrainedResult>;
 
-Solved solve(const std::string& tag, const std::string& text) {
-  return test::solve_fixture<ConstrainedResult>(
-      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
-}
+Solved solve(const std::string& tag, const std::string& text) { return test::solve_constrained_text(tag, text); }
 
 // The beam of scenes/beam (100 x 10 x 10 mm, 40 x 4 x 4 cells, SI), clamped at x = 0, stiff enough
 // (E 50 MPa) for small deflections, under gravity -z; `extra` adds keys.

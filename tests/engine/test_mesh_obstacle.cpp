@@ -230,10 +230,7 @@ namespace {
 
 using Solved = test::Solved<ConstrainedResult>;
 
-Solved solve(const std::string& tag, const std::string& text) {
-  return test::solve_fixture<ConstrainedResult>(
-      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
-}
+Solved solve(const std::string& tag, const std::string& text) { return test::solve_constrained_text(tag, text); }
 
 // A 30 x 10 x 40 block over the Finger's tip, turned 3 degrees about x and 5 about z: as the box
 // and as an STL of the same box (each face cut 4 x 4), placed by the same rotation.

@@ -36,10 +36,7 @@ namespace {
 
 using Solved = test::Solved<ConstrainedResult>;
 
-Solved solve(const std::string& tag, const std::string& text) {
-  return test::solve_fixture<ConstrainedResult>(
-      tag, text, [](test::SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
-}
+Solved solve(const std::string& tag, const std::string& text) { return test::solve_constrained_text(tag, text); }
 
 std::string beam_mesh() { return test::source_path("scenes/beam/beam.msh"); }
 

@@ -8,6 +8,7 @@
 #include "engine/run.hpp"
 #include "engine/scene/scene_def.hpp"
 #include "engine/state.hpp"
+#include "engine/tasks/constrained_task.hpp"
 #include "support/test_support.hpp"
 
 namespace tendril::test {
@@ -40,6 +41,12 @@ Solved<Result> solve_fixture(const std::string& tag, const std::string& text, So
   SceneFixture f = load_fixture(tag, text);
   Result r = solve(f);
   return Solved<Result>{f.m, std::move(f.st), std::move(r)};
+}
+
+/// A scene's constrained solve (its own task), as the contact tests run them.
+inline Solved<ConstrainedResult> solve_constrained_text(const std::string& tag, const std::string& text) {
+  return solve_fixture<ConstrainedResult>(tag, text,
+                                          [](SceneFixture& f) { return solve_constrained(*f.m, f.st, f.scene.task_spec()); });
 }
 
 }  // namespace tendril::test
