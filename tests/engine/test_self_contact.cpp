@@ -267,7 +267,9 @@ TEST(SelfContact, TwoCantileversShareAPushAsSuperpositionSays) {
       least = std::min(least, other->signed_distance(x, g));
     }
     EXPECT_GE(least, -tol) << "body " << b;
-    if (b == 0) EXPECT_LT(least, 1e-6 * g0) << "the upper beam does not touch";
+    if (b == 0) {
+      EXPECT_LT(least, 1e-6 * g0) << "the upper beam does not touch";
+    }
   }
 }
 
