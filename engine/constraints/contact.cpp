@@ -103,25 +103,8 @@ kernels::ObstacleGeometry compile(const ObstacleDef& d) {
 
 // The boundary nodes of the mesh (on a face that belongs to one tetrahedron), ascending.
 std::vector<int32_t> boundary_nodes(const Model& m) {
-  static const int fv[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
-  std::vector<std::array<int32_t, 3>> faces;
-  faces.reserve(4 * std::size_t(m.n_tets));
-  for (int32_t e = 0; e < m.n_tets; ++e)
-    for (const auto& f : fv) {
-      std::array<int32_t, 3> k{m.tets[4 * std::size_t(e) + f[0]], m.tets[4 * std::size_t(e) + f[1]],
-                               m.tets[4 * std::size_t(e) + f[2]]};
-      std::sort(k.begin(), k.end());
-      faces.push_back(k);
-    }
-  std::sort(faces.begin(), faces.end());
   std::vector<char> on(std::size_t(m.n_nodes), 0);
-  for (std::size_t i = 0; i < faces.size();) {
-    std::size_t j = i + 1;
-    while (j < faces.size() && faces[j] == faces[i]) ++j;
-    if (j - i == 1)
-      for (int32_t n : faces[i]) on[n] = 1;
-    i = j;
-  }
+  for (int32_t n : boundary_triangles(m)) on[std::size_t(n)] = 1;
   std::vector<int32_t> out;
   for (int32_t n = 0; n < m.n_nodes; ++n) {
     if (!on[n]) continue;
@@ -189,10 +172,6 @@ double gap_at(const Model& m, Placed& o, const double* u, int32_t n, double* gra
   int32_t* h = o.hint ? &o.hint[n] : &o.running;
   return o.mesh->signed_distance(q, grad, h, reach);
 }
-
-}  // namespace
-
-namespace {
 
 // contact.self: the body's surface as the last obstacle. The rest shape must be free of
 // self-contact: no node within the clearance of (or inside) a surface it may touch.
@@ -469,7 +448,7 @@ void evaluate(const Model& m, const State& st, const double* u, double* delta, d
       for (int k = 0; k < 3; ++k) grad[k] = h.grad[k];
       put(row, n, grad, phi);
       double* col = ht + nf * std::size_t(row);
-      for (int v = 0; v < 3 && h.tri >= 0; ++v)
+      for (int v = 0; v < 3; ++v)
         for (int a = 0; a < 3; ++a) {
           const int32_t fi = m.free_index[3 * std::size_t(h.v[v]) + a];
           if (fi >= 0) col[fi] -= h.w[v] * grad[a];

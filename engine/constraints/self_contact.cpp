@@ -14,10 +14,6 @@
 
 namespace tendril {
 
-namespace {
-
-// The boundary faces of the tetrahedra (those of one tetrahedron only), each oriented away from
-// its tetrahedron's fourth node, in the order of their sorted node triples (deterministic).
 std::vector<int32_t> boundary_triangles(const Model& m) {
   static const int fv[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
   struct Face {
@@ -56,7 +52,6 @@ std::vector<int32_t> boundary_triangles(const Model& m) {
   return out;
 }
 
-}  // namespace
 
 struct SelfSurface::Device {
   RTCDevice device = nullptr;
@@ -89,7 +84,6 @@ struct SelfQuery {
   double p[3];
   double slack = 0;
   double depth = 0;
-  bool filter = true;  ///< apply the node's exclusions and the depth test
   double best_d2 = std::numeric_limits<double>::infinity();
   int32_t best_tri = -1;
   double best_sd = 0;
@@ -113,10 +107,8 @@ struct SelfQuery {
       if (r.d2 < q->limit * q->limit) q->collect->push_back(tri);
       return false;
     }
-    if (q->filter) {
-      if (t[0] == q->node || t[1] == q->node || t[2] == q->node) return false;
-      if (q->s->excluded(q->node, tri)) return false;
-    }
+    if (t[0] == q->node || t[1] == q->node || t[2] == q->node) return false;
+    if (q->s->excluded(q->node, tri)) return false;
     if (r.d2 > q->best_d2 || (r.d2 == q->best_d2 && tri > q->best_tri)) return false;
     // the side the node is on: the plane's distance inside the face; at an edge or a vertex,
     // behind only where p - q lies within 60 degrees of the inward pseudonormal
@@ -126,7 +118,7 @@ struct SelfQuery {
     const double d = std::sqrt(r.d2);
     const double sd = r.feature == kernels::TriangleFeature::Face ? side : (side < -0.5 * d ? -d : d);
     // behind a triangle of its own body by more than the depth: the far side of its own wall
-    if (q->filter && sd < -q->depth && q->s->tri_body_[std::size_t(tri)] == q->s->node_body_[std::size_t(q->node)]) return false;
+    if (sd < -q->depth && q->s->tri_body_[std::size_t(tri)] == q->s->node_body_[std::size_t(q->node)]) return false;
     q->best_d2 = r.d2, q->best_tri = tri, q->best = r, q->best_sd = sd;
     const float radius = embree_box::up((std::sqrt(r.d2) + q->slack) * (1 + 1e-6));
     if (radius < args->query->radius) {
@@ -308,7 +300,6 @@ const SelfFrame& SelfSurface::frame(SelfFrames& cache, const double* u) const {
   if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw SolveError("contact: Embree could not build the self-contact BVH");
   f.built = true;
   f.used = cache.clock;
-  ++cache.builds;
   return f;
 }
 

@@ -60,8 +60,11 @@ struct SelfFrame;
 struct SelfFrames {
   std::array<std::shared_ptr<SelfFrame>, 3> frame;
   uint64_t clock = 0;
-  int64_t builds = 0;  ///< BVH builds so far (a statistic)
 };
+
+/// The boundary faces of the tetrahedra (those of one tetrahedron only), 3 nodes each, oriented
+/// away from their tetrahedron's fourth node, in the order of their sorted node triples.
+std::vector<int32_t> boundary_triangles(const Model& m);
 
 class SelfSurface {
  public:
@@ -89,8 +92,6 @@ class SelfSurface {
   /// The triangles node n may never touch, ascending (empty for a node that is not a candidate).
   const int32_t* excluded_begin(int32_t n) const { return excluded_.data() + excluded_start_[std::size_t(n)]; }
   const int32_t* excluded_end(int32_t n) const { return excluded_.data() + excluded_start_[std::size_t(n) + 1]; }
-  /// The body of node n (0 with one body).
-  int32_t node_body(int32_t n) const { return node_body_[std::size_t(n)]; }
 
  private:
   friend struct SelfQuery;
